@@ -1,0 +1,259 @@
+//! The offline design (SPEC section 4): everything that depends only on the
+//! parameters, computed once into an immutable [`Design`] that the per-sample code
+//! borrows. Deterministic: the same parameters give the same design, bit for bit.
+
+pub mod inner;
+pub mod lmi;
+pub mod outer;
+
+use crate::error::ParamError;
+use crate::params::Params;
+use nalgebra::{Matrix2, Matrix3, Vector2};
+use serde::Serialize;
+
+/// One condition of the paper's theorems, evaluated.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Condition {
+    pub name: String,
+    /// The measured quantity (its meaning is in `rule`).
+    pub value: f64,
+    pub holds: bool,
+    pub rule: String,
+}
+
+/// The offline design: thresholds, Lyapunov matrices and the theory report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Design {
+    /// The validated parameters (wall normals normalized).
+    pub params: Params,
+    /// J^-1.
+    pub j_inv: Matrix3<f64>,
+    /// epsilon of eq. 11.
+    pub epsilon: f64,
+    /// The admissible Delta-alpha for this epsilon (corrected Q_Out, E1) [rad].
+    pub dalpha_max: f64,
+    /// Gamma_dalpha = chi_Out(Delta-alpha) (eq. 32).
+    pub gamma_dalpha: f64,
+    /// eta of eq. 15 and its bound eta_bar (Prop. 2).
+    pub eta: f64,
+    pub eta_bar: f64,
+    /// K = hp + eta (hd - eta l3), the denominator of phi_In over 2 (eq. 20).
+    pub phi_in_gain: f64,
+    /// Gamma_tau (eq. 35) and the largest level set inside |tau| <= tau_max.
+    pub gamma_tau: f64,
+    pub gamma_tau_level: f64,
+    /// phi_In(Gamma_tau) [rad]: restriction (37) asks Delta-alpha below it.
+    pub phi_in_gamma_tau: f64,
+    /// P_W (eq. 47) and P_T (eq. 42), 2x2 (the 6x6 forms are these (x) I3).
+    pub p_w: Matrix2<f64>,
+    pub p_t: Matrix2<f64>,
+    /// c_W^T P_W^-1 c_W, the denominator of Gamma_W and Gamma_obs (eq. 48, 51-52).
+    pub cw_pinv_cw: f64,
+    /// Gamma_T (eq. 44).
+    pub gamma_t: f64,
+    /// chi_Out(alpha) at 0.5 deg steps from 0 to Delta-alpha: (alpha [rad], chi).
+    pub chi_table: Vec<(f64, f64)>,
+    /// The theory report.
+    pub conditions: Vec<Condition>,
+}
+
+/// Resolution of [`Design::chi_table`].
+pub const CHI_TABLE_STEP_DEG: f64 = 0.5;
+
+impl Design {
+    /// Run the offline design. Errors name the field and the rule; theory conditions
+    /// that fail but still let the controller run are reported in `conditions`.
+    pub fn new(params: &Params) -> Result<Design, ParamError> {
+        let params = params.validated()?;
+        let (g, veh, lim) = (params.gains, &params.vehicle, params.limits);
+        let (kp, kd) = (g.kp, g.kd);
+
+        // 1-2. epsilon and the admissible Delta-alpha (E1)
+        let (epsilon, dalpha_max) = match params.choices.epsilon {
+            Some(e) => (e, outer::dalpha_max(kp, kd, e)),
+            None => outer::best_epsilon(kp, kd),
+        };
+        if lim.dalpha >= dalpha_max {
+            return Err(ParamError::invalid(
+                "dalpha_deg",
+                format!(
+                    "{:.4} (admissible < {:.4} for epsilon = {:.4})",
+                    lim.dalpha.to_degrees(),
+                    dalpha_max.to_degrees(),
+                    epsilon
+                ),
+                "Delta-alpha must keep Q_Out positive definite and cos > epsilon (eq. 19, E1)",
+            ));
+        }
+        // 3. chi_Out and Gamma_dalpha (eq. 21, 32)
+        let gamma_dalpha = outer::chi_out(kp, kd, epsilon, veh.g, lim.dalpha).ok_or_else(|| {
+            ParamError::invalid(
+                "dalpha_deg",
+                lim.dalpha.to_degrees(),
+                "Q_Out(Delta-alpha) is not positive definite",
+            )
+        })?;
+        let n = (lim.dalpha.to_degrees() / CHI_TABLE_STEP_DEG).floor() as usize;
+        let chi_table = (0..=n)
+            .map(|i| (i as f64 * CHI_TABLE_STEP_DEG).to_radians())
+            .chain(std::iter::once(lim.dalpha))
+            .filter_map(|a| outer::chi_out(kp, kd, epsilon, veh.g, a).map(|c| (a, c)))
+            .collect();
+
+        // 4. eta, phi_In (eq. 15, 20)
+        let eta_bar = inner::eta_bar(&g, &veh.j);
+        let eta = params
+            .choices
+            .eta
+            .unwrap_or_else(|| inner::choose_eta(&g, &veh.j));
+        if eta >= eta_bar {
+            return Err(ParamError::invalid(
+                "eta",
+                format!("{eta} (eta_bar = {eta_bar})"),
+                "eta must lie in (0, eta_bar) (Prop. 2)",
+            ));
+        }
+        let phi_in_gain = inner::phi_in_gain(&g, eta, &veh.j);
+
+        // 5. Gamma_tau (eq. 35, E3) and restriction (37)
+        let gt = inner::gamma_tau(&g, eta, &veh.j, lim.tau_max);
+        let phi_in_gamma_tau = inner::phi_in(gt.gamma_tau, phi_in_gain);
+
+        // 6. P_W, P_T (eq. 47, 42) and Gamma_T (eq. 44)
+        let pw = lmi::solve("P_W", kp, kd, lim.dalpha, Vector2::new(1.0, 0.0))?;
+        let c_t = Vector2::new(kp, kd);
+        let pt = lmi::solve("P_T", kp, kd, lim.dalpha, c_t)?;
+        let cw_pinv_cw = pw.q[(0, 0)];
+        let gamma_t =
+            (lim.t_max - veh.m * veh.g).powi(2) / (veh.m * veh.m * c_t.dot(&(pt.q * c_t)));
+
+        let mut d = Design {
+            j_inv: veh.j.try_inverse().unwrap_or_else(Matrix3::zeros),
+            epsilon,
+            dalpha_max,
+            gamma_dalpha,
+            eta,
+            eta_bar,
+            phi_in_gain,
+            gamma_tau: gt.gamma_tau,
+            gamma_tau_level: gt.gamma_level,
+            phi_in_gamma_tau,
+            p_w: pw.p,
+            p_t: pt.p,
+            cw_pinv_cw,
+            gamma_t,
+            chi_table,
+            conditions: Vec::new(),
+            params,
+        };
+        d.conditions = d.theory_report();
+        if let Some(c) = d
+            .conditions
+            .iter()
+            .find(|c| c.name.starts_with("Theorem 2") && !c.holds)
+        {
+            return Err(ParamError::invalid(
+                c.name.clone(),
+                c.value,
+                "influence regions (zeta) must not overlap (Theorem 2)",
+            ));
+        }
+        Ok(d)
+    }
+
+    /// Conditions the paper's theorems assume, each with its value.
+    fn theory_report(&self) -> Vec<Condition> {
+        let p = &self.params;
+        let (kp, kd) = (p.gains.kp, p.gains.kd);
+        let da = p.limits.dalpha;
+        let mut c = vec![
+            Condition {
+                name: "eq19 Delta-alpha admissible (corrected Q_Out, E1)".into(),
+                value: self.dalpha_max.to_degrees(),
+                holds: da < self.dalpha_max,
+                rule: format!("Delta-alpha = {:.3} deg < value [deg]", da.to_degrees()),
+            },
+            {
+                let b = outer::eq19_paper_bound(kp, kd, self.epsilon);
+                Condition {
+                    name: "eq19 as printed (uncorrected Q_Out, E7 sign)".into(),
+                    value: b.map_or(f64::NAN, f64::to_degrees),
+                    holds: b.is_some_and(|b| da < b),
+                    rule: "Delta-alpha < value [deg]; informative only, the corrected bound governs".into(),
+                }
+            },
+            Condition {
+                name: "epsilon in (0,1)".into(),
+                value: self.epsilon,
+                holds: self.epsilon > 0.0 && self.epsilon < 1.0,
+                rule: "0 < value < 1 (eq. 11)".into(),
+            },
+            Condition {
+                name: "eta in (0, eta_bar) (Prop. 2)".into(),
+                value: self.eta,
+                holds: self.eta > 0.0 && self.eta < self.eta_bar,
+                rule: format!("0 < value < eta_bar = {:.6}", self.eta_bar),
+            },
+            Condition {
+                name: "Gamma_tau > 0 (Lemma 1)".into(),
+                value: self.gamma_tau,
+                holds: self.gamma_tau > 0.0 && self.gamma_tau.is_finite(),
+                rule: "value > 0".into(),
+            },
+            Condition {
+                name: "eq37 Delta-alpha < phi_In(Gamma_tau)".into(),
+                value: self.phi_in_gamma_tau.to_degrees(),
+                holds: da < self.phi_in_gamma_tau,
+                rule: format!("Delta-alpha = {:.3} deg < value [deg]; if it fails, torque may exceed tau_max in transients", da.to_degrees()),
+            },
+            Condition {
+                name: "Gamma_T > 0 (eq. 44)".into(),
+                value: self.gamma_t,
+                holds: self.gamma_t > 0.0,
+                rule: "value > 0".into(),
+            },
+        ];
+        let zeta = p.erg.zeta;
+        for (i, s) in p.spheres.iter().enumerate() {
+            for (k, t) in p.spheres.iter().enumerate().skip(i + 1) {
+                let clearance = (s.center - t.center).norm() - s.radius - t.radius - 2.0 * zeta;
+                c.push(Condition {
+                    name: format!(
+                        "Theorem 2: sphere{} and sphere{} influence regions apart",
+                        i + 1,
+                        k + 1
+                    ),
+                    value: clearance,
+                    holds: clearance > 0.0,
+                    rule: "|p0i - p0j| - Ri - Rj - 2 zeta > 0 [m]".into(),
+                });
+            }
+            for (k, w) in p.walls.iter().enumerate() {
+                let dist = w.distance(&s.center);
+                // apart if the sphere's region lies beyond the wall's region, or wholly behind the wall
+                let clearance = if dist >= 0.0 {
+                    dist - s.radius - 2.0 * zeta
+                } else {
+                    -dist - s.radius - zeta
+                };
+                c.push(Condition {
+                    name: format!(
+                        "Theorem 2: sphere{} and wall{} influence regions apart",
+                        i + 1,
+                        k + 1
+                    ),
+                    value: clearance,
+                    holds: clearance > 0.0,
+                    rule: "c^T p0 + d - R - 2 zeta > 0 [m] (or the sphere wholly behind the wall)"
+                        .into(),
+                });
+            }
+        }
+        c
+    }
+
+    /// All theory conditions hold.
+    pub fn all_hold(&self) -> bool {
+        self.conditions.iter().all(|c| c.holds)
+    }
+}

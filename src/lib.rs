@@ -1,0 +1,39 @@
+//! # uav-erg
+//!
+//! Constrained flight control for multirotors after Tartaglione, Nicotra, Naldi and
+//! Garone, "A constrained control framework for unmanned aerial vehicles based on
+//! Explicit Reference Governor". Equation numbers in comments are the paper's; the
+//! checked forms and errata (E1..E9) are those of `SPEC.md`.
+//!
+//! Layers, as the paper's GNC scheme:
+//! - [`control`]: the cascade controller of Problem 1 (eq. 10-15, App. A);
+//! - [`design`]: the offline design (epsilon, Delta-alpha, chi_Out, eta, phi_In,
+//!   Gamma_tau, P_W, P_T, Gamma_T) and the theory report;
+//! - [`erg`]: the Explicit Reference Governor of Problem 2 (eq. 29-55);
+//! - [`model`]: the VTOL model of eq. 2 and the ideal RK4 plant;
+//! - [`sim`]: a closed loop over any [`model::Plant`], allocation-free per sample.
+//!
+//! The per-sample path ([`erg::Governor::step`]) borrows an immutable
+//! [`design::Design`] and allocates nothing.
+//!
+//! ```
+//! use uav_erg::{design::Design, erg::Governor, model::State, params::Params};
+//! let params = Params::paper();
+//! let design = Design::new(&params).unwrap();
+//! let x = State::at_rest(nalgebra::Vector3::zeros(), 0.0);
+//! let mut gov = Governor::new(&design, &x, None).unwrap();
+//! let out = gov.step(&design, &x, &uav_erg::erg::Reference::new([0.0, 80.0, 0.0], std::f64::consts::PI));
+//! assert!(out.thrust > 0.0);
+//! ```
+
+pub mod control;
+pub mod design;
+pub mod erg;
+pub mod error;
+pub mod model;
+pub mod params;
+pub mod rng;
+pub mod scenario;
+pub mod sim;
+
+pub use error::ParamError;

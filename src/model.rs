@@ -1,0 +1,249 @@
+//! The VTOL model of eq. 2 (z down, thrust along -b3) and the ideal RK4 plant.
+
+use crate::params::Vehicle;
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
+
+/// e3 = (0, 0, 1): down.
+pub const E3: Vector3<f64> = Vector3::new(0.0, 0.0, 1.0);
+
+/// The state x = [p, p', q, omega] of Problem 1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct State {
+    /// Position p [m], world frame.
+    pub p: Vector3<f64>,
+    /// Velocity p' [m/s], world frame.
+    pub v: Vector3<f64>,
+    /// Attitude q: body to world, Hamilton, scalar first.
+    pub q: UnitQuaternion<f64>,
+    /// Body angular velocity omega [rad/s].
+    pub omega: Vector3<f64>,
+}
+
+impl State {
+    /// At rest at `p` with yaw `yaw` [rad] (rotation about e3).
+    pub fn at_rest(p: Vector3<f64>, yaw: f64) -> Self {
+        State {
+            p,
+            v: Vector3::zeros(),
+            q: yaw_quaternion(yaw),
+            omega: Vector3::zeros(),
+        }
+    }
+
+    /// True if every component is finite.
+    pub fn is_finite(&self) -> bool {
+        self.p
+            .iter()
+            .chain(self.v.iter())
+            .chain(self.omega.iter())
+            .all(|x| x.is_finite())
+            && self.q.coords.iter().all(|x| x.is_finite())
+    }
+}
+
+/// q_theta = (cos theta/2, sin theta/2 e3) (App. A).
+#[inline]
+pub fn yaw_quaternion(theta: f64) -> UnitQuaternion<f64> {
+    let (s, c) = (0.5 * theta).sin_cos();
+    UnitQuaternion::new_unchecked(Quaternion::new(c, 0.0, 0.0, s))
+}
+
+/// Yaw of q: the rotation about e3 of the body x axis projected on the horizontal plane.
+pub fn yaw_of(q: &UnitQuaternion<f64>) -> f64 {
+    let bx = q * Vector3::x();
+    bx.y.atan2(bx.x)
+}
+
+/// [v]x, the cross-product matrix.
+#[inline]
+pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// R(q) = I + 2 q_R [q_I]x + 2 [q_I]x^2 (eq. 1).
+#[inline]
+pub fn rotation(q: &Quaternion<f64>) -> Matrix3<f64> {
+    let s = skew(&q.imag());
+    Matrix3::identity() + 2.0 * q.w * s + 2.0 * s * s
+}
+
+/// Wrap an angle to (-pi, pi].
+#[inline]
+pub fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let mut x = (a + PI).rem_euclid(TAU) - PI;
+    if x <= -PI {
+        x += TAU;
+    }
+    x
+}
+
+/// Actuator command: thrust T >= 0 along -b3 [N] and body torque tau [N m].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    pub thrust: f64,
+    pub torque: Vector3<f64>,
+}
+
+/// A plant the closed loop can fly: the ideal model here, rapier in the harness.
+pub trait Plant {
+    /// The current state.
+    fn state(&self) -> State;
+    /// Hold `cmd` for `dt` seconds (zero-order hold) and advance.
+    fn advance(&mut self, cmd: &Command, dt: f64);
+}
+
+/// Time derivative of eq. 2, with q' = 1/2 q (x) (0, omega) (eq. 3).
+#[derive(Debug, Clone, Copy)]
+struct Deriv {
+    v: Vector3<f64>,
+    a: Vector3<f64>,
+    qd: Quaternion<f64>,
+    wd: Vector3<f64>,
+}
+
+/// The rigid-body dynamics of eq. 2, precomputed J^-1.
+#[derive(Debug, Clone)]
+pub struct Dynamics {
+    pub m: f64,
+    pub g: f64,
+    pub j: Matrix3<f64>,
+    pub j_inv: Matrix3<f64>,
+}
+
+impl Dynamics {
+    pub fn new(v: &Vehicle) -> Self {
+        Dynamics {
+            m: v.m,
+            g: v.g,
+            j: v.j,
+            j_inv: v.j.try_inverse().unwrap_or_else(Matrix3::zeros),
+        }
+    }
+
+    #[inline]
+    fn deriv(
+        &self,
+        v: &Vector3<f64>,
+        q: &Quaternion<f64>,
+        w: &Vector3<f64>,
+        cmd: &Command,
+    ) -> Deriv {
+        // eq. 2: m p'' = m g e3 - T R(q) e3; here R(q) e3 of the (not yet renormalized) RK stage.
+        let b3 = rotation(q) * E3;
+        let a = self.g * E3 - (cmd.thrust / self.m) * b3;
+        // eq. 3: [q_R'; q_I'] = 1/2 E(q) omega = 1/2 q (x) (0, omega)
+        let qd = q * Quaternion::from_imag(*w) * 0.5;
+        // J omega' = -omega x J omega + tau
+        let wd = self.j_inv * (cmd.torque - w.cross(&(self.j * w)));
+        Deriv { v: *v, a, qd, wd }
+    }
+
+    /// One classical RK4 step of length dt, command held; quaternion renormalized.
+    pub fn rk4(&self, x: &State, cmd: &Command, dt: f64) -> State {
+        let (p, v, q, w) = (x.p, x.v, *x.q.quaternion(), x.omega);
+        let k1 = self.deriv(&v, &q, &w, cmd);
+        let h2 = 0.5 * dt;
+        let k2 = self.deriv(&(v + h2 * k1.a), &(q + k1.qd * h2), &(w + h2 * k1.wd), cmd);
+        let k3 = self.deriv(&(v + h2 * k2.a), &(q + k2.qd * h2), &(w + h2 * k2.wd), cmd);
+        let k4 = self.deriv(&(v + dt * k3.a), &(q + k3.qd * dt), &(w + dt * k3.wd), cmd);
+        let s = dt / 6.0;
+        let p1 = p + s * (k1.v + 2.0 * k2.v + 2.0 * k3.v + k4.v);
+        let v1 = v + s * (k1.a + 2.0 * k2.a + 2.0 * k3.a + k4.a);
+        let q1 = q + (k1.qd + k2.qd * 2.0 + k3.qd * 2.0 + k4.qd) * s;
+        let w1 = w + s * (k1.wd + 2.0 * k2.wd + 2.0 * k3.wd + k4.wd);
+        State {
+            p: p1,
+            v: v1,
+            q: UnitQuaternion::from_quaternion(q1),
+            omega: w1,
+        }
+    }
+}
+
+/// The ideal plant: eq. 2 integrated by RK4 with a fixed internal step.
+#[derive(Debug, Clone)]
+pub struct IdealPlant {
+    pub dynamics: Dynamics,
+    pub state: State,
+    /// Internal RK4 step [s]; `advance(dt)` takes ceil(dt / max_step) equal sub-steps.
+    pub max_step: f64,
+}
+
+impl IdealPlant {
+    pub fn new(vehicle: &Vehicle, state: State, max_step: f64) -> Self {
+        IdealPlant {
+            dynamics: Dynamics::new(vehicle),
+            state,
+            max_step,
+        }
+    }
+}
+
+impl Plant for IdealPlant {
+    fn state(&self) -> State {
+        self.state
+    }
+
+    fn advance(&mut self, cmd: &Command, dt: f64) {
+        let n = (dt / self.max_step).ceil().max(1.0) as usize;
+        let h = dt / n as f64;
+        for _ in 0..n {
+            self.state = self.dynamics.rk4(&self.state, cmd, h);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotation_matches_nalgebra() {
+        let q = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1);
+        let r = rotation(q.quaternion());
+        assert!((r - q.to_rotation_matrix().into_inner()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn hover_is_an_equilibrium() {
+        let v = Vehicle::paper();
+        let d = Dynamics::new(&v);
+        let x = State::at_rest(Vector3::new(1.0, 2.0, 3.0), 0.4);
+        let cmd = Command {
+            thrust: v.m * v.g,
+            torque: Vector3::zeros(),
+        };
+        let y = d.rk4(&x, &cmd, 0.01);
+        assert!((y.p - x.p).norm() < 1e-12 && y.v.norm() < 1e-12);
+    }
+
+    #[test]
+    fn free_spin_conserves_energy_and_momentum() {
+        let v = Vehicle::paper();
+        let d = Dynamics::new(&v);
+        let mut x = State::at_rest(Vector3::zeros(), 0.0);
+        x.omega = Vector3::new(1.0, 2.0, 3.0);
+        let e0 = 0.5 * x.omega.dot(&(v.j * x.omega));
+        let h0 = x.q * (v.j * x.omega);
+        let cmd = Command {
+            thrust: 0.0,
+            torque: Vector3::zeros(),
+        };
+        for _ in 0..1000 {
+            x = d.rk4(&x, &cmd, 1e-3);
+        }
+        let e1 = 0.5 * x.omega.dot(&(v.j * x.omega));
+        let h1 = x.q * (v.j * x.omega);
+        assert!((e1 - e0).abs() < 1e-9 * e0);
+        assert!((h1 - h0).norm() < 1e-9);
+    }
+
+    #[test]
+    fn wrap() {
+        use std::f64::consts::PI;
+        assert_eq!(wrap_angle(PI), PI);
+        assert!((wrap_angle(-PI) - PI).abs() < 1e-15);
+        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,368 @@
+//! Parameters of the vehicle, the cascade controller, the constraints and the ERG,
+//! with their validation. Defaults are the paper's section 6 example, plus the ERG
+//! tuning this project chose for it (the paper gives none; see `ErgTuning::paper`).
+
+use crate::error::ParamError;
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Rigid-body parameters of eq. 2.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Vehicle {
+    /// Mass m [kg].
+    pub m: f64,
+    /// Inertia J [kg m^2], body frame, symmetric positive definite.
+    pub j: Matrix3<f64>,
+    /// Gravity g [m/s^2], along +e3 (z down).
+    pub g: f64,
+}
+
+/// Gains of the outer (eq. 10) and inner (eq. 14) loops.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Gains {
+    pub kp: f64,
+    pub kd: f64,
+    pub hp: f64,
+    pub hd: f64,
+}
+
+/// Input and attitude-error limits (eq. 4a, 4b, 19).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Limits {
+    /// T_max [N] (> m g).
+    pub t_max: f64,
+    /// tau_max [N m].
+    pub tau_max: f64,
+    /// Delta-alpha [rad]: the largest attitude error the ERG allows.
+    pub dalpha: f64,
+}
+
+/// A planar no-fly constraint c^T p + d >= 0 (eq. 4c); `c` is normalized on validation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Wall {
+    pub c: Vector3<f64>,
+    pub d: f64,
+}
+
+impl Wall {
+    /// Signed distance of the point p to the wall plane (positive on the admissible side).
+    #[inline]
+    pub fn distance(&self, p: &Vector3<f64>) -> f64 {
+        self.c.dot(p) + self.d
+    }
+}
+
+/// A spherical no-fly zone |p - p0| >= R (eq. 4d).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Sphere {
+    pub center: Vector3<f64>,
+    pub radius: f64,
+}
+
+impl Sphere {
+    /// Signed distance of the point p to the sphere surface (positive outside).
+    #[inline]
+    pub fn distance(&self, p: &Vector3<f64>) -> f64 {
+        (p - self.center).norm() - self.radius
+    }
+}
+
+/// ERG tuning: gains of the dynamic safety margins, navigation field shape and the
+/// governor's integration step. The paper leaves all of these free.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ErgTuning {
+    /// kappa_w of eq. 33 [1/s per unit of V_Out].
+    pub kappa_w: f64,
+    /// kappa_theta of eq. 34.
+    pub kappa_theta: f64,
+    /// kappa_tau of eq. 38.
+    pub kappa_tau: f64,
+    /// kappa_T of eq. 45.
+    pub kappa_t: f64,
+    /// kappa_wall of eq. 49.
+    pub kappa_wall: f64,
+    /// kappa_obs of eq. 52.
+    pub kappa_obs: f64,
+    /// Delta Gamma_In of eq. 33 [rad].
+    pub dgamma_in: f64,
+    /// Delta Gamma_Out of eq. 34.
+    pub dgamma_out: f64,
+    /// eta_w of eq. 31a [m].
+    pub eta_w: f64,
+    /// eta_theta of eq. 31b [rad].
+    pub eta_theta: f64,
+    /// zeta: influence distance of walls and spheres, eq. 50, 53 [m].
+    pub zeta: f64,
+    /// delta: static safety margin, eq. 50, 53 [m] (0 < delta < zeta).
+    pub delta: f64,
+    /// a in [0, 1] of eq. 55: mix of the two kernel vectors in the circulation term.
+    pub circulation_a: f64,
+    /// Sample period of the controller and the ERG integration [s].
+    pub erg_step: f64,
+}
+
+/// Optional overrides of the offline design's automatic choices.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct DesignChoices {
+    /// epsilon of eq. 11 in (0, 1); None: maximize the admissible Delta-alpha.
+    pub epsilon: Option<f64>,
+    /// eta of eq. 15 in (0, eta_bar); None: see `design::inner::choose_eta`.
+    pub eta: Option<f64>,
+}
+
+/// Everything the offline design and the per-sample step need.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Params {
+    pub vehicle: Vehicle,
+    pub gains: Gains,
+    pub limits: Limits,
+    pub choices: DesignChoices,
+    pub erg: ErgTuning,
+    pub walls: Vec<Wall>,
+    pub spheres: Vec<Sphere>,
+}
+
+impl Vehicle {
+    /// Section 6: m = 2 kg, J = diag(0.0082, 0.0082, 0.0164) kg m^2, g = 9.81.
+    pub fn paper() -> Self {
+        Vehicle {
+            m: 2.0,
+            j: Matrix3::from_diagonal(&Vector3::new(0.0082, 0.0082, 0.0164)),
+            g: 9.81,
+        }
+    }
+}
+
+impl Gains {
+    /// Section 6: kp = 1.0966, kd = 1.4661, hp = 22.4808, hd = 3.7768.
+    pub fn paper() -> Self {
+        Gains {
+            kp: 1.0966,
+            kd: 1.4661,
+            hp: 22.4808,
+            hd: 3.7768,
+        }
+    }
+}
+
+impl Limits {
+    /// Section 6: T_max = 39.24 N, tau_max = 0.2 N m, Delta-alpha = 35 deg.
+    pub fn paper() -> Self {
+        Limits {
+            t_max: 39.24,
+            tau_max: 0.2,
+            dalpha: 35f64.to_radians(),
+        }
+    }
+}
+
+impl ErgTuning {
+    /// The tuning this project flies the paper example with (the paper gives no values).
+    ///
+    /// Reasons, measured on the ideal plant (`uav-erg fly scenarios/paper.toml`):
+    /// - `kappa_tau` sets how fast the references may move while the torque norm is
+    ///   below tau_max; with hd = 3.78 N m s, 0.2 N m allows only ~0.05 rad/s of
+    ///   damping-limited rate, so the yaw reference must move slowly: kappa_tau = 1.
+    /// - `kappa_w`, `kappa_t`, `kappa_wall`, `kappa_obs` scale Lyapunov margins of
+    ///   order 1-100 (m^2/s^2); 0.2-0.5 keeps |w'| at a few m/s, which the outer loop
+    ///   (natural frequency 1.05 rad/s) follows closely.
+    /// - zeta = 3 m, delta = 0.5 m: the sphere's influence region starts 3 m from its
+    ///   surface; w stays at least 0.5 m outside the (inflated) constraint.
+    pub fn paper() -> Self {
+        ErgTuning {
+            kappa_w: 0.5,
+            kappa_theta: 1.0,
+            kappa_tau: 1.0,
+            kappa_t: 0.5,
+            kappa_wall: 0.5,
+            kappa_obs: 0.5,
+            dgamma_in: 5f64.to_radians(),
+            dgamma_out: 1.0,
+            eta_w: 1.0,
+            eta_theta: 0.2,
+            zeta: 3.0,
+            delta: 0.5,
+            circulation_a: 1.0,
+            erg_step: 1e-3,
+        }
+    }
+}
+
+impl Default for ErgTuning {
+    fn default() -> Self {
+        ErgTuning::paper()
+    }
+}
+
+impl Params {
+    /// The paper's section 6 example with this project's ERG tuning.
+    pub fn paper() -> Self {
+        Params {
+            vehicle: Vehicle::paper(),
+            gains: Gains::paper(),
+            limits: Limits::paper(),
+            choices: DesignChoices::default(),
+            erg: ErgTuning::paper(),
+            walls: vec![Wall {
+                c: Vector3::new(1.0, 1.0, 0.0) / 2f64.sqrt(),
+                d: 60.0 / 2f64.sqrt(),
+            }],
+            spheres: vec![Sphere {
+                center: Vector3::new(0.0, 23.0, 0.0),
+                radius: 8.0,
+            }],
+        }
+    }
+
+    /// Check every rule that a step needs; normalize wall normals (eq. 50, footnote 4).
+    /// Returns the validated copy.
+    pub fn validated(&self) -> Result<Params, ParamError> {
+        let mut p = self.clone();
+        let v = &p.vehicle;
+        positive("m", v.m)?;
+        positive("g", v.g)?;
+        let names = [
+            ["J_xx", "J_xy", "J_xz"],
+            ["J_xy", "J_yy", "J_yz"],
+            ["J_xz", "J_yz", "J_zz"],
+        ];
+        for i in 0..3 {
+            for k in 0..3 {
+                finite(names[i][k], v.j[(i, k)])?;
+            }
+        }
+        for (i, k) in [(0, 1), (0, 2), (1, 2)] {
+            let (a, b) = (v.j[(i, k)], v.j[(k, i)]);
+            if (a - b).abs() > 1e-12 * (1.0 + a.abs().max(b.abs())) {
+                return Err(ParamError::invalid(
+                    names[i][k],
+                    format!("{a} vs {b}"),
+                    "J must be symmetric",
+                ));
+            }
+        }
+        let eig = SymmetricEigen::new(v.j).eigenvalues;
+        let lmin = eig.min();
+        if lmin <= 0.0 {
+            return Err(ParamError::invalid(
+                "J",
+                format!("smallest eigenvalue {lmin:e}"),
+                "J must be positive definite",
+            ));
+        }
+        let g = &p.gains;
+        positive("kp", g.kp)?;
+        positive("kd", g.kd)?;
+        positive("hp", g.hp)?;
+        positive("hd", g.hd)?;
+        let l = &p.limits;
+        finite("T_max", l.t_max)?;
+        if l.t_max <= v.m * v.g {
+            return Err(ParamError::invalid(
+                "T_max",
+                l.t_max,
+                "T_max must exceed m g (eq. 4a)",
+            ));
+        }
+        positive("tau_max", l.tau_max)?;
+        positive("dalpha_deg", l.dalpha)?;
+        if l.dalpha >= std::f64::consts::FRAC_PI_2 {
+            return Err(ParamError::invalid(
+                "dalpha_deg",
+                l.dalpha.to_degrees(),
+                "Delta-alpha must be below 90 deg",
+            ));
+        }
+        if let Some(e) = p.choices.epsilon {
+            if !(e > 0.0 && e < 1.0) {
+                return Err(ParamError::invalid(
+                    "epsilon",
+                    e,
+                    "epsilon must lie in (0, 1) (eq. 11)",
+                ));
+            }
+        }
+        if let Some(e) = p.choices.eta {
+            positive("eta", e)?;
+        }
+        let e = &p.erg;
+        for (name, x) in [
+            ("kappa_w", e.kappa_w),
+            ("kappa_theta", e.kappa_theta),
+            ("kappa_tau", e.kappa_tau),
+            ("kappa_T", e.kappa_t),
+            ("kappa_wall", e.kappa_wall),
+            ("kappa_obs", e.kappa_obs),
+            ("dGamma_in", e.dgamma_in),
+            ("dGamma_out", e.dgamma_out),
+            ("eta_w", e.eta_w),
+            ("eta_theta", e.eta_theta),
+            ("zeta", e.zeta),
+            ("delta", e.delta),
+            ("erg_step", e.erg_step),
+        ] {
+            positive(name, x)?;
+        }
+        if e.delta >= e.zeta {
+            return Err(ParamError::invalid(
+                "delta",
+                e.delta,
+                "the static margin delta must be below zeta (eq. 50)",
+            ));
+        }
+        if !(0.0..=1.0).contains(&e.circulation_a) {
+            return Err(ParamError::invalid(
+                "circulation_a",
+                e.circulation_a,
+                "a must lie in [0, 1] (eq. 55)",
+            ));
+        }
+        if e.erg_step > 0.1 {
+            return Err(ParamError::invalid(
+                "erg_step",
+                e.erg_step,
+                "the controller period must be at most 0.1 s",
+            ));
+        }
+        for (i, w) in p.walls.iter_mut().enumerate() {
+            for (k, x) in w.c.iter().enumerate() {
+                finite(format!("wall{}_c_{}", i + 1, ["x", "y", "z"][k]), *x)?;
+            }
+            finite(format!("wall{}_d", i + 1), w.d)?;
+            let n = w.c.norm();
+            if n < 1e-9 {
+                return Err(ParamError::invalid(
+                    format!("wall{}_c", i + 1),
+                    n,
+                    "the wall normal c must be non-zero",
+                ));
+            }
+            w.c /= n;
+            w.d /= n;
+        }
+        for (i, s) in p.spheres.iter().enumerate() {
+            for (k, x) in s.center.iter().enumerate() {
+                finite(format!("sphere{}_{}", i + 1, ["x", "y", "z"][k]), *x)?;
+            }
+            positive(format!("sphere{}_R", i + 1), s.radius)?;
+        }
+        Ok(p)
+    }
+}
+
+fn finite(field: impl Into<String>, x: f64) -> Result<(), ParamError> {
+    if x.is_finite() {
+        Ok(())
+    } else {
+        Err(ParamError::invalid(field, x, "must be finite"))
+    }
+}
+
+fn positive(field: impl Into<String>, x: f64) -> Result<(), ParamError> {
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError::invalid(field, x, "must be finite and > 0"))
+    }
+}

@@ -1,0 +1,347 @@
+//! Scenarios: a TOML description of a flight (vehicle, gains, limits, ERG tuning,
+//! walls, spheres, initial state, reference schedule). Unknown keys are errors.
+//!
+//! Configuration space: the vehicle's collision shape is bounded by a ball of radius
+//! `vehicle.radius`; the constraints handed to the ERG are the scenario's walls moved
+//! by that radius and its spheres grown by it, so that keeping the centre p admissible
+//! keeps the whole shape clear.
+
+use crate::erg::Reference;
+use crate::error::ParamError;
+use crate::model::{yaw_quaternion, State};
+use crate::params::{DesignChoices, ErgTuning, Gains, Limits, Params, Sphere, Vehicle, Wall};
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    /// Simulated time [s].
+    pub duration_s: f64,
+    /// Position tolerance for "reached" [m].
+    #[serde(default = "default_tol")]
+    pub tolerance_m: f64,
+    pub vehicle: VehicleSpec,
+    #[serde(default = "Gains::paper")]
+    pub gains: Gains,
+    pub limits: LimitsSpec,
+    #[serde(default)]
+    pub design: DesignChoices,
+    #[serde(default)]
+    pub erg: ErgTuning,
+    #[serde(default)]
+    pub walls: Vec<WallSpec>,
+    #[serde(default)]
+    pub spheres: Vec<SphereSpec>,
+    #[serde(default)]
+    pub initial: InitialSpec,
+    /// Piecewise-constant references: each holds from `t` until the next.
+    pub references: Vec<ReferenceSpec>,
+    #[serde(default)]
+    pub sim: SimSpec,
+}
+
+fn default_tol() -> f64 {
+    0.1
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleSpec {
+    pub m: f64,
+    /// Full inertia tensor [kg m^2] (rows).
+    #[serde(rename = "J")]
+    pub j: [[f64; 3]; 3],
+    #[serde(default = "default_g")]
+    pub g: f64,
+    /// Collision shape.
+    #[serde(default)]
+    pub shape: ShapeSpec,
+}
+
+fn default_g() -> f64 {
+    9.81
+}
+
+/// The vehicle's collision shape (the harness checks it with parry).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum ShapeSpec {
+    /// A ball of the given radius [m].
+    Ball { radius: f64 },
+    /// A box of the given half extents [m] (body frame), e.g. a quadrotor frame.
+    Cuboid { half_extents: [f64; 3] },
+}
+
+impl Default for ShapeSpec {
+    fn default() -> Self {
+        ShapeSpec::Ball { radius: 0.25 }
+    }
+}
+
+impl ShapeSpec {
+    /// Radius of the smallest ball around the shape centred at p (used to inflate constraints).
+    pub fn bounding_radius(&self) -> f64 {
+        match *self {
+            ShapeSpec::Ball { radius } => radius,
+            ShapeSpec::Cuboid { half_extents: h } => {
+                (h[0] * h[0] + h[1] * h[1] + h[2] * h[2]).sqrt()
+            }
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsSpec {
+    #[serde(rename = "T_max")]
+    pub t_max: f64,
+    pub tau_max: f64,
+    pub dalpha_deg: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSpec {
+    /// Normal c (need not be unit) of c^T p + d >= 0.
+    pub c: [f64; 3],
+    pub d: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereSpec {
+    pub center: [f64; 3],
+    #[serde(rename = "R")]
+    pub r: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    #[serde(default)]
+    pub p: [f64; 3],
+    #[serde(default)]
+    pub v: [f64; 3],
+    #[serde(default)]
+    pub yaw_deg: f64,
+    #[serde(default)]
+    pub omega: [f64; 3],
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceSpec {
+    /// Start time of this reference [s].
+    pub t: f64,
+    pub r: [f64; 3],
+    #[serde(default)]
+    pub phi_deg: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSpec {
+    /// Step of the ideal plant's RK4 and of the rapier physics [s] (the controller
+    /// runs at `erg.erg_step`, which must be a multiple of it).
+    #[serde(default = "default_plant_step")]
+    pub plant_step_s: f64,
+}
+
+fn default_plant_step() -> f64 {
+    1e-3
+}
+
+impl Default for SimSpec {
+    fn default() -> Self {
+        SimSpec {
+            plant_step_s: default_plant_step(),
+        }
+    }
+}
+
+impl Scenario {
+    /// Parse TOML text.
+    pub fn from_toml(text: &str) -> Result<Scenario, ParamError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| ParamError::Scenario(e.to_string()))?;
+        s.check()?;
+        Ok(s)
+    }
+
+    /// Read and parse a TOML file.
+    pub fn from_file(path: &std::path::Path) -> Result<Scenario, ParamError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ParamError::Scenario(format!("{}: {e}", path.display())))?;
+        Scenario::from_toml(&text)
+    }
+
+    /// The paper's section 6 as a scenario (same as `scenarios/paper.toml`).
+    pub fn paper() -> Scenario {
+        Scenario::from_toml(include_str!("../scenarios/paper.toml"))
+            .expect("scenarios/paper.toml is valid")
+    }
+
+    fn check(&self) -> Result<(), ParamError> {
+        let pos = |f: &str, x: f64| {
+            if x.is_finite() && x > 0.0 {
+                Ok(())
+            } else {
+                Err(ParamError::invalid(f, x, "must be finite and > 0"))
+            }
+        };
+        pos("duration_s", self.duration_s)?;
+        pos("tolerance_m", self.tolerance_m)?;
+        pos("sim.plant_step_s", self.sim.plant_step_s)?;
+        match self.vehicle.shape {
+            ShapeSpec::Ball { radius } => {
+                if !(radius.is_finite() && radius >= 0.0) {
+                    return Err(ParamError::invalid(
+                        "vehicle.shape.radius",
+                        radius,
+                        "must be finite and >= 0",
+                    ));
+                }
+            }
+            ShapeSpec::Cuboid { half_extents } => {
+                for (k, h) in half_extents.iter().enumerate() {
+                    pos(&format!("vehicle.shape.half_extents[{k}]"), *h)?;
+                }
+            }
+        }
+        if self.references.is_empty() {
+            return Err(ParamError::invalid(
+                "references",
+                0,
+                "at least one reference is needed",
+            ));
+        }
+        let mut last = f64::NEG_INFINITY;
+        for (i, r) in self.references.iter().enumerate() {
+            if !(r.t.is_finite() && r.t >= 0.0 && r.t > last) {
+                return Err(ParamError::invalid(
+                    format!("references[{i}].t"),
+                    r.t,
+                    "reference times must be >= 0 and increasing",
+                ));
+            }
+            last = r.t;
+            if !r.r.iter().chain([r.phi_deg].iter()).all(|x| x.is_finite()) {
+                return Err(ParamError::invalid(
+                    format!("references[{i}]"),
+                    format!("{:?}", r.r),
+                    "must be finite",
+                ));
+            }
+        }
+        let ratio = self.erg.erg_step / self.sim.plant_step_s;
+        if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {
+            return Err(ParamError::invalid(
+                "sim.plant_step_s",
+                self.sim.plant_step_s,
+                "erg.erg_step must be a whole multiple of the plant step",
+            ));
+        }
+        let ic = &self.initial;
+        if !ic
+            .p
+            .iter()
+            .chain(ic.v.iter())
+            .chain(ic.omega.iter())
+            .chain([ic.yaw_deg].iter())
+            .all(|x| x.is_finite())
+        {
+            return Err(ParamError::invalid(
+                "initial",
+                format!("{ic:?}"),
+                "must be finite",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The parameters handed to the design: constraints inflated by the shape's bounding radius.
+    pub fn params(&self) -> Params {
+        let rad = self.vehicle.shape.bounding_radius();
+        Params {
+            vehicle: Vehicle {
+                m: self.vehicle.m,
+                j: Matrix3::from_fn(|i, k| self.vehicle.j[i][k]),
+                g: self.vehicle.g,
+            },
+            gains: self.gains,
+            limits: Limits {
+                t_max: self.limits.t_max,
+                tau_max: self.limits.tau_max,
+                dalpha: self.limits.dalpha_deg.to_radians(),
+            },
+            choices: self.design,
+            erg: self.erg,
+            walls: self
+                .walls
+                .iter()
+                .map(|w| {
+                    let c = Vector3::from(w.c);
+                    // c^T p + d >= |c| rad
+                    Wall {
+                        c,
+                        d: w.d - c.norm() * rad,
+                    }
+                })
+                .collect(),
+            spheres: self
+                .spheres
+                .iter()
+                .map(|s| Sphere {
+                    center: Vector3::from(s.center),
+                    radius: s.r + rad,
+                })
+                .collect(),
+        }
+    }
+
+    /// The walls and spheres as given (not inflated), normals normalized.
+    pub fn geometry(&self) -> (Vec<Wall>, Vec<Sphere>) {
+        let walls = self
+            .walls
+            .iter()
+            .map(|w| {
+                let c = Vector3::from(w.c);
+                let n = c.norm().max(f64::MIN_POSITIVE);
+                Wall {
+                    c: c / n,
+                    d: w.d / n,
+                }
+            })
+            .collect();
+        let spheres = self
+            .spheres
+            .iter()
+            .map(|s| Sphere {
+                center: Vector3::from(s.center),
+                radius: s.r,
+            })
+            .collect();
+        (walls, spheres)
+    }
+
+    pub fn initial_state(&self) -> State {
+        State {
+            p: Vector3::from(self.initial.p),
+            v: Vector3::from(self.initial.v),
+            q: yaw_quaternion(self.initial.yaw_deg.to_radians()),
+            omega: Vector3::from(self.initial.omega),
+        }
+    }
+
+    /// The reference that holds at time t.
+    pub fn reference_at(&self, t: f64) -> Reference {
+        let mut cur = &self.references[0];
+        for r in &self.references {
+            if r.t <= t {
+                cur = r;
+            }
+        }
+        Reference::new(cur.r, cur.phi_deg.to_radians())
+    }
+}

@@ -1,0 +1,272 @@
+//! The closed loop (guidance schedule -> ERG -> cascade -> plant) over any
+//! [`Plant`], with the per-sample metrics of SPEC section 8. No I/O: samples go to a
+//! callback; the harness writes them out.
+
+use crate::design::Design;
+use crate::erg::{Governor, Reference, StepOutput};
+use crate::error::ParamError;
+use crate::model::{Command, Plant, State};
+use crate::params::{Sphere, Wall};
+use crate::scenario::Scenario;
+use nalgebra::Vector3;
+use serde::Serialize;
+
+/// One controller sample.
+#[derive(Debug, Clone, Copy)]
+pub struct Sample {
+    pub t: f64,
+    pub x: State,
+    pub reference: Reference,
+    pub out: StepOutput,
+    /// Smallest signed distance of the vehicle shape to any wall / sphere [m] (+inf if none).
+    pub wall_dist_min: f64,
+    pub obstacle_dist_min: f64,
+}
+
+/// Signed distances of the vehicle's shape to the scenario's geometry.
+pub trait Geometry {
+    /// (min over walls, min over spheres) at time t for state x; +inf where there are none.
+    fn distances(&mut self, t: f64, x: &State) -> (f64, f64);
+    /// The first time the shape touched anything, if it did.
+    fn first_contact(&self) -> Option<f64>;
+}
+
+/// The analytic geometry of a ball of radius `radius` around p, with the first contact
+/// time interpolated linearly between samples.
+#[derive(Debug, Clone)]
+pub struct BallGeometry {
+    pub walls: Vec<Wall>,
+    pub spheres: Vec<Sphere>,
+    pub radius: f64,
+    last: Option<(f64, f64)>,
+    contact: Option<f64>,
+}
+
+impl BallGeometry {
+    pub fn new(walls: Vec<Wall>, spheres: Vec<Sphere>, radius: f64) -> Self {
+        BallGeometry {
+            walls,
+            spheres,
+            radius,
+            last: None,
+            contact: None,
+        }
+    }
+
+    pub fn for_scenario(s: &Scenario) -> Self {
+        let (w, sp) = s.geometry();
+        BallGeometry::new(w, sp, s.vehicle.shape.bounding_radius())
+    }
+}
+
+impl Geometry for BallGeometry {
+    fn distances(&mut self, t: f64, x: &State) -> (f64, f64) {
+        let dw = self
+            .walls
+            .iter()
+            .map(|w| w.distance(&x.p) - self.radius)
+            .fold(f64::INFINITY, f64::min);
+        let ds = self
+            .spheres
+            .iter()
+            .map(|s| s.distance(&x.p) - self.radius)
+            .fold(f64::INFINITY, f64::min);
+        let d = dw.min(ds);
+        if self.contact.is_none() && d <= 0.0 {
+            self.contact = Some(match self.last {
+                Some((t0, d0)) if d0 > 0.0 => t0 + (t - t0) * d0 / (d0 - d),
+                _ => t,
+            });
+        }
+        self.last = Some((t, d));
+        (dw, ds)
+    }
+
+    fn first_contact(&self) -> Option<f64> {
+        self.contact
+    }
+}
+
+/// Sample counts of constraint violations.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Violations {
+    pub thrust: u64,
+    pub torque: u64,
+    pub wall: u64,
+    pub obstacle: u64,
+    pub attitude: u64,
+}
+
+impl Violations {
+    /// Violations of the constraints the ERG guarantees whatever restriction (37) says.
+    pub fn safety(&self) -> u64 {
+        self.thrust + self.wall + self.obstacle + self.attitude
+    }
+}
+
+/// `summary.json` (SPEC section 8).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub plant: String,
+    pub duration_s: f64,
+    pub reached: bool,
+    pub time_to_goal_s: Option<f64>,
+    pub final_position: [f64; 3],
+    pub r_star: [f64; 3],
+    pub min_wall_distance_m: f64,
+    pub min_obstacle_distance_m: f64,
+    #[serde(rename = "max_thrust_N")]
+    pub max_thrust_n: f64,
+    #[serde(rename = "max_torque_Nm")]
+    pub max_torque_nm: f64,
+    pub max_attitude_error_deg: f64,
+    pub violations: Violations,
+    pub first_contact_s: Option<f64>,
+    pub wall_clock_s: f64,
+    /// Samples flown.
+    pub samples: u64,
+}
+
+/// r* of eq. 5 pushed `delta` inside the (inflated) admissible set: alternating
+/// projections on {c^T w + d >= delta} and {|w - p0| - R >= delta}, starting from r.
+/// (The sphere makes the set non-convex; this is the projection the ERG's field
+/// converges to for goals further than eta_w behind a constraint.)
+pub fn r_star(design: &Design, r: &Vector3<f64>) -> Vector3<f64> {
+    let p = &design.params;
+    let delta = p.erg.delta;
+    let mut w = *r;
+    for _ in 0..500 {
+        let prev = w;
+        for wall in &p.walls {
+            let d = wall.distance(&w);
+            if d < delta {
+                w += (delta - d) * wall.c;
+            }
+        }
+        for s in &p.spheres {
+            let v = w - s.center;
+            let n = v.norm();
+            if n - s.radius < delta {
+                let dir = if n > 1e-12 { v / n } else { -Vector3::x() };
+                w = s.center + (s.radius + delta) * dir;
+            }
+        }
+        if (w - prev).norm() < 1e-12 {
+            break;
+        }
+    }
+    w
+}
+
+/// Running metrics over the samples.
+#[derive(Debug, Clone)]
+struct Metrics {
+    min_wall: f64,
+    min_obs: f64,
+    max_t: f64,
+    max_tau: f64,
+    max_alpha: f64,
+    viol: Violations,
+    last_outside: Option<f64>,
+}
+
+/// Fly `scenario` on `plant` with the ERG (or with w = r, theta = phi if `erg` is false),
+/// calling `on_sample` at each controller sample. Returns the summary (wall clock 0:
+/// the caller times the run).
+pub fn fly<P: Plant, G: Geometry>(
+    scenario: &Scenario,
+    design: &Design,
+    plant: &mut P,
+    geometry: &mut G,
+    erg: bool,
+    plant_name: &str,
+    mut on_sample: impl FnMut(&Sample),
+) -> Result<Summary, ParamError> {
+    let x0 = plant.state();
+    let mut gov = Governor::new(design, &x0, None)?;
+    let lim = design.params.limits;
+    let dt = design.params.erg.erg_step;
+    let n = (scenario.duration_s / dt).round() as u64;
+    let final_ref = scenario.reference_at(scenario.duration_s);
+    let target = r_star(design, &final_ref.r);
+    let tol = scenario.tolerance_m;
+    let mut m = Metrics {
+        min_wall: f64::INFINITY,
+        min_obs: f64::INFINITY,
+        max_t: 0.0,
+        max_tau: 0.0,
+        max_alpha: 0.0,
+        viol: Violations::default(),
+        last_outside: None,
+    };
+    let mut last = (x0, gov.w);
+    for k in 0..=n {
+        let t = k as f64 * dt;
+        let x = plant.state();
+        let reference = scenario.reference_at(t);
+        if !erg {
+            gov.w = reference.r;
+            gov.theta = reference.phi;
+        }
+        let out = gov.step(design, &x, &reference);
+        let (dw, ds) = geometry.distances(t, &x);
+        m.min_wall = m.min_wall.min(dw);
+        m.min_obs = m.min_obs.min(ds);
+        let tau = out.torque.norm();
+        m.max_t = m.max_t.max(out.thrust);
+        m.max_tau = m.max_tau.max(tau);
+        m.max_alpha = m.max_alpha.max(out.alpha_err);
+        m.viol.thrust += u64::from(out.thrust > lim.t_max);
+        m.viol.torque += u64::from(tau > lim.tau_max);
+        m.viol.attitude += u64::from(out.alpha_err > lim.dalpha);
+        m.viol.wall += u64::from(dw < 0.0);
+        m.viol.obstacle += u64::from(ds < 0.0);
+        if (x.p - target).norm() >= tol {
+            m.last_outside = Some(t);
+        }
+        on_sample(&Sample {
+            t,
+            x,
+            reference,
+            out,
+            wall_dist_min: dw,
+            obstacle_dist_min: ds,
+        });
+        last = (x, out.w);
+        if k < n {
+            plant.advance(
+                &Command {
+                    thrust: out.thrust,
+                    torque: out.torque,
+                },
+                dt,
+            );
+        }
+    }
+    let (xf, wf) = last;
+    let reached = (xf.p - wf).norm() < tol && (wf - target).norm() < tol && xf.v.norm() < tol;
+    let time_to_goal_s = if reached {
+        Some(m.last_outside.map_or(0.0, |t| t + dt))
+    } else {
+        None
+    };
+    Ok(Summary {
+        scenario: scenario.name.clone(),
+        plant: plant_name.to_string(),
+        duration_s: n as f64 * dt,
+        reached,
+        time_to_goal_s,
+        final_position: xf.p.into(),
+        r_star: target.into(),
+        min_wall_distance_m: m.min_wall,
+        min_obstacle_distance_m: m.min_obs,
+        max_thrust_n: m.max_t,
+        max_torque_nm: m.max_tau,
+        max_attitude_error_deg: m.max_alpha.to_degrees(),
+        violations: m.viol,
+        first_contact_s: geometry.first_contact(),
+        wall_clock_s: 0.0,
+        samples: n + 1,
+    })
+}
