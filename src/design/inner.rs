@@ -20,8 +20,19 @@ pub fn mu_j(j: &Matrix3<f64>) -> f64 {
     l3 * t.cos() + dl * t.sin()
 }
 
-/// eta_bar = min{hd / (mu(J) + hd / (2 hp)), hd / l3} (Prop. 2).
+/// eta_bar = min{hd / (mu(J) + hd^2 / (2 hp)), hd / l3} (Prop. 2, corrected).
+///
+/// Erratum found here (E10): the printed hd / (mu(J) + hd / (2 hp)) drops a square.
+/// Q_In-bar of eq. 17 is positive definite iff 2 eta hp (hd - eta mu) > (eta hd)^2, i.e.
+/// eta < hd / (mu + hd^2 / (2 hp)). With the paper's gains the printed bound is 36.9
+/// and the true one 11.3; `tests/lyapunov.rs` samples V_In' > 0 between the two.
 pub fn eta_bar(gains: &Gains, j: &Matrix3<f64>) -> f64 {
+    let (_, l3) = eig_extremes(j);
+    (gains.hd / (mu_j(j) + gains.hd * gains.hd / (2.0 * gains.hp))).min(gains.hd / l3)
+}
+
+/// eta_bar as printed in Prop. 2 (wrong, E10): min{hd / (mu(J) + hd / (2 hp)), hd / l3}.
+pub fn eta_bar_paper(gains: &Gains, j: &Matrix3<f64>) -> f64 {
     let (_, l3) = eig_extremes(j);
     (gains.hd / (mu_j(j) + gains.hd / (2.0 * gains.hp))).min(gains.hd / l3)
 }

@@ -106,13 +106,15 @@ pub fn solve(
     let sol = &solver.solution;
     match sol.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        s => return Err(ParamError::Solver {
-            problem,
-            reason: format!(
+        s => {
+            return Err(ParamError::Solver {
+                problem,
+                reason: format!(
                 "clarabel status {s:?} (no common Lyapunov function for Delta-alpha = {:.3} deg)",
                 dalpha.to_degrees()
             ),
-        }),
+            })
+        }
     }
     let x = &sol.x;
     let q = Matrix2::new(x[0], x[1], x[1], x[2]);

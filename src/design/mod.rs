@@ -197,14 +197,20 @@ impl Design {
             Condition {
                 name: "Gamma_tau > 0 (Lemma 1)".into(),
                 value: self.gamma_tau,
-                holds: self.gamma_tau > 0.0 && self.gamma_tau.is_finite(),
-                rule: "value > 0".into(),
+                holds: self.gamma_tau > 0.0,
+                rule: "value > 0; +inf means no sampled point of |tau| = tau_max has an outward flow".into(),
             },
             Condition {
                 name: "eq37 Delta-alpha < phi_In(Gamma_tau)".into(),
                 value: self.phi_in_gamma_tau.to_degrees(),
                 holds: da < self.phi_in_gamma_tau,
                 rule: format!("Delta-alpha = {:.3} deg < value [deg]; if it fails, torque may exceed tau_max in transients", da.to_degrees()),
+            },
+            Condition {
+                name: "eq37 with the level-set bound (largest V_In level set inside |tau| <= tau_max)".into(),
+                value: inner::phi_in(self.gamma_tau_level, self.phi_in_gain).to_degrees(),
+                holds: da < inner::phi_in(self.gamma_tau_level, self.phi_in_gain),
+                rule: "Delta-alpha < value [deg]; the conservative lower bound of Gamma_tau".into(),
             },
             Condition {
                 name: "Gamma_T > 0 (eq. 44)".into(),
