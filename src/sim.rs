@@ -159,6 +159,22 @@ pub fn r_star(design: &Design, r: &Vector3<f64>) -> Vector3<f64> {
     w
 }
 
+/// Actuator saturation: the plant receives T clamped to [0, T_max] and tau scaled to
+/// |tau| <= tau_max (motors cannot do more). Violations are counted on the controller's
+/// commands, before saturation; with the ERG the commands stay inside the limits.
+#[inline]
+pub fn saturate(thrust: f64, torque: Vector3<f64>, t_max: f64, tau_max: f64) -> Command {
+    let n = torque.norm();
+    Command {
+        thrust: thrust.clamp(0.0, t_max),
+        torque: if n > tau_max {
+            torque * (tau_max / n)
+        } else {
+            torque
+        },
+    }
+}
+
 /// Running metrics over the samples.
 #[derive(Debug, Clone)]
 struct Metrics {
