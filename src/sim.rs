@@ -128,10 +128,16 @@ pub struct Summary {
     pub samples: u64,
 }
 
-/// r* of eq. 5 pushed `delta` inside the (inflated) admissible set: alternating
-/// projections on {c^T w + d >= delta} and {|w - p0| - R >= delta}, starting from r.
-/// (The sphere makes the set non-convex; this is the projection the ERG's field
-/// converges to for goals further than eta_w behind a constraint.)
+/// The steady state the ERG converges to for a constant reference r: eq. 5's r*
+/// pushed `delta` inside the (inflated) admissible set and, where r lies within the
+/// influence distance zeta of a wall or sphere, moved to where the navigation field's
+/// attraction and repulsion balance (eq. 31a, 50, 53: the field pushes w away from a
+/// constraint within zeta even when r itself is admissible).
+///
+/// Computed as alternating projections on {c^T w + d >= delta} and
+/// {|w - p0| - R >= delta} from r, then the flow w' = rho_w(w, r) of the field itself
+/// (scaled by max(|r - w|, eta_w), 30 000 steps of 1e-3, averaged over the last 2000,
+/// which absorbs the sign chattering of the circulation term, eq. 54).
 pub fn r_star(design: &Design, r: &Vector3<f64>) -> Vector3<f64> {
     let p = &design.params;
     let delta = p.erg.delta;
@@ -156,7 +162,18 @@ pub fn r_star(design: &Design, r: &Vector3<f64>) -> Vector3<f64> {
             break;
         }
     }
-    w
+    let (steps, avg_last) = (30_000, 2_000);
+    let mut acc = Vector3::zeros();
+    for k in 0..steps {
+        // scaling by max(|r - w|, eta_w) keeps the equilibria and makes the attraction
+        // linear, so the flow converges at unit rate however far r is
+        let scale = (r - w).norm().max(p.erg.eta_w);
+        w += 1e-3 * scale * crate::erg::rho_w(design, &w, r);
+        if k >= steps - avg_last {
+            acc += w;
+        }
+    }
+    acc / avg_last as f64
 }
 
 /// Actuator saturation: the plant receives T clamped to [0, T_max] and tau scaled to
