@@ -39,7 +39,12 @@ pub fn thrust_vectoring(u: &Vector3<f64>, theta: f64) -> (f64, UnitQuaternion<f6
     }
     let b = u / t;
     let bxy = (b.x * b.x + b.y * b.y).sqrt();
-    let q_beta = if bxy == 0.0 {
+    let q_beta = if b.z > -0.9 {
+        // The same rotation without trigonometry: the half-way quaternion
+        // (1 + e3.b, e3 x b) / sqrt(2 (1 + b_z)) has cos(beta/2) and sin(beta/2) axis.
+        let h = Quaternion::new(1.0 + b.z, -b.y, b.x, 0.0);
+        h / (2.0 * (1.0 + b.z)).sqrt()
+    } else if bxy == 0.0 {
         if b.z >= 0.0 {
             Quaternion::identity()
         } else {
@@ -136,7 +141,7 @@ mod tests {
         let mut rng = crate::rng::SplitMix64::new(7);
         for _ in 0..1000 {
             let u = Vector3::from(rng.unit3()) * rng.range(0.1, 50.0);
-            let theta = rng.range(-3.14, 3.14);
+            let theta = rng.range(-std::f64::consts::PI, std::f64::consts::PI);
             let (t, qc) = thrust_vectoring(&u, theta);
             let b3 = rotation(qc.quaternion()) * E3;
             assert!((t - u.norm()).abs() < 1e-12);

@@ -67,10 +67,24 @@ pub fn rotation(q: &Quaternion<f64>) -> Matrix3<f64> {
     Matrix3::identity() + 2.0 * q.w * s + 2.0 * s * s
 }
 
+/// b3 = R(q) e3, the third column of eq. 1 written out.
+#[inline]
+pub fn third_column(q: &Quaternion<f64>) -> Vector3<f64> {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    Vector3::new(
+        2.0 * (x * z + w * y),
+        2.0 * (y * z - w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    )
+}
+
 /// Wrap an angle to (-pi, pi].
 #[inline]
 pub fn wrap_angle(a: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
+    if a > -PI && a <= PI {
+        return a; // the usual case on the per-sample path: no fmod
+    }
     let mut x = (a + PI).rem_euclid(TAU) - PI;
     if x <= -PI {
         x += TAU;
@@ -129,8 +143,8 @@ impl Dynamics {
         w: &Vector3<f64>,
         cmd: &Command,
     ) -> Deriv {
-        // eq. 2: m p'' = m g e3 - T R(q) e3; here R(q) e3 of the (not yet renormalized) RK stage.
-        let b3 = rotation(q) * E3;
+        // eq. 2: m p'' = m g e3 - T R(q) e3; R(q) e3 is the third column of eq. 1.
+        let b3 = third_column(q);
         let a = self.g * E3 - (cmd.thrust / self.m) * b3;
         // eq. 3: [q_R'; q_I'] = 1/2 E(q) omega = 1/2 q (x) (0, omega)
         let qd = q * Quaternion::from_imag(*w) * 0.5;
@@ -203,6 +217,12 @@ mod tests {
         let q = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1);
         let r = rotation(q.quaternion());
         assert!((r - q.to_rotation_matrix().into_inner()).norm() < 1e-12);
+    }
+
+    #[test]
+    fn third_column_is_r_e3() {
+        let q = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1);
+        assert!((third_column(q.quaternion()) - rotation(q.quaternion()) * E3).norm() < 1e-14);
     }
 
     #[test]

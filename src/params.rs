@@ -227,9 +227,9 @@ impl Params {
             ["J_xy", "J_yy", "J_yz"],
             ["J_xz", "J_yz", "J_zz"],
         ];
-        for i in 0..3 {
-            for k in 0..3 {
-                finite(names[i][k], v.j[(i, k)])?;
+        for (i, row) in names.iter().enumerate() {
+            for (k, name) in row.iter().enumerate() {
+                finite(*name, v.j[(i, k)])?;
             }
         }
         for (i, k) in [(0, 1), (0, 2), (1, 2)] {

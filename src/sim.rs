@@ -168,7 +168,11 @@ pub fn r_star(design: &Design, r: &Vector3<f64>) -> Vector3<f64> {
         // scaling by max(|r - w|, eta_w) keeps the equilibria and makes the attraction
         // linear, so the flow converges at unit rate however far r is
         let scale = (r - w).norm().max(p.erg.eta_w);
-        w += 1e-3 * scale * crate::erg::rho_w(design, &w, r);
+        let dw = 1e-3 * scale * crate::erg::rho_w(design, &w, r);
+        if dw.norm() < 1e-13 {
+            return w; // at rest: no chattering to average
+        }
+        w += dw;
         if k >= steps - avg_last {
             acc += w;
         }

@@ -122,7 +122,7 @@ pub fn gamma_tau(gains: &Gains, eta: f64, j: &Matrix3<f64>, tau_max: f64) -> Gam
         let out = torque_norm_rate(gains, j, &j_inv, &b.q_err, &b.omega) >= 0.0;
         (v, out)
     };
-    let mut rng = SplitMix64::new(0x5EED_7A0);
+    let mut rng = SplitMix64::new(0x05EE_D7A0);
     let mut level = f64::INFINITY;
     let mut best: Vec<(f64, Vector3<f64>, Vector3<f64>)> = Vec::with_capacity(64);
     let keep = 16;
