@@ -290,6 +290,14 @@ impl Governor {
     /// One sample: the cascade's (T, tau) for the current (w, theta), the margins, and
     /// the Euler update of (w, theta) for the next sample. Allocation-free.
     pub fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
+        let out = self.output(design, x);
+        self.integrate(design, &out, reference);
+        out
+    }
+
+    /// The cascade's (T, tau) and all dynamic safety margins for the current (w, theta),
+    /// without moving them (for monitoring, or for navigators other than the ERG).
+    pub fn output(&self, design: &Design, x: &State) -> StepOutput {
         let p = &design.params;
         let e = &p.erg;
         let (c, lyap) = self.evaluate(design, x);
@@ -324,8 +332,7 @@ impl Governor {
             }
         }
         let delta_theta = d_alpha_theta.min(d_tau);
-
-        let out = StepOutput {
+        StepOutput {
             thrust: c.thrust,
             torque: c.torque,
             w: self.w,
@@ -336,9 +343,13 @@ impl Governor {
             active,
             lyapunov: lyap,
             cascade: c,
-        };
-        // eq. 29
-        let h = e.erg_step;
+        }
+    }
+
+    /// w' = Delta_w rho_w, theta' = Delta_theta rho_theta (eq. 29), one Euler step.
+    pub fn integrate(&mut self, design: &Design, out: &StepOutput, reference: &Reference) {
+        let (delta_w, delta_theta) = (out.delta_w, out.delta_theta);
+        let h = design.params.erg.erg_step;
         let rw = rho_w(design, &self.w, &reference.r);
         let rt = rho_theta(design, self.theta, reference.phi);
         if (delta_w * h) * rw.norm() > 0.0 && rw.iter().all(|v| v.is_finite()) {
@@ -347,6 +358,34 @@ impl Governor {
         if rt.is_finite() {
             self.theta = wrap_angle(self.theta + h * delta_theta * rt);
         }
-        out
+    }
+}
+
+/// What chooses the applied reference each sample: the ERG, or an alternative
+/// (w = r with the ERG off, or another governor such as an MPC). The closed loop
+/// [`crate::sim::fly_with`] runs any of them.
+pub trait Navigator {
+    /// This sample's output (T, tau, the applied reference and margins), advancing
+    /// the navigator's own state to the next sample.
+    fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput;
+}
+
+impl Navigator for Governor {
+    fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
+        Governor::step(self, design, x, reference)
+    }
+}
+
+/// The ERG off: w = r and theta = phi at once (margins still reported).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Direct;
+
+impl Navigator for Direct {
+    fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
+        Governor {
+            w: reference.r,
+            theta: wrap_angle(reference.phi),
+        }
+        .output(design, x)
     }
 }

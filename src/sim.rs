@@ -3,7 +3,7 @@
 //! callback; the harness writes them out.
 
 use crate::design::Design;
-use crate::erg::{Governor, Reference, StepOutput};
+use crate::erg::{Direct, Governor, Navigator, Reference, StepOutput};
 use crate::error::ParamError;
 use crate::model::{Command, Plant, State};
 use crate::params::{Sphere, Wall};
@@ -210,7 +210,7 @@ struct Metrics {
 
 /// Fly `scenario` on `plant` with the ERG (or with w = r, theta = phi if `erg` is false),
 /// calling `on_sample` at each controller sample. Returns the summary (wall clock 0:
-/// the caller times the run).
+/// the caller times the run). The initial condition is checked (eq. 56) either way.
 pub fn fly<P: Plant, G: Geometry>(
     scenario: &Scenario,
     design: &Design,
@@ -218,10 +218,38 @@ pub fn fly<P: Plant, G: Geometry>(
     geometry: &mut G,
     erg: bool,
     plant_name: &str,
+    on_sample: impl FnMut(&Sample),
+) -> Result<Summary, ParamError> {
+    let mut gov = Governor::new(design, &plant.state(), None)?;
+    if erg {
+        fly_with(
+            scenario, design, plant, geometry, &mut gov, plant_name, on_sample,
+        )
+    } else {
+        fly_with(
+            scenario,
+            design,
+            plant,
+            geometry,
+            &mut Direct,
+            plant_name,
+            on_sample,
+        )
+    }
+}
+
+/// The closed loop with any [`Navigator`]: the schedule's reference, the navigator's
+/// (T, tau) saturated onto the plant, the metrics of SPEC section 8.
+pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
+    scenario: &Scenario,
+    design: &Design,
+    plant: &mut P,
+    geometry: &mut G,
+    nav: &mut N,
+    plant_name: &str,
     mut on_sample: impl FnMut(&Sample),
 ) -> Result<Summary, ParamError> {
     let x0 = plant.state();
-    let mut gov = Governor::new(design, &x0, None)?;
     let lim = design.params.limits;
     let dt = design.params.erg.erg_step;
     let n = (scenario.duration_s / dt).round() as u64;
@@ -237,16 +265,12 @@ pub fn fly<P: Plant, G: Geometry>(
         viol: Violations::default(),
         last_outside: None,
     };
-    let mut last = (x0, gov.w);
+    let mut last = (x0, x0.p);
     for k in 0..=n {
         let t = k as f64 * dt;
         let x = plant.state();
         let reference = scenario.reference_at(t);
-        if !erg {
-            gov.w = reference.r;
-            gov.theta = reference.phi;
-        }
-        let out = gov.step(design, &x, &reference);
+        let out = nav.step(design, &x, &reference);
         let (dw, ds) = geometry.distances(t, &x);
         m.min_wall = m.min_wall.min(dw);
         m.min_obs = m.min_obs.min(ds);
