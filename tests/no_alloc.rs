@@ -36,7 +36,13 @@ fn step_and_plant_do_not_allocate() {
     for _ in 0..20_000 {
         let out = gov.step(&d, &plant.state(), &r);
         thrust += out.thrust;
-        plant.advance(&Command { thrust: out.thrust, torque: out.torque }, d.params.erg.erg_step);
+        plant.advance(
+            &Command {
+                thrust: out.thrust,
+                torque: out.torque,
+            },
+            d.params.erg.erg_step,
+        );
     }
     let after = ALLOCS.load(Ordering::SeqCst);
     assert!(thrust > 0.0);

@@ -1,1 +1,12 @@
 //! The uav-erg harness: plants behind one trait, the closed loop, recorders and the CLI.
+pub mod cli;
+pub mod collision;
+pub mod error;
+pub mod figures;
+pub mod mpc;
+pub mod plant;
+pub mod rapier_plant;
+pub mod record;
+pub mod report;
+
+pub use error::HarnessError;

@@ -1,0 +1,502 @@
+//! One FMU instance: the FMI 2.0 co-simulation state machine over a [`Model`].
+//!
+//! Decisions (after the Reference-FMUs):
+//! - The phases are those of the FMI 2.0 CS state machine that a synchronous FMU
+//!   can reach: Instantiated, InitializationMode, StepComplete, Terminated, Error.
+//!   (No StepInProgress/StepCanceled: `fmi2DoStep` never returns fmi2Pending.)
+//! - Every fmi2Error moves the instance to Error, whatever caused it (a call in the
+//!   wrong phase, a bad argument, a model error): the standard says the simulation
+//!   cannot continue then, except through `fmi2SetFMUstate`, `fmi2Reset` or
+//!   `fmi2FreeInstance`, which stay allowed (and the getters, to inspect it).
+//! - Real values set through `fmi2SetReal` must be finite (every variable of these
+//!   FMUs is a physical quantity) and inside the variable's [min, max] if it has one;
+//!   everything else about parameters is the model's check in
+//!   `fmi2ExitInitializationMode`.
+//! - `fmi2DoStep` checks that `currentCommunicationPoint` is the end of the previous
+//!   step (relative tolerance 1e-9) and that the step is finite and positive; any
+//!   positive step is accepted (variable communication steps).
+
+use crate::bytes::{self, Reader};
+use crate::logger::{Logger, EVENTS};
+use crate::model::Model;
+use crate::types::Status;
+use crate::variable::{Causality, Kind, Values, Variable};
+use crate::xml::guid;
+
+/// The FMI 2.0 CS phases this FMU can be in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    Instantiated = 1,
+    InitializationMode = 2,
+    StepComplete = 4,
+    Terminated = 8,
+    Error = 16,
+}
+
+impl Phase {
+    fn from_u8(x: u8) -> Option<Phase> {
+        [
+            Phase::Instantiated,
+            Phase::InitializationMode,
+            Phase::StepComplete,
+            Phase::Terminated,
+            Phase::Error,
+        ]
+        .into_iter()
+        .find(|p| *p as u8 == x)
+    }
+}
+
+/// Phase masks of the calls (FMI 2.0.4 section 4.2.4).
+pub mod mask {
+    use super::Phase::*;
+    pub const ANY: u8 = Instantiated as u8
+        | InitializationMode as u8
+        | StepComplete as u8
+        | Terminated as u8
+        | Error as u8;
+    pub const SETUP: u8 = Instantiated as u8;
+    pub const ENTER_INIT: u8 = Instantiated as u8;
+    pub const EXIT_INIT: u8 = InitializationMode as u8;
+    pub const TERMINATE: u8 = StepComplete as u8;
+    pub const GET: u8 = InitializationMode as u8 | StepComplete as u8 | Terminated as u8 | Error as u8;
+    pub const SET: u8 = Instantiated as u8 | InitializationMode as u8 | StepComplete as u8;
+    pub const SET_PARAMETER: u8 = Instantiated as u8 | InitializationMode as u8;
+    pub const DO_STEP: u8 = StepComplete as u8;
+    pub const STATUS: u8 = StepComplete as u8 | Terminated as u8 | Error as u8;
+}
+
+/// Everything an FMU state (`fmi2GetFMUstate`) must restore.
+#[derive(Debug, Clone)]
+pub struct Core<M> {
+    pub phase: Phase,
+    pub values: Values,
+    pub model: Option<M>,
+    pub time: f64,
+    pub start_time: f64,
+    pub stop_time: Option<f64>,
+}
+
+/// A saved FMU state; `magic` guards against a pointer of another model or kind.
+#[repr(C)]
+#[derive(Debug, Clone)]
+pub struct Snapshot<M> {
+    pub magic: u64,
+    pub core: Core<M>,
+}
+
+/// An instance as handed to the importer (`fmi2Component`).
+#[repr(C)]
+pub struct Instance<M> {
+    pub magic: u64,
+    pub log: Logger,
+    pub core: Core<M>,
+}
+
+const SERIAL_MAGIC: &[u8; 8] = b"UAVFMI2S";
+
+/// A per-model tag: FNV-1a of the identifier, xor a tag for the kind of object.
+pub fn magic_of<M: Model>(kind: u64) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in M::INFO.identifier.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h ^ kind
+}
+
+pub const INSTANCE_TAG: u64 = 0x494e_5354_414e_4345;
+pub const SNAPSHOT_TAG: u64 = 0x534e_4150_5348_4f54;
+
+fn phase_names(m: u8) -> String {
+    let names = [
+        (Phase::Instantiated, "Instantiated"),
+        (Phase::InitializationMode, "InitializationMode"),
+        (Phase::StepComplete, "StepComplete"),
+        (Phase::Terminated, "Terminated"),
+        (Phase::Error, "Error"),
+    ];
+    names
+        .iter()
+        .filter(|(p, _)| m & (*p as u8) != 0)
+        .map(|(_, n)| *n)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl<M: Model> Core<M> {
+    fn start() -> Core<M> {
+        Core {
+            phase: Phase::Instantiated,
+            values: Values::start(M::REALS, M::INTEGERS),
+            model: None,
+            time: 0.0,
+            start_time: 0.0,
+            stop_time: None,
+        }
+    }
+}
+
+impl<M: Model> Instance<M> {
+    pub fn new(log: Logger) -> Instance<M> {
+        Instance {
+            magic: magic_of::<M>(INSTANCE_TAG),
+            log,
+            core: Core::start(),
+        }
+    }
+
+    pub fn phase(&self) -> Phase {
+        self.core.phase
+    }
+
+    pub fn values(&self) -> &Values {
+        &self.core.values
+    }
+
+    /// Log `msg` as an error, enter the Error phase, return fmi2Error.
+    pub fn fail(&mut self, msg: &str) -> Status {
+        self.log.error(msg);
+        self.core.phase = Phase::Error;
+        Status::Error
+    }
+
+    /// Fail unless the instance is in one of the phases of `allowed`.
+    pub fn expect(&mut self, function: &str, allowed: u8) -> Result<(), Status> {
+        if allowed & self.core.phase as u8 != 0 {
+            Ok(())
+        } else {
+            let msg = format!(
+                "{function}: illegal call sequence: the instance is in phase {} (allowed: {})",
+                phase_names(self.core.phase as u8),
+                phase_names(allowed)
+            );
+            Err(self.fail(&msg))
+        }
+    }
+
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
+        match self.log.set_debug(on, categories) {
+            Ok(()) => Status::Ok,
+            Err(c) => self.fail(&format!(
+                "fmi2SetDebugLogging: unknown log category `{c}` (known: {})",
+                crate::logger::CATEGORIES
+                    .iter()
+                    .map(|c| c.name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )),
+        }
+    }
+
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Status {
+        if let Err(s) = self.expect("fmi2SetupExperiment", mask::SETUP) {
+            return s;
+        }
+        if !start.is_finite() {
+            return self.fail(&format!("fmi2SetupExperiment: startTime = {start} must be finite"));
+        }
+        if let Some(t) = stop {
+            if !(t.is_finite() && t >= start) {
+                return self.fail(&format!(
+                    "fmi2SetupExperiment: stopTime = {t} must be finite and >= startTime = {start}"
+                ));
+            }
+        }
+        self.core.start_time = start;
+        self.core.time = start;
+        self.core.stop_time = stop;
+        Status::Ok
+    }
+
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        if let Err(s) = self.expect("fmi2EnterInitializationMode", mask::ENTER_INIT) {
+            return s;
+        }
+        self.core.phase = Phase::InitializationMode;
+        self.log.debug(EVENTS, "entered initialization mode");
+        Status::Ok
+    }
+
+    pub fn exit_initialization_mode(&mut self) -> Status {
+        if let Err(s) = self.expect("fmi2ExitInitializationMode", mask::EXIT_INIT) {
+            return s;
+        }
+        let t0 = self.core.start_time;
+        match M::initialize(&mut self.core.values, t0, &self.log) {
+            Ok(m) => {
+                self.core.model = Some(m);
+                self.core.time = t0;
+                self.core.phase = Phase::StepComplete;
+                self.log.debug(EVENTS, "initialization done: step mode");
+                Status::Ok
+            }
+            Err(e) => self.fail(&format!("fmi2ExitInitializationMode: {e}")),
+        }
+    }
+
+    pub fn terminate(&mut self) -> Status {
+        if let Err(s) = self.expect("fmi2Terminate", mask::TERMINATE) {
+            return s;
+        }
+        self.core.phase = Phase::Terminated;
+        self.log.debug(EVENTS, "terminated");
+        Status::Ok
+    }
+
+    /// `fmi2Reset`: back to the state right after `fmi2Instantiate` (logging kept).
+    pub fn reset(&mut self) -> Status {
+        self.core = Core::start();
+        self.log.debug(EVENTS, "reset");
+        Status::Ok
+    }
+
+    fn table(kind: Kind) -> &'static [Variable] {
+        match kind {
+            Kind::Real => M::REALS,
+            Kind::Integer => M::INTEGERS,
+        }
+    }
+
+    fn lookup(&mut self, function: &str, kind: Kind, vr: u32) -> Result<&'static Variable, Status> {
+        match Self::table(kind).get(vr as usize) {
+            Some(v) => Ok(v),
+            None => Err(self.fail(&format!(
+                "{function}: unknown value reference {vr} (the FMU has {} {kind:?} variables)",
+                Self::table(kind).len()
+            ))),
+        }
+    }
+
+    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
+        if let Err(s) = self.expect("fmi2GetReal", mask::GET) {
+            return s;
+        }
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            if let Err(s) = self.lookup("fmi2GetReal", Kind::Real, *vr) {
+                return s;
+            }
+            *o = self.core.values.real[*vr as usize];
+        }
+        Status::Ok
+    }
+
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
+        if let Err(s) = self.expect("fmi2GetInteger", mask::GET) {
+            return s;
+        }
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            if let Err(s) = self.lookup("fmi2GetInteger", Kind::Integer, *vr) {
+                return s;
+            }
+            *o = self.core.values.integer[*vr as usize];
+        }
+        Status::Ok
+    }
+
+    /// Boolean and String: these FMUs have none; any value reference is an error.
+    pub fn no_such_variables(&mut self, function: &str, vrs: &[u32], mask: u8) -> Status {
+        if let Err(s) = self.expect(function, mask) {
+            return s;
+        }
+        match vrs.first() {
+            None => Status::Ok,
+            Some(vr) => self.fail(&format!(
+                "{function}: unknown value reference {vr} (the FMU has no variables of this type)"
+            )),
+        }
+    }
+
+    fn check_set(&mut self, function: &str, v: &Variable, value: f64) -> Result<(), Status> {
+        let allowed = match v.causality {
+            Causality::Parameter => mask::SET_PARAMETER,
+            Causality::Input => mask::SET,
+            Causality::Output => {
+                return Err(self.fail(&format!(
+                    "{function}: `{}` is an output and cannot be set",
+                    v.name
+                )))
+            }
+        };
+        if allowed & self.core.phase as u8 == 0 {
+            let what = match v.causality {
+                Causality::Parameter => "the parameter",
+                _ => "the input",
+            };
+            return Err(self.fail(&format!(
+                "{function}: illegal call sequence: {what} `{}` cannot be set in phase {} (allowed: {})",
+                v.name,
+                phase_names(self.core.phase as u8),
+                phase_names(allowed)
+            )));
+        }
+        if let Some(why) = v.reject(value) {
+            return Err(self.fail(&format!("{function}: {why}")));
+        }
+        Ok(())
+    }
+
+    pub fn set_real(&mut self, vrs: &[u32], vals: &[f64]) -> Status {
+        if let Err(s) = self.expect("fmi2SetReal", mask::SET) {
+            return s;
+        }
+        for (vr, x) in vrs.iter().zip(vals) {
+            let v = match self.lookup("fmi2SetReal", Kind::Real, *vr) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.check_set("fmi2SetReal", v, *x) {
+                return s;
+            }
+            self.core.values.real[*vr as usize] = *x;
+        }
+        Status::Ok
+    }
+
+    pub fn set_integer(&mut self, vrs: &[u32], vals: &[i32]) -> Status {
+        if let Err(s) = self.expect("fmi2SetInteger", mask::SET) {
+            return s;
+        }
+        for (vr, x) in vrs.iter().zip(vals) {
+            let v = match self.lookup("fmi2SetInteger", Kind::Integer, *vr) {
+                Ok(v) => v,
+                Err(s) => return s,
+            };
+            if let Err(s) = self.check_set("fmi2SetInteger", v, f64::from(*x)) {
+                return s;
+            }
+            self.core.values.integer[*vr as usize] = *x;
+        }
+        Status::Ok
+    }
+
+    pub fn do_step(&mut self, t: f64, h: f64) -> Status {
+        if let Err(s) = self.expect("fmi2DoStep", mask::DO_STEP) {
+            return s;
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return self.fail(&format!(
+                "fmi2DoStep: communicationStepSize = {h} must be finite and > 0"
+            ));
+        }
+        let now = self.core.time;
+        if !t.is_finite() || (t - now).abs() > 1e-9 * now.abs().max(h).max(1.0) {
+            return self.fail(&format!(
+                "fmi2DoStep: currentCommunicationPoint = {t} but the FMU is at t = {now} (the end of the previous step)"
+            ));
+        }
+        let Some(model) = self.core.model.as_mut() else {
+            return self.fail("fmi2DoStep: the model is not initialized");
+        };
+        match model.do_step(&mut self.core.values, t, h, &self.log) {
+            Ok(()) => {
+                self.core.time = t + h;
+                Status::Ok
+            }
+            Err(e) => self.fail(&format!("fmi2DoStep at t = {t}: {e}")),
+        }
+    }
+
+    pub fn snapshot(&self) -> Snapshot<M> {
+        Snapshot {
+            magic: magic_of::<M>(SNAPSHOT_TAG),
+            core: self.core.clone(),
+        }
+    }
+
+    pub fn restore(&mut self, s: &Snapshot<M>) -> Status {
+        self.core = s.core.clone();
+        self.log.debug(
+            EVENTS,
+            &format!("FMU state restored (t = {}, phase {:?})", self.core.time, self.core.phase),
+        );
+        Status::Ok
+    }
+
+    /// The bytes of `fmi2SerializeFMUstate`: a header with the GUID, the phase and
+    /// times, every variable value and the model's own state.
+    pub fn serialize(s: &Snapshot<M>) -> Vec<u8> {
+        let c = &s.core;
+        let mut out = Vec::with_capacity(64 + 8 * c.values.real.len());
+        out.extend_from_slice(SERIAL_MAGIC);
+        bytes::put_bytes(&mut out, guid::<M>().as_bytes());
+        out.push(c.phase as u8);
+        bytes::put_f64(&mut out, c.time);
+        bytes::put_f64(&mut out, c.start_time);
+        out.push(u8::from(c.stop_time.is_some()));
+        bytes::put_f64(&mut out, c.stop_time.unwrap_or(0.0));
+        bytes::put_u32(&mut out, c.values.real.len() as u32);
+        for x in &c.values.real {
+            bytes::put_f64(&mut out, *x);
+        }
+        bytes::put_u32(&mut out, c.values.integer.len() as u32);
+        for x in &c.values.integer {
+            bytes::put_i32(&mut out, *x);
+        }
+        match &c.model {
+            Some(m) => {
+                out.push(1);
+                let mut b = Vec::new();
+                m.save(&mut b);
+                bytes::put_bytes(&mut out, &b);
+            }
+            None => out.push(0),
+        }
+        out
+    }
+
+    /// Parse bytes of [`Instance::serialize`] (of this model and GUID).
+    pub fn deserialize(&self, data: &[u8]) -> Result<Snapshot<M>, String> {
+        let mut r = Reader::new(data);
+        if r.take(8)? != SERIAL_MAGIC {
+            return Err("not a serialized FMU state of this FMU (bad magic)".into());
+        }
+        let g = r.bytes()?;
+        if g != guid::<M>().as_bytes() {
+            return Err(format!(
+                "serialized state is of GUID {} but this FMU is {}",
+                String::from_utf8_lossy(g),
+                guid::<M>()
+            ));
+        }
+        let phase = r.u8()?;
+        let phase = Phase::from_u8(phase).ok_or(format!("bad phase {phase} in serialized state"))?;
+        let time = r.f64()?;
+        let start_time = r.f64()?;
+        let has_stop = r.u8()? != 0;
+        let stop = r.f64()?;
+        let n = r.u32()? as usize;
+        if n != M::REALS.len() {
+            return Err(format!("serialized state has {n} Reals, the FMU {}", M::REALS.len()));
+        }
+        let real = (0..n).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
+        let n = r.u32()? as usize;
+        if n != M::INTEGERS.len() {
+            return Err(format!(
+                "serialized state has {n} Integers, the FMU {}",
+                M::INTEGERS.len()
+            ));
+        }
+        let integer = (0..n).map(|_| r.i32()).collect::<Result<Vec<_>, _>>()?;
+        let values = Values { real, integer };
+        let model = match r.u8()? {
+            0 => None,
+            _ => {
+                let b = r.bytes()?;
+                Some(M::load(&values, b, self.core.model.as_ref(), &self.log)?)
+            }
+        };
+        r.finish()?;
+        Ok(Snapshot {
+            magic: magic_of::<M>(SNAPSHOT_TAG),
+            core: Core {
+                phase,
+                values,
+                model,
+                time,
+                start_time,
+                stop_time: has_stop.then_some(stop),
+            },
+        })
+    }
+}

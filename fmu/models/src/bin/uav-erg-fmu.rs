@@ -1,0 +1,67 @@
+//! `uav-erg-fmu`: packaging and reference tool for the two FMUs.
+//!
+//! - `uav-erg-fmu package DIR`: write `DIR/<modelIdentifier>/modelDescription.xml`
+//!   and `documentation/index.html` for both models (scripts/build-fmu.sh adds the
+//!   binaries and zips them).
+//! - `uav-erg-fmu reference OUT.csv [DURATION_S]`: fly the point-vehicle paper
+//!   scenario with `uav_erg::sim::fly` on the ideal plant (1 ms) and write every
+//!   controller sample; prints the summary as JSON-like key=value lines.
+
+use std::io::Write;
+use std::path::Path;
+use std::process::ExitCode;
+use uav_erg_fmu_models::{controller::Controller, package, plant::Plant, reference};
+
+fn run(args: &[String]) -> Result<(), String> {
+    match args {
+        [cmd, dir] if cmd == "package" => {
+            let dir = Path::new(dir);
+            package::write_dir::<Controller>(&dir.join("uav_erg_controller"))?;
+            package::write_dir::<Plant>(&dir.join("uav_plant"))?;
+            Ok(())
+        }
+        [cmd, out, rest @ ..] if cmd == "reference" && rest.len() <= 1 => {
+            let duration = match rest.first() {
+                Some(d) => d
+                    .parse::<f64>()
+                    .map_err(|e| format!("DURATION_S `{d}`: {e}"))?,
+                None => 60.0,
+            };
+            let file = std::fs::File::create(out).map_err(|e| format!("{out}: {e}"))?;
+            let mut w = std::io::BufWriter::new(file);
+            let mut err = None;
+            let _ = writeln!(w, "{}", reference::HEADER);
+            let summary = reference::fly_paper(duration, |s| {
+                if let Err(e) = writeln!(w, "{}", reference::row(s)) {
+                    err.get_or_insert(e);
+                }
+            })
+            .map_err(|e| e.to_string())?;
+            if let Some(e) = err {
+                return Err(format!("{out}: {e}"));
+            }
+            w.flush().map_err(|e| format!("{out}: {e}"))?;
+            println!(
+                "reached={} time_to_goal_s={:?} final_position={:?} r_star={:?} violations={:?}",
+                summary.reached,
+                summary.time_to_goal_s,
+                summary.final_position,
+                summary.r_star,
+                summary.violations
+            );
+            Ok(())
+        }
+        _ => Err("usage: uav-erg-fmu package DIR | uav-erg-fmu reference OUT.csv [DURATION_S]".into()),
+    }
+}
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("uav-erg-fmu: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

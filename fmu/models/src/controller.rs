@@ -1,0 +1,438 @@
+//! `uav_erg_controller`: the cascade controller + ERG of the core as an FMI 2.0
+//! co-simulation model (SPEC section 9).
+//!
+//! Decisions:
+//! - Parameters describe a *point* vehicle: walls and spheres are used as given (no
+//!   inflation by a collision shape; inflate them yourself if the vehicle has a size).
+//! - `epsilon = 0` and `eta = 0` mean "let the offline design choose".
+//! - Walls/spheres: 4 slots each; only the first `n_walls` / `n_spheres` are used,
+//!   the values of unused slots are ignored.
+//! - The offline design ([`Design::new`]) and the eq. 56 check at the initial inputs
+//!   ([`Governor::new`]) run in `fmi2ExitInitializationMode`: set the measured state
+//!   inputs before it (w(0) = p(0), theta(0) = yaw(q(0))).
+//! - Sampling: sample k is at t_start + k erg_step; `fmi2DoStep(t, h)` runs every
+//!   sample in [t, t + h) with the inputs as set before the call (zero-order hold) and
+//!   leaves the outputs of the last one. With h = erg_step that is one sample at t, so
+//!   the outputs read after the step are the command to apply over [t, t + h) (the
+//!   same as `uav_erg::sim::fly`). Steps shorter than erg_step run no sample when
+//!   none falls inside; outputs then keep their value.
+//! - Outputs read in initialization mode or right after `fmi2ExitInitializationMode`
+//!   are a preview of sample 0 with the current inputs (the governor does not move).
+//! - The quaternion input is normalized; a zero quaternion is an error.
+
+use crate::common::{inertia, params_key};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use std::f64::consts::PI;
+use std::sync::Arc;
+use uav_erg::design::Design;
+use uav_erg::erg::{Governor, Reference, StepOutput};
+use uav_erg::model::State;
+use uav_erg::params::{DesignChoices, ErgTuning, Gains, Limits, Params, Sphere, Vehicle, Wall};
+use uav_erg_fmi2::bytes::{self, Reader};
+use uav_erg_fmi2::logger::{DESIGN, EVENTS};
+use uav_erg_fmi2::{variables, Experiment, Logger, Model, ModelInfo, Values, Variable as V};
+
+variables! {
+    /// The Real variables of the controller (value reference = discriminant).
+    pub enum R: Real {
+        P_X = V::input("p_x", "m", 0.0, "Measured position x, world frame (z down)"),
+        P_Y = V::input("p_y", "m", 0.0, "Measured position y, world frame"),
+        P_Z = V::input("p_z", "m", 0.0, "Measured position z, world frame (down)"),
+        V_X = V::input("v_x", "m/s", 0.0, "Measured velocity x, world frame"),
+        V_Y = V::input("v_y", "m/s", 0.0, "Measured velocity y, world frame"),
+        V_Z = V::input("v_z", "m/s", 0.0, "Measured velocity z, world frame"),
+        Q_W = V::input("q_w", "", 1.0, "Measured attitude quaternion, scalar part (body to world, Hamilton; normalized on use)"),
+        Q_X = V::input("q_x", "", 0.0, "Measured attitude quaternion, x"),
+        Q_Y = V::input("q_y", "", 0.0, "Measured attitude quaternion, y"),
+        Q_Z = V::input("q_z", "", 0.0, "Measured attitude quaternion, z"),
+        OMEGA_X = V::input("omega_x", "rad/s", 0.0, "Measured angular velocity x, body frame"),
+        OMEGA_Y = V::input("omega_y", "rad/s", 0.0, "Measured angular velocity y, body frame"),
+        OMEGA_Z = V::input("omega_z", "rad/s", 0.0, "Measured angular velocity z, body frame"),
+        R_X = V::input("r_x", "m", 0.0, "Guidance reference position r, x"),
+        R_Y = V::input("r_y", "m", 80.0, "Guidance reference position r, y"),
+        R_Z = V::input("r_z", "m", 0.0, "Guidance reference position r, z"),
+        PHI = V::input("phi", "rad", PI, "Guidance reference yaw phi"),
+
+        T = V::held_output("T", "N", "Thrust command T >= 0 along -b3 (eq. 10), held until the next sample"),
+        TAU_X = V::held_output("tau_x", "N.m", "Torque command, body x (eq. 14)"),
+        TAU_Y = V::held_output("tau_y", "N.m", "Torque command, body y"),
+        TAU_Z = V::held_output("tau_z", "N.m", "Torque command, body z"),
+        W_X = V::held_output("w_x", "m", "Applied reference w (ERG state) of this sample, x"),
+        W_Y = V::held_output("w_y", "m", "Applied reference w, y"),
+        W_Z = V::held_output("w_z", "m", "Applied reference w, z"),
+        THETA = V::held_output("theta", "rad", "Applied yaw reference theta of this sample"),
+        DELTA_W = V::held_output("delta_w", "", "Delta_w (eq. 30): the smallest dynamic safety margin of w"),
+        DELTA_THETA = V::held_output("delta_theta", "", "Delta_theta: min(Delta_alpha^theta, Delta_tau)"),
+        ALPHA_ERR_DEG = V::held_output("alpha_err_deg", "deg", "Attitude error alpha~ = 2 acos(q~_R)"),
+
+        M = V::param("m", "kg", 2.0, "Mass"),
+        J_XX = V::param("J_xx", "kg.m2", 0.0082, "Inertia J, xx (body frame; J symmetric positive definite)"),
+        J_YY = V::param("J_yy", "kg.m2", 0.0082, "Inertia J, yy"),
+        J_ZZ = V::param("J_zz", "kg.m2", 0.0164, "Inertia J, zz"),
+        J_XY = V::param("J_xy", "kg.m2", 0.0, "Inertia J, xy = yx"),
+        J_XZ = V::param("J_xz", "kg.m2", 0.0, "Inertia J, xz = zx"),
+        J_YZ = V::param("J_yz", "kg.m2", 0.0, "Inertia J, yz = zy"),
+        G = V::param("g", "m/s2", 9.81, "Gravity along +e3 (z down)"),
+        KP = V::param("kp", "1/s2", 1.0966, "Outer-loop proportional gain (eq. 10)"),
+        KD = V::param("kd", "1/s", 1.4661, "Outer-loop derivative gain (eq. 10)"),
+        HP = V::param("hp", "N.m", 22.4808, "Inner-loop proportional gain (eq. 14)"),
+        HD = V::param("hd", "N.m.s", 3.7768, "Inner-loop derivative gain (eq. 14)"),
+        T_MAX = V::param("T_max", "N", 39.24, "Thrust limit (> m g, eq. 4a)"),
+        TAU_MAX = V::param("tau_max", "N.m", 0.2, "Torque norm limit (eq. 4b)"),
+        DALPHA_DEG = V::param("dalpha_deg", "deg", 35.0, "Delta-alpha: attitude-error limit of the ERG (eq. 19)"),
+        EPSILON = V::param("epsilon", "", 0.0, "epsilon of V_Out (eq. 11) in (0,1); 0 = choose automatically (maximize the admissible Delta-alpha)"),
+        ETA = V::param("eta", "", 0.0, "eta of V_In (eq. 15) in (0, eta_bar); 0 = choose automatically"),
+        KAPPA_W = V::param("kappa_w", "", 0.5, "kappa_w of Delta_alpha^w (eq. 33)"),
+        KAPPA_THETA = V::param("kappa_theta", "", 1.0, "kappa_theta of Delta_alpha^theta (eq. 34)"),
+        KAPPA_TAU = V::param("kappa_tau", "", 20.0, "kappa_tau of Delta_tau (eq. 38)"),
+        KAPPA_T = V::param("kappa_T", "", 0.5, "kappa_T of Delta_T (eq. 45)"),
+        KAPPA_WALL = V::param("kappa_wall", "", 5.0, "kappa_wall of Delta_wall (eq. 49)"),
+        KAPPA_OBS = V::param("kappa_obs", "", 5.0, "kappa_obs of Delta_obs (eq. 52)"),
+        DGAMMA_IN = V::param("dGamma_in", "rad", 0.08726646259971647, "Delta Gamma_In of eq. 33 (5 deg)"),
+        DGAMMA_OUT = V::param("dGamma_out", "", 1.0, "Delta Gamma_Out of eq. 34"),
+        ETA_W = V::param("eta_w", "m", 1.0, "eta_w: attraction smoothing radius (eq. 31a)"),
+        ETA_THETA = V::param("eta_theta", "rad", 0.2, "eta_theta: yaw attraction smoothing (eq. 31b)"),
+        ZETA = V::param("zeta", "m", 5.0, "zeta: influence distance of walls and spheres (eq. 50, 53)"),
+        DELTA = V::param("delta", "m", 1.0, "delta: static safety margin, 0 < delta < zeta (eq. 50, 53)"),
+        CIRCULATION_A = V::param("circulation_a", "", 1.0, "a of eq. 55: mix of the two circulation directions").range(0.0, 1.0),
+        ERG_STEP = V::param("erg_step", "s", 0.001, "Controller sample period and ERG integration step (<= 0.1 s)"),
+
+        WALL1_C_X = V::param("wall1_c_x", "", 0.7071067811865476, "Wall 1 normal c, x: constraint c^T p + d >= 0 (normalized on use)"),
+        WALL1_C_Y = V::param("wall1_c_y", "", 0.7071067811865476, "Wall 1 normal c, y"),
+        WALL1_C_Z = V::param("wall1_c_z", "", 0.0, "Wall 1 normal c, z"),
+        WALL1_D = V::param("wall1_d", "m", 42.42640687119285, "Wall 1 offset d (60/sqrt(2))"),
+        WALL2_C_X = V::param("wall2_c_x", "", 0.0, "Wall 2 normal c, x (used if n_walls >= 2)"),
+        WALL2_C_Y = V::param("wall2_c_y", "", 0.0, "Wall 2 normal c, y"),
+        WALL2_C_Z = V::param("wall2_c_z", "", 0.0, "Wall 2 normal c, z"),
+        WALL2_D = V::param("wall2_d", "m", 0.0, "Wall 2 offset d"),
+        WALL3_C_X = V::param("wall3_c_x", "", 0.0, "Wall 3 normal c, x (used if n_walls >= 3)"),
+        WALL3_C_Y = V::param("wall3_c_y", "", 0.0, "Wall 3 normal c, y"),
+        WALL3_C_Z = V::param("wall3_c_z", "", 0.0, "Wall 3 normal c, z"),
+        WALL3_D = V::param("wall3_d", "m", 0.0, "Wall 3 offset d"),
+        WALL4_C_X = V::param("wall4_c_x", "", 0.0, "Wall 4 normal c, x (used if n_walls = 4)"),
+        WALL4_C_Y = V::param("wall4_c_y", "", 0.0, "Wall 4 normal c, y"),
+        WALL4_C_Z = V::param("wall4_c_z", "", 0.0, "Wall 4 normal c, z"),
+        WALL4_D = V::param("wall4_d", "m", 0.0, "Wall 4 offset d"),
+
+        SPHERE1_X = V::param("sphere1_x", "m", 0.0, "Sphere 1 centre x: constraint |p - p0| >= R"),
+        SPHERE1_Y = V::param("sphere1_y", "m", 23.0, "Sphere 1 centre y"),
+        SPHERE1_Z = V::param("sphere1_z", "m", 0.0, "Sphere 1 centre z"),
+        SPHERE1_R = V::param("sphere1_R", "m", 8.0, "Sphere 1 radius R"),
+        SPHERE2_X = V::param("sphere2_x", "m", 0.0, "Sphere 2 centre x (used if n_spheres >= 2)"),
+        SPHERE2_Y = V::param("sphere2_y", "m", 0.0, "Sphere 2 centre y"),
+        SPHERE2_Z = V::param("sphere2_z", "m", 0.0, "Sphere 2 centre z"),
+        SPHERE2_R = V::param("sphere2_R", "m", 0.0, "Sphere 2 radius R"),
+        SPHERE3_X = V::param("sphere3_x", "m", 0.0, "Sphere 3 centre x (used if n_spheres >= 3)"),
+        SPHERE3_Y = V::param("sphere3_y", "m", 0.0, "Sphere 3 centre y"),
+        SPHERE3_Z = V::param("sphere3_z", "m", 0.0, "Sphere 3 centre z"),
+        SPHERE3_R = V::param("sphere3_R", "m", 0.0, "Sphere 3 radius R"),
+        SPHERE4_X = V::param("sphere4_x", "m", 0.0, "Sphere 4 centre x (used if n_spheres = 4)"),
+        SPHERE4_Y = V::param("sphere4_y", "m", 0.0, "Sphere 4 centre y"),
+        SPHERE4_Z = V::param("sphere4_z", "m", 0.0, "Sphere 4 centre z"),
+        SPHERE4_R = V::param("sphere4_R", "m", 0.0, "Sphere 4 radius R"),
+    }
+}
+
+variables! {
+    /// The Integer variables of the controller.
+    pub enum I: Integer {
+        ACTIVE = V::int_output("active_constraint", "Which margin is the minimum in Delta_w: 1 attitude (eq. 33), 2 torque (eq. 38), 3 thrust (eq. 45), 11..14 wall 1..4 (eq. 49), 21..24 sphere 1..4 (eq. 52)"),
+        N_WALLS = V::int_param("n_walls", 1, "Number of walls used (wall1..wall4)").range(0.0, 4.0),
+        N_SPHERES = V::int_param("n_spheres", 1, "Number of spheres used (sphere1..sphere4)").range(0.0, 4.0),
+    }
+}
+
+const WALLS: [[R; 4]; 4] = [
+    [R::WALL1_C_X, R::WALL1_C_Y, R::WALL1_C_Z, R::WALL1_D],
+    [R::WALL2_C_X, R::WALL2_C_Y, R::WALL2_C_Z, R::WALL2_D],
+    [R::WALL3_C_X, R::WALL3_C_Y, R::WALL3_C_Z, R::WALL3_D],
+    [R::WALL4_C_X, R::WALL4_C_Y, R::WALL4_C_Z, R::WALL4_D],
+];
+
+const SPHERES: [[R; 4]; 4] = [
+    [R::SPHERE1_X, R::SPHERE1_Y, R::SPHERE1_Z, R::SPHERE1_R],
+    [R::SPHERE2_X, R::SPHERE2_Y, R::SPHERE2_Z, R::SPHERE2_R],
+    [R::SPHERE3_X, R::SPHERE3_Y, R::SPHERE3_Z, R::SPHERE3_R],
+    [R::SPHERE4_X, R::SPHERE4_Y, R::SPHERE4_Z, R::SPHERE4_R],
+];
+
+fn auto(x: f64) -> Option<f64> {
+    (x != 0.0).then_some(x)
+}
+
+/// The core parameters given by the FMU parameters (point vehicle, `n_walls` walls,
+/// `n_spheres` spheres). Not yet validated: [`Design::new`] does that.
+pub fn params_from(v: &Values) -> Params {
+    let n_walls = v[I::N_WALLS].clamp(0, 4) as usize;
+    let n_spheres = v[I::N_SPHERES].clamp(0, 4) as usize;
+    Params {
+        vehicle: Vehicle {
+            m: v[R::M],
+            j: inertia([
+                v[R::J_XX], v[R::J_YY], v[R::J_ZZ], v[R::J_XY], v[R::J_XZ], v[R::J_YZ],
+            ]),
+            g: v[R::G],
+        },
+        gains: Gains {
+            kp: v[R::KP],
+            kd: v[R::KD],
+            hp: v[R::HP],
+            hd: v[R::HD],
+        },
+        limits: Limits {
+            t_max: v[R::T_MAX],
+            tau_max: v[R::TAU_MAX],
+            dalpha: v[R::DALPHA_DEG].to_radians(),
+        },
+        choices: DesignChoices {
+            epsilon: auto(v[R::EPSILON]),
+            eta: auto(v[R::ETA]),
+        },
+        erg: ErgTuning {
+            kappa_w: v[R::KAPPA_W],
+            kappa_theta: v[R::KAPPA_THETA],
+            kappa_tau: v[R::KAPPA_TAU],
+            kappa_t: v[R::KAPPA_T],
+            kappa_wall: v[R::KAPPA_WALL],
+            kappa_obs: v[R::KAPPA_OBS],
+            dgamma_in: v[R::DGAMMA_IN],
+            dgamma_out: v[R::DGAMMA_OUT],
+            eta_w: v[R::ETA_W],
+            eta_theta: v[R::ETA_THETA],
+            zeta: v[R::ZETA],
+            delta: v[R::DELTA],
+            circulation_a: v[R::CIRCULATION_A],
+            erg_step: v[R::ERG_STEP],
+        },
+        walls: WALLS[..n_walls]
+            .iter()
+            .map(|w| Wall {
+                c: Vector3::new(v[w[0]], v[w[1]], v[w[2]]),
+                d: v[w[3]],
+            })
+            .collect(),
+        spheres: SPHERES[..n_spheres]
+            .iter()
+            .map(|s| Sphere {
+                center: Vector3::new(v[s[0]], v[s[1]], v[s[2]]),
+                radius: v[s[3]],
+            })
+            .collect(),
+    }
+}
+
+/// The measured state from the inputs (quaternion normalized).
+fn state_from(v: &Values) -> Result<State, String> {
+    let q = Quaternion::new(v[R::Q_W], v[R::Q_X], v[R::Q_Y], v[R::Q_Z]);
+    let n = q.norm();
+    if !(n > 1e-9 && n.is_finite()) {
+        return Err(format!(
+            "the attitude input (q_w, q_x, q_y, q_z) has norm {n}: it must be a non-zero quaternion"
+        ));
+    }
+    Ok(State {
+        p: Vector3::new(v[R::P_X], v[R::P_Y], v[R::P_Z]),
+        v: Vector3::new(v[R::V_X], v[R::V_Y], v[R::V_Z]),
+        q: UnitQuaternion::from_quaternion(q),
+        omega: Vector3::new(v[R::OMEGA_X], v[R::OMEGA_Y], v[R::OMEGA_Z]),
+    })
+}
+
+fn reference_from(v: &Values) -> Reference {
+    Reference::new([v[R::R_X], v[R::R_Y], v[R::R_Z]], v[R::PHI])
+}
+
+fn write_outputs(v: &mut Values, o: &StepOutput) {
+    v[R::T] = o.thrust;
+    v[R::TAU_X] = o.torque.x;
+    v[R::TAU_Y] = o.torque.y;
+    v[R::TAU_Z] = o.torque.z;
+    v[R::W_X] = o.w.x;
+    v[R::W_Y] = o.w.y;
+    v[R::W_Z] = o.w.z;
+    v[R::THETA] = o.theta;
+    v[R::DELTA_W] = o.delta_w;
+    v[R::DELTA_THETA] = o.delta_theta;
+    v[R::ALPHA_ERR_DEG] = o.alpha_err.to_degrees();
+    v[I::ACTIVE] = o.active.code();
+}
+
+/// Log the offline design (category logDesign) and every failing theory condition
+/// (as a warning, always delivered).
+fn log_design(d: &Design, log: &Logger) {
+    if log.enabled(DESIGN) {
+        let lines = [
+            format!(
+                "offline design: epsilon = {:.6}, admissible Delta-alpha = {:.4} deg, Gamma_dalpha = chi_Out(Delta-alpha) = {:.6e}",
+                d.epsilon,
+                d.dalpha_max.to_degrees(),
+                d.gamma_dalpha
+            ),
+            format!(
+                "offline design: eta = {:.6e} (eta_bar = {:.6e}), phi_In gain = {:.6e}",
+                d.eta, d.eta_bar, d.phi_in_gain
+            ),
+            format!(
+                "offline design: Gamma_tau = {:.6e}, phi_In(Gamma_tau) = {:.4} deg",
+                d.gamma_tau,
+                d.phi_in_gamma_tau.to_degrees()
+            ),
+            format!(
+                "offline design: P_W = [[{:.6}, {:.6}], [{:.6}, {:.6}]], c_W^T P_W^-1 c_W = {:.6e}",
+                d.p_w[(0, 0)],
+                d.p_w[(0, 1)],
+                d.p_w[(1, 0)],
+                d.p_w[(1, 1)],
+                d.cw_pinv_cw
+            ),
+            format!(
+                "offline design: P_T = [[{:.6}, {:.6}], [{:.6}, {:.6}]], Gamma_T = {:.6e}",
+                d.p_t[(0, 0)],
+                d.p_t[(0, 1)],
+                d.p_t[(1, 0)],
+                d.p_t[(1, 1)],
+                d.gamma_t
+            ),
+            format!(
+                "offline design: {} wall(s), {} sphere(s), erg_step = {} s, chi_Out table of {} points",
+                d.params.walls.len(),
+                d.params.spheres.len(),
+                d.params.erg.erg_step,
+                d.chi_table.len()
+            ),
+        ];
+        for l in &lines {
+            log.debug(DESIGN, l);
+        }
+        for c in &d.conditions {
+            log.debug(
+                DESIGN,
+                &format!(
+                    "theory report: [{}] {}: value = {:.6} ({})",
+                    if c.holds { "holds" } else { "FAILS" },
+                    c.name,
+                    c.value,
+                    c.rule
+                ),
+            );
+        }
+    }
+    for c in d.conditions.iter().filter(|c| !c.holds) {
+        log.warning(&format!(
+            "theory condition fails (the controller still runs): {}: value = {:.6} ({})",
+            c.name, c.value, c.rule
+        ));
+    }
+}
+
+/// The controller model: the immutable design, the governor state and the sample clock.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    design: Arc<Design>,
+    gov: Governor,
+    /// Index of the next sample (at `t0 + next * erg_step`).
+    next: u64,
+    t0: f64,
+    /// The parameter values the design was built from (for reuse on load).
+    key: Vec<u64>,
+}
+
+impl Controller {
+    fn design_for(values: &Values, log: &Logger) -> Result<Design, String> {
+        let d = Design::new(&params_from(values)).map_err(|e| format!("offline design: {e}"))?;
+        log_design(&d, log);
+        Ok(d)
+    }
+}
+
+impl Model for Controller {
+    const INFO: ModelInfo = ModelInfo {
+        identifier: "uav_erg_controller",
+        description: "Cascade multirotor controller with an Explicit Reference Governor (Tartaglione, Nicotra, Naldi, Garone): measured state and guidance reference in, thrust and body torque out, constraints on thrust, torque, attitude error, walls and spheres enforced",
+        version: env!("CARGO_PKG_VERSION"),
+        experiment: Experiment {
+            start: 0.0,
+            stop: 60.0,
+            step: 0.001,
+        },
+    };
+    const REALS: &'static [V] = R::TABLE;
+    const INTEGERS: &'static [V] = I::TABLE;
+
+    fn initialize(values: &mut Values, start_time: f64, log: &Logger) -> Result<Self, String> {
+        let design = Self::design_for(values, log)?;
+        let x0 = state_from(values).map_err(|e| format!("initial inputs: {e}"))?;
+        let gov = Governor::new(&design, &x0, None).map_err(|e| format!("initial inputs: {e}"))?;
+        let mut preview = gov;
+        let out = preview.step(&design, &x0, &reference_from(values));
+        write_outputs(values, &out);
+        log.debug(
+            EVENTS,
+            &format!(
+                "governor started at w = ({}, {}, {}), theta = {}",
+                gov.w.x, gov.w.y, gov.w.z, gov.theta
+            ),
+        );
+        Ok(Controller {
+            design: Arc::new(design),
+            gov,
+            next: 0,
+            t0: start_time,
+            key: params_key(values, R::TABLE, I::TABLE),
+        })
+    }
+
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, _log: &Logger) -> Result<(), String> {
+        let dt = self.design.params.erg.erg_step;
+        let end = t + h;
+        let tol = 1e-6 * dt;
+        if self.t0 + self.next as f64 * dt >= end - tol {
+            return Ok(());
+        }
+        let x = state_from(values)?;
+        let r = reference_from(values);
+        while self.t0 + self.next as f64 * dt < end - tol {
+            let out = self.gov.step(&self.design, &x, &r);
+            write_outputs(values, &out);
+            self.next += 1;
+        }
+        Ok(())
+    }
+
+    fn save(&self, out: &mut Vec<u8>) {
+        for x in [self.gov.w.x, self.gov.w.y, self.gov.w.z, self.gov.theta, self.t0] {
+            bytes::put_f64(out, x);
+        }
+        bytes::put_u64(out, self.next);
+    }
+
+    fn load(
+        values: &Values,
+        data: &[u8],
+        current: Option<&Self>,
+        log: &Logger,
+    ) -> Result<Self, String> {
+        let mut r = Reader::new(data);
+        let w = Vector3::new(r.f64()?, r.f64()?, r.f64()?);
+        let theta = r.f64()?;
+        let t0 = r.f64()?;
+        let next = r.u64()?;
+        r.finish()?;
+        let key = params_key(values, R::TABLE, I::TABLE);
+        let design = match current {
+            Some(c) if c.key == key => c.design.clone(),
+            _ => Arc::new(Self::design_for(values, log)?),
+        };
+        Ok(Controller {
+            design,
+            gov: Governor { w, theta },
+            next,
+            t0,
+            key,
+        })
+    }
+
+    fn documentation() -> String {
+        include_str!("../doc/controller.html").to_string()
+    }
+}

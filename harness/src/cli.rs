@@ -1,0 +1,151 @@
+//! The `uav-erg` command line (SPEC section 10): one clap-derive enum of subcommands,
+//! each with its own argument struct and `run` function. Add a subcommand by adding a
+//! variant to [`Command`] and an arm to [`Command::run`].
+
+use crate::error::HarnessError;
+use crate::plant::{fly_scenario, FlyOptions, PlantKind};
+use crate::{figures, record, report};
+use clap::{Args, Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use uav_erg::scenario::Scenario;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "uav-erg",
+    version,
+    about = "Cascade multirotor control with an Explicit Reference Governor: offline design and flights"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the offline design of a scenario and print it with the theory report.
+    Design(DesignArgs),
+    /// Fly a scenario; write trajectory.csv, summary.json and PNG figures.
+    Fly(FlyArgs),
+}
+
+impl Command {
+    pub fn run(self) -> Result<(), HarnessError> {
+        match self {
+            Command::Design(a) => design(&a),
+            Command::Fly(a) => fly(&a),
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct DesignArgs {
+    /// Scenario file (TOML), e.g. scenarios/paper.toml.
+    pub scenario: PathBuf,
+    /// Print JSON instead of the readable report.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct FlyArgs {
+    /// Scenario file (TOML), e.g. scenarios/paper.toml.
+    pub scenario: PathBuf,
+    /// The plant to fly on.
+    #[arg(long, value_enum, default_value_t = PlantKind::Ideal)]
+    pub plant: PlantKind,
+    /// Output directory [default: out/<scenario>-<plant>, with -no-erg for --no-erg].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Turn the ERG off (w = r, theta = phi) to see what it prevents.
+    #[arg(long)]
+    pub no_erg: bool,
+    /// Do not draw the PNG figures.
+    #[arg(long)]
+    pub no_figures: bool,
+}
+
+fn load(path: &Path) -> Result<Scenario, HarnessError> {
+    Ok(Scenario::from_file(path)?)
+}
+
+fn design(a: &DesignArgs) -> Result<(), HarnessError> {
+    let rep = report::DesignReport::new(load(&a.scenario)?)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&rep.json())?);
+    } else {
+        print!("{}", rep.text());
+    }
+    Ok(())
+}
+
+fn fly(a: &FlyArgs) -> Result<(), HarnessError> {
+    let scenario = load(&a.scenario)?;
+    let out = a.out.clone().unwrap_or_else(|| {
+        PathBuf::from("out").join(format!(
+            "{}-{}{}",
+            scenario.name,
+            a.plant.name(),
+            if a.no_erg { "-no-erg" } else { "" }
+        ))
+    });
+    let opts = FlyOptions {
+        plant: a.plant,
+        erg: !a.no_erg,
+        record: true,
+        progress: true,
+    };
+    let flight = fly_scenario(&scenario, &opts)?;
+    std::fs::create_dir_all(&out).map_err(HarnessError::io(&out))?;
+    record::write_csv(&out.join("trajectory.csv"), &flight.samples)?;
+    let summary = record::summary_json(&flight, scenario.sim.plant_step_s)?;
+    record::write_summary(&out.join("summary.json"), &summary)?;
+    if !a.no_figures {
+        figures::draw_all(&out, &scenario, &flight)?;
+    }
+    println!("{} -> {}", one_line(&flight), out.display());
+    Ok(())
+}
+
+/// The final one-line summary of a flight.
+pub fn one_line(f: &crate::plant::Flight) -> String {
+    let s = &f.summary;
+    let lim = &f.design.params.limits;
+    let v = &s.violations;
+    let dist = |x: f64| {
+        if x.is_finite() {
+            format!("{x:.3} m")
+        } else {
+            "none".into()
+        }
+    };
+    format!(
+        "{}/{}{}: {} | r* ({:.2}, {:.2}, {:.2}) | min wall {} obstacle {} | T {:.2}/{} N |tau| {:.4}/{} N m alpha {:.2}/{:.1} deg | violations T {} tau {} wall {} obs {} att {} | contact {} | {:.3} s wall clock ({:.0}x real time)",
+        s.scenario,
+        s.plant,
+        if f.erg { "" } else { " (ERG off)" },
+        match s.time_to_goal_s {
+            Some(t) => format!("reached in {t:.3} s"),
+            None => "NOT reached".into(),
+        },
+        s.r_star[0],
+        s.r_star[1],
+        s.r_star[2],
+        dist(s.min_wall_distance_m),
+        dist(s.min_obstacle_distance_m),
+        s.max_thrust_n,
+        lim.t_max,
+        s.max_torque_nm,
+        lim.tau_max,
+        s.max_attitude_error_deg,
+        lim.dalpha.to_degrees(),
+        v.thrust,
+        v.torque,
+        v.wall,
+        v.obstacle,
+        v.attitude,
+        s.first_contact_s
+            .map_or("none".into(), |t| format!("at {t:.4} s")),
+        s.wall_clock_s,
+        f.real_time_factor()
+    )
+}

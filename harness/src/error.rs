@@ -1,0 +1,36 @@
+//! The harness's typed error: every variant says what failed and where. The CLI prints
+//! it and exits with code 2.
+
+use std::path::PathBuf;
+use thiserror::Error;
+use uav_erg::ParamError;
+
+#[derive(Debug, Error)]
+pub enum HarnessError {
+    /// A scenario, parameter, design or initial-condition error from the core
+    /// (names the field, its value and the rule).
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// Reading or writing a file.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A plant could not be built or is not available.
+    #[error("plant `{plant}`: {reason}")]
+    Plant { plant: &'static str, reason: String },
+    /// Drawing a figure failed.
+    #[error("figure {}: {reason}", path.display())]
+    Figure { path: PathBuf, reason: String },
+    /// Serializing JSON failed.
+    #[error("json: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+impl HarnessError {
+    pub(crate) fn io(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> HarnessError {
+        let path = path.into();
+        move |source| HarnessError::Io { path, source }
+    }
+}

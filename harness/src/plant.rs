@@ -1,0 +1,211 @@
+//! Choosing a plant and a geometry checker, and flying a scenario on them.
+//!
+//! Both plants are checked with the same geometry so that their distances, violations
+//! and first-contact times compare like with like. Static dispatch through two small
+//! enums ([`AnyPlant`], [`AnyGeometry`]) keeps `uav_erg::sim::fly` generic and
+//! monomorphic; adding a plant is one variant and one match arm.
+
+use crate::error::HarnessError;
+use std::time::Instant;
+use uav_erg::design::Design;
+use uav_erg::model::{Command, IdealPlant, Plant, State};
+use uav_erg::scenario::Scenario;
+use uav_erg::sim::{self, BallGeometry, Geometry, Sample, Summary};
+
+/// The plants the command line offers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlantKind {
+    /// Eq. 2 integrated by RK4 (the core's `IdealPlant`).
+    Ideal,
+    /// A rapier3d-f64 rigid body.
+    Rapier,
+}
+
+impl PlantKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            PlantKind::Ideal => "ideal",
+            PlantKind::Rapier => "rapier",
+        }
+    }
+}
+
+/// One of the plants, behind the core's [`Plant`] trait.
+pub enum AnyPlant {
+    Ideal(Box<IdealPlant>),
+    Rapier(Box<crate::rapier_plant::RapierPlant>),
+}
+
+impl AnyPlant {
+    /// Build `kind` for the scenario, starting at `scenario.initial_state()`.
+    pub fn new(kind: PlantKind, scenario: &Scenario) -> Result<AnyPlant, HarnessError> {
+        match kind {
+            PlantKind::Ideal => {
+                let vehicle = scenario.params().vehicle;
+                Ok(AnyPlant::Ideal(Box::new(IdealPlant::new(
+                    &vehicle,
+                    scenario.initial_state(),
+                    scenario.sim.plant_step_s,
+                ))))
+            }
+            PlantKind::Rapier => Ok(AnyPlant::Rapier(Box::new(
+                crate::rapier_plant::RapierPlant::new(scenario)?,
+            ))),
+        }
+    }
+}
+
+impl Plant for AnyPlant {
+    fn state(&self) -> State {
+        match self {
+            AnyPlant::Ideal(p) => p.state(),
+            AnyPlant::Rapier(p) => p.state(),
+        }
+    }
+
+    fn advance(&mut self, cmd: &Command, dt: f64) {
+        match self {
+            AnyPlant::Ideal(p) => p.advance(cmd, dt),
+            AnyPlant::Rapier(p) => p.advance(cmd, dt),
+        }
+    }
+}
+
+/// The geometry checker: parry's, for both plants.
+pub enum AnyGeometry {
+    /// The core's analytic ball geometry (kept for comparison and as a fallback).
+    Ball(BallGeometry),
+    Parry(Box<crate::collision::ParryGeometry>),
+}
+
+impl AnyGeometry {
+    /// The geometry every `fly` run uses: parry's, on the scenario's walls, spheres and
+    /// vehicle shape.
+    pub fn for_scenario(scenario: &Scenario) -> AnyGeometry {
+        AnyGeometry::Parry(Box::new(crate::collision::ParryGeometry::for_scenario(
+            scenario,
+        )))
+    }
+}
+
+impl Geometry for AnyGeometry {
+    fn distances(&mut self, t: f64, x: &State) -> (f64, f64) {
+        match self {
+            AnyGeometry::Ball(g) => g.distances(t, x),
+            AnyGeometry::Parry(g) => g.distances(t, x),
+        }
+    }
+
+    fn first_contact(&self) -> Option<f64> {
+        match self {
+            AnyGeometry::Ball(g) => g.first_contact(),
+            AnyGeometry::Parry(g) => g.first_contact(),
+        }
+    }
+}
+
+/// How to fly.
+#[derive(Debug, Clone, Copy)]
+pub struct FlyOptions {
+    pub plant: PlantKind,
+    /// The ERG on (false: w = r, theta = phi).
+    pub erg: bool,
+    /// Keep every sample (for trajectory.csv and the figures).
+    pub record: bool,
+    /// Progress lines on stderr (see [`Progress`]).
+    pub progress: bool,
+}
+
+/// A finished flight.
+pub struct Flight {
+    pub design: Design,
+    /// `wall_clock_s` is set: the time spent in `sim::fly`.
+    pub summary: Summary,
+    /// Every controller sample if `record` was set, else empty.
+    pub samples: Vec<Sample>,
+    pub erg: bool,
+}
+
+impl Flight {
+    /// Simulated seconds per wall-clock second.
+    pub fn real_time_factor(&self) -> f64 {
+        self.summary.duration_s / self.summary.wall_clock_s.max(1e-12)
+    }
+}
+
+/// Progress on stderr: one short line per 10 % of simulated time, and only once the
+/// run has taken more than half a second of wall clock (fast runs stay silent; a
+/// rapier flight or a debug build reports how far it is).
+struct Progress {
+    enabled: bool,
+    start: Instant,
+    duration: f64,
+    next_decile: u32,
+}
+
+impl Progress {
+    const QUIET_FOR_S: f64 = 0.5;
+
+    fn new(enabled: bool, duration: f64) -> Self {
+        Progress {
+            enabled,
+            start: Instant::now(),
+            duration,
+            next_decile: 1,
+        }
+    }
+
+    fn sample(&mut self, t: f64) {
+        if !self.enabled || self.next_decile > 9 {
+            return;
+        }
+        if t >= self.duration * f64::from(self.next_decile) / 10.0 {
+            let elapsed = self.start.elapsed().as_secs_f64();
+            if elapsed > Self::QUIET_FOR_S {
+                let eta = elapsed * (self.duration - t) / t.max(1e-9);
+                eprintln!(
+                    "  {:3}%  t = {t:.1} / {:.1} s  ({elapsed:.1} s elapsed, ~{eta:.1} s left)",
+                    self.next_decile * 10,
+                    self.duration
+                );
+            }
+            self.next_decile += 1;
+        }
+    }
+}
+
+/// Design and fly `scenario`: the design from `scenario.params()`, the chosen plant
+/// starting at the scenario's initial state, parry geometry, `uav_erg::sim::fly`.
+pub fn fly_scenario(scenario: &Scenario, opts: &FlyOptions) -> Result<Flight, HarnessError> {
+    let design = Design::new(&scenario.params())?;
+    let mut plant = AnyPlant::new(opts.plant, scenario)?;
+    let mut geometry = AnyGeometry::for_scenario(scenario);
+    let mut samples = Vec::new();
+    if opts.record {
+        let n = (scenario.duration_s / design.params.erg.erg_step).round() as usize + 1;
+        samples.reserve_exact(n);
+    }
+    let mut progress = Progress::new(opts.progress, scenario.duration_s);
+    let start = Instant::now();
+    let mut summary = sim::fly(
+        scenario,
+        &design,
+        &mut plant,
+        &mut geometry,
+        opts.erg,
+        opts.plant.name(),
+        |s| {
+            progress.sample(s.t);
+            if opts.record {
+                samples.push(*s);
+            }
+        },
+    )?;
+    summary.wall_clock_s = start.elapsed().as_secs_f64();
+    Ok(Flight {
+        design,
+        summary,
+        samples,
+        erg: opts.erg,
+    })
+}

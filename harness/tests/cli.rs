@@ -1,0 +1,415 @@
+//! End-to-end tests of the `uav-erg` binary: `design --json`, `fly --plant ideal`
+//! outputs (SPEC section 8), typed errors on bad input, and every scenario in
+//! `scenarios/` flying safely to its r* on the ideal plant.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const SPEC_HEADER: [&str; 31] = [
+    "t",
+    "p_x",
+    "p_y",
+    "p_z",
+    "v_x",
+    "v_y",
+    "v_z",
+    "q_w",
+    "q_x",
+    "q_y",
+    "q_z",
+    "omega_x",
+    "omega_y",
+    "omega_z",
+    "w_x",
+    "w_y",
+    "w_z",
+    "theta",
+    "r_x",
+    "r_y",
+    "r_z",
+    "phi",
+    "T",
+    "tau_x",
+    "tau_y",
+    "tau_z",
+    "alpha_err_deg",
+    "delta_w",
+    "delta_theta",
+    "wall_dist_min",
+    "obstacle_dist_min",
+];
+
+const SUMMARY_KEYS: [&str; 17] = [
+    "scenario",
+    "plant",
+    "duration_s",
+    "reached",
+    "time_to_goal_s",
+    "final_position",
+    "r_star",
+    "min_wall_distance_m",
+    "min_obstacle_distance_m",
+    "max_thrust_N",
+    "max_torque_Nm",
+    "max_attitude_error_deg",
+    "violations",
+    "first_contact_s",
+    "wall_clock_s",
+    "erg",
+    "real_time_factor",
+];
+
+fn scenarios_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios")
+}
+
+fn paper() -> PathBuf {
+    scenarios_dir().join("paper.toml")
+}
+
+fn uav_erg(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_uav-erg"))
+        .args(args)
+        .output()
+        .expect("the uav-erg binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A fresh output directory for one test.
+fn out_dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("cli")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn fly(scenario: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "fly",
+        scenario.to_str().expect("utf-8 path"),
+        "--plant",
+        "ideal",
+        "--out",
+        out.to_str().expect("utf-8 path"),
+    ];
+    args.extend_from_slice(extra);
+    uav_erg(&args)
+}
+
+fn read_json(path: &Path) -> Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).expect("valid JSON")
+}
+
+/// The CSV as (header, rows).
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .expect("a header")
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| {
+            l.split(',')
+                .map(|x| x.parse::<f64>().unwrap_or_else(|_| panic!("number: {x}")))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+fn col(header: &[String], name: &str) -> usize {
+    header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("column {name}"))
+}
+
+fn safety_violations(summary: &Value) -> u64 {
+    ["thrust", "wall", "obstacle", "attitude"]
+        .iter()
+        .map(|k| summary["violations"][k].as_u64().expect("a count"))
+        .sum()
+}
+
+fn wrap(a: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    let r = (a + std::f64::consts::PI).rem_euclid(tau) - std::f64::consts::PI;
+    if r <= -std::f64::consts::PI {
+        r + tau
+    } else {
+        r
+    }
+}
+
+#[test]
+fn design_json_has_the_required_keys() {
+    let o = uav_erg(&["design", paper().to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).expect("JSON on stdout");
+    for k in [
+        "epsilon",
+        "dalpha_max_deg",
+        "gamma_dalpha",
+        "eta",
+        "gamma_tau",
+        "phi_in_gamma_tau_deg",
+        "P_W",
+        "P_T",
+        "gamma_T",
+        "conditions",
+        "eta_bar",
+        "gamma_tau_level",
+        "chi_table",
+        "initial_condition",
+    ] {
+        assert!(v.get(k).is_some(), "key {k} missing");
+    }
+    for m in ["P_W", "P_T"] {
+        let rows = v[m].as_array().expect("2x2 array");
+        assert_eq!(rows.len(), 2);
+        for r in rows {
+            let r = r.as_array().expect("a row");
+            assert_eq!(r.len(), 2);
+            assert!(r.iter().all(|x| x.as_f64().is_some_and(f64::is_finite)));
+        }
+        // symmetric positive definite
+        let p = |i: usize, k: usize| v[m][i][k].as_f64().unwrap();
+        assert_eq!(p(0, 1), p(1, 0));
+        assert!(p(0, 0) > 0.0 && p(0, 0) * p(1, 1) - p(0, 1) * p(1, 0) > 0.0);
+    }
+    if v["gamma_tau"].is_null() {
+        assert!(
+            v["gamma_tau_note"].is_string(),
+            "an infinite Gamma_tau is explained"
+        );
+    }
+    let conds = v["conditions"].as_array().expect("a list");
+    assert!(!conds.is_empty());
+    for c in conds {
+        assert!(c["name"].is_string());
+        assert!(c["holds"].is_boolean());
+        assert!(c.get("value").is_some());
+    }
+    assert_eq!(v["initial_condition"]["holds"], Value::Bool(true));
+    assert!(v["dalpha_max_deg"].as_f64().unwrap() > 35.0);
+}
+
+#[test]
+fn design_text_reports_conditions_and_the_initial_check() {
+    let o = uav_erg(&["design", paper().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = stdout(&o);
+    for needle in [
+        "epsilon",
+        "P_W",
+        "P_T",
+        "Gamma_T",
+        "chi_Out table",
+        "eq. 56",
+        "[holds]",
+    ] {
+        assert!(t.contains(needle), "missing {needle:?} in\n{t}");
+    }
+}
+
+#[test]
+fn fly_paper_on_the_ideal_plant_writes_spec_outputs() {
+    let out = out_dir("paper-ideal");
+    let o = fly(&paper(), &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("reached"),
+        "one-line summary: {}",
+        stdout(&o)
+    );
+
+    let (header, rows) = read_csv(&out.join("trajectory.csv"));
+    assert_eq!(
+        &header[..SPEC_HEADER.len()],
+        &SPEC_HEADER[..],
+        "SPEC column prefix"
+    );
+    assert!(
+        header.len() > SPEC_HEADER.len(),
+        "extra columns after the SPEC ones"
+    );
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+
+    let s = read_json(&out.join("summary.json"));
+    for k in SUMMARY_KEYS {
+        assert!(s.get(k).is_some(), "summary key {k} missing");
+    }
+    for k in ["thrust", "torque", "wall", "obstacle", "attitude"] {
+        assert!(s["violations"][k].is_u64(), "violations.{k}");
+    }
+    assert_eq!(
+        rows.len() as u64,
+        s["samples"].as_u64().unwrap(),
+        "one row per sample"
+    );
+    let dt = rows[1][0] - rows[0][0];
+    assert!((dt - 1e-3).abs() < 1e-12, "controller period {dt}");
+    assert_eq!(s["reached"], Value::Bool(true));
+    assert_eq!(safety_violations(&s), 0);
+    assert!(s["first_contact_s"].is_null());
+    assert!(s["wall_clock_s"].as_f64().unwrap() > 0.0);
+    let ttg = s["time_to_goal_s"].as_f64().unwrap();
+    assert!(ttg > 0.0 && ttg < 60.0, "time to goal {ttg}");
+    // the CSV agrees with the summary
+    let t_idx = col(&header, "T");
+    let max_t = rows.iter().map(|r| r[t_idx]).fold(0.0, f64::max);
+    assert_eq!(max_t, s["max_thrust_N"].as_f64().unwrap());
+    let last = rows.last().unwrap();
+    let fp = s["final_position"].as_array().unwrap();
+    for (k, name) in ["p_x", "p_y", "p_z"].iter().enumerate() {
+        assert_eq!(last[col(&header, name)], fp[k].as_f64().unwrap());
+    }
+
+    for png in ["top_view.png", "constraints.png", "tracking.png"] {
+        let bytes = std::fs::read(out.join(png)).unwrap_or_else(|e| panic!("{png}: {e}"));
+        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{png} is a PNG");
+        assert!(bytes.len() > 10_000, "{png} has content");
+    }
+}
+
+/// With the ERG off (w = r from t = 0) the paper flight breaks the thrust and
+/// attitude-error limits that the governed flight keeps. (It does not touch the sphere
+/// on the ideal plant: the unsaturated 176 N thrust lifts it 18 m over the sphere.)
+#[test]
+fn fly_without_the_erg_breaks_the_limits_the_erg_keeps() {
+    let out = out_dir("paper-no-erg");
+    let o = fly(&paper(), &out, &["--no-erg", "--no-figures"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("ERG off"), "{}", stdout(&o));
+    let s = read_json(&out.join("summary.json"));
+    assert_eq!(s["erg"], Value::Bool(false));
+    assert!(
+        s["violations"]["thrust"].as_u64().unwrap() > 0,
+        "{}",
+        s["violations"]
+    );
+    assert!(
+        s["violations"]["attitude"].as_u64().unwrap() > 0,
+        "{}",
+        s["violations"]
+    );
+    assert!(s["max_thrust_N"].as_f64().unwrap() > 39.24);
+    let (header, rows) = read_csv(&out.join("trajectory.csv"));
+    let (wx, rx) = (col(&header, "w_y"), col(&header, "r_y"));
+    assert!(rows.iter().all(|r| r[wx] == r[rx]), "w = r throughout");
+    assert!(
+        !out.join("top_view.png").exists(),
+        "--no-figures draws nothing"
+    );
+}
+
+fn bad_scenario(name: &str, edit: impl Fn(&str) -> String) -> PathBuf {
+    let text = std::fs::read_to_string(paper()).unwrap();
+    let edited = edit(&text);
+    assert_ne!(edited, text, "the edit applies");
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli-bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, edited).unwrap();
+    p
+}
+
+fn assert_fails_naming(path: &Path, needle: &str) {
+    for cmd in ["design", "fly"] {
+        let out = out_dir(&format!("bad-{cmd}-{needle}"));
+        let o = if cmd == "fly" {
+            fly(path, &out, &["--no-figures"])
+        } else {
+            uav_erg(&["design", path.to_str().unwrap()])
+        };
+        assert_eq!(o.status.code(), Some(2), "{cmd}: exit code 2");
+        let e = stderr(&o);
+        assert!(e.contains(needle), "{cmd}: the error names {needle:?}: {e}");
+        assert!(!e.contains("panicked"), "{cmd}: no panic: {e}");
+    }
+}
+
+#[test]
+fn an_unknown_key_is_an_error_naming_it() {
+    let p = bad_scenario("unknown_key.toml", |t| {
+        t.replace("tau_max = 0.2", "tau_max = 0.2\ntau_maks = 0.3")
+    });
+    assert_fails_naming(&p, "tau_maks");
+}
+
+#[test]
+fn thrust_below_weight_is_an_error_naming_t_max() {
+    let p = bad_scenario("t_max_low.toml", |t| {
+        t.replace("T_max = 39.24", "T_max = 19.0")
+    });
+    assert_fails_naming(&p, "T_max");
+}
+
+#[test]
+fn a_start_inside_the_sphere_is_refused_by_fly_naming_the_margin() {
+    let p = bad_scenario("start_in_sphere.toml", |t| {
+        t.replace("p = [0.0, 0.0, 0.0]", "p = [0.0, 20.0, 0.0]")
+    });
+    // design reports the failed eq. 56 check but succeeds; fly refuses to start
+    let d = uav_erg(&["design", p.to_str().unwrap(), "--json"]);
+    assert!(d.status.success(), "{}", stderr(&d));
+    let v: Value = serde_json::from_str(&stdout(&d)).unwrap();
+    assert_eq!(v["initial_condition"]["holds"], Value::Bool(false));
+    let out = out_dir("start-in-sphere");
+    let o = fly(&p, &out, &["--no-figures"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("Delta_obs1"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_missing_file_is_an_error() {
+    let o = uav_erg(&["design", "no/such/scenario.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no/such/scenario.toml"));
+}
+
+/// Every scenario in scenarios/: zero thrust, wall, sphere and attitude violations on
+/// the ideal plant, no contact, r* reached within the duration, and the final yaw at
+/// the final yaw reference.
+#[test]
+fn every_scenario_flies_safely_and_reaches_on_the_ideal_plant() {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(scenarios_dir())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 6, "the scenario set: {files:?}");
+    for f in &files {
+        let name = f.file_stem().unwrap().to_string_lossy().into_owned();
+        let out = out_dir(&format!("all-{name}"));
+        let o = fly(f, &out, &["--no-figures"]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let s = read_json(&out.join("summary.json"));
+        assert_eq!(s["reached"], Value::Bool(true), "{name}: reached");
+        assert_eq!(safety_violations(&s), 0, "{name}: {}", s["violations"]);
+        assert!(s["first_contact_s"].is_null(), "{name}: contact");
+        let ttg = s["time_to_goal_s"].as_f64().unwrap();
+        assert!(ttg <= s["duration_s"].as_f64().unwrap(), "{name}");
+        let (header, rows) = read_csv(&out.join("trajectory.csv"));
+        let last = rows.last().unwrap();
+        let yaw_err = wrap(last[col(&header, "yaw")] - last[col(&header, "phi")]);
+        assert!(
+            yaw_err.abs() < 1f64.to_radians(),
+            "{name}: final yaw error {yaw_err} rad"
+        );
+    }
+}
