@@ -22,6 +22,10 @@ pub struct Scenario {
     /// Position tolerance for "reached" [m].
     #[serde(default = "default_tol")]
     pub tolerance_m: f64,
+    /// Yaw tolerance for "reached" [deg]: the yaw within it of theta and theta within it
+    /// of the final phi (a yaw-only manoeuvre is not reached at t = 0).
+    #[serde(default = "default_tol_yaw")]
+    pub tolerance_yaw_deg: f64,
     pub vehicle: VehicleSpec,
     #[serde(default = "Gains::paper")]
     pub gains: Gains,
@@ -44,6 +48,10 @@ pub struct Scenario {
 
 fn default_tol() -> f64 {
     0.1
+}
+
+fn default_tol_yaw() -> f64 {
+    1.0
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -192,6 +200,7 @@ impl Scenario {
         };
         pos("duration_s", self.duration_s)?;
         pos("tolerance_m", self.tolerance_m)?;
+        pos("tolerance_yaw_deg", self.tolerance_yaw_deg)?;
         pos("sim.plant_step_s", self.sim.plant_step_s)?;
         match self.vehicle.shape {
             ShapeSpec::Ball { radius } => {

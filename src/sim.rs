@@ -5,7 +5,7 @@
 use crate::design::Design;
 use crate::erg::{Direct, Governor, Navigator, Reference, StepOutput};
 use crate::error::ParamError;
-use crate::model::{Command, Plant, State};
+use crate::model::{wrap_angle, yaw_of, Command, Plant, State};
 use crate::params::{Sphere, Wall};
 use crate::scenario::Scenario;
 use nalgebra::Vector3;
@@ -239,7 +239,8 @@ pub fn fly<P: Plant, G: Geometry>(
 }
 
 /// The closed loop with any [`Navigator`]: the schedule's reference, the navigator's
-/// (T, tau) saturated onto the plant, the metrics of SPEC section 8.
+/// (T, tau) saturated onto the plant ([`saturate`]: a no-op, bit for bit, while the
+/// commands are inside the limits, as with the ERG on), the metrics of SPEC section 8.
 pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
     scenario: &Scenario,
     design: &Design,
@@ -256,6 +257,7 @@ pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
     let final_ref = scenario.reference_at(scenario.duration_s);
     let target = r_star(design, &final_ref.r);
     let tol = scenario.tolerance_m;
+    let tol_yaw = scenario.tolerance_yaw_deg.to_radians();
     let mut m = Metrics {
         min_wall: f64::INFINITY,
         min_obs: f64::INFINITY,
@@ -265,7 +267,7 @@ pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
         viol: Violations::default(),
         last_outside: None,
     };
-    let mut last = (x0, x0.p);
+    let mut last = (x0, x0.p, 0.0);
     for k in 0..=n {
         let t = k as f64 * dt;
         let x = plant.state();
@@ -283,7 +285,10 @@ pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
         m.viol.attitude += u64::from(out.alpha_err > lim.dalpha);
         m.viol.wall += u64::from(dw < 0.0);
         m.viol.obstacle += u64::from(ds < 0.0);
-        if (x.p - target).norm() >= tol {
+        // Reached: position at r*, at rest, yaw at the final phi (SPEC section 8, with the
+        // yaw added so that a yaw-only manoeuvre is not "reached" at t = 0).
+        let yaw_off = wrap_angle(yaw_of(&x.q) - final_ref.phi).abs();
+        if (x.p - target).norm() >= tol || x.v.norm() >= tol || yaw_off >= tol_yaw {
             m.last_outside = Some(t);
         }
         on_sample(&Sample {
@@ -294,19 +299,20 @@ pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
             wall_dist_min: dw,
             obstacle_dist_min: ds,
         });
-        last = (x, out.w);
+        last = (x, out.w, out.theta);
         if k < n {
             plant.advance(
-                &Command {
-                    thrust: out.thrust,
-                    torque: out.torque,
-                },
+                &saturate(out.thrust, out.torque, lim.t_max, lim.tau_max),
                 dt,
             );
         }
     }
-    let (xf, wf) = last;
-    let reached = (xf.p - wf).norm() < tol && (wf - target).norm() < tol && xf.v.norm() < tol;
+    let (xf, wf, thf) = last;
+    let reached = (xf.p - wf).norm() < tol
+        && (wf - target).norm() < tol
+        && xf.v.norm() < tol
+        && wrap_angle(yaw_of(&xf.q) - thf).abs() < tol_yaw
+        && wrap_angle(thf - final_ref.phi).abs() < tol_yaw;
     let time_to_goal_s = if reached {
         Some(m.last_outside.map_or(0.0, |t| t + dt))
     } else {

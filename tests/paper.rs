@@ -62,25 +62,27 @@ fn paper_flight_is_deterministic() {
 }
 
 #[test]
-fn without_erg_the_paper_flight_saturates_and_leaves_the_plane() {
+fn without_erg_the_paper_flight_saturates_and_passes_beside_the_sphere() {
     // w = r, theta = phi at once: the cascade asks for 176 N and a 180 deg attitude
-    // change; with saturated actuators the vehicle climbs ~15 m while it tilts, and
-    // passes over the sphere. The ERG prevents exactly these violations.
+    // change; with saturated actuators the attitude transient throws the vehicle ~10 m
+    // sideways, and it passes beside the sphere (measured miss 1.6 m). The ERG prevents
+    // exactly these violations.
     let s = Scenario::paper();
     let d = Design::new(&s.params()).unwrap();
     let mut plant = IdealPlant::new(&d.params.vehicle, s.initial_state(), s.sim.plant_step_s);
     let mut geo = BallGeometry::for_scenario(&s);
-    let mut min_z = 0.0f64;
+    let mut max_x = 0.0f64;
     let sum = fly(&s, &d, &mut plant, &mut geo, false, "ideal", |x| {
-        min_z = min_z.min(x.x.p.z)
+        max_x = max_x.max(x.x.p.x.abs())
     })
     .unwrap();
     assert!(
-        sum.violations.thrust > 1000 && sum.violations.attitude > 1000,
+        sum.violations.thrust > 1000 && sum.violations.attitude > 100 && sum.violations.torque > 0,
         "{sum:#?}"
     );
     assert!(sum.max_thrust_n > 4.0 * 39.24);
-    assert!(min_z < -8.0, "climbs above the sphere: min z = {min_z}");
+    assert!(max_x > 8.0, "thrown sideways: max |x| = {max_x}");
+    assert!(sum.first_contact_s.is_none() && sum.min_obstacle_distance_m > 0.5);
 }
 
 #[test]

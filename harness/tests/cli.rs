@@ -93,11 +93,15 @@ fn out_dir(name: &str) -> PathBuf {
 }
 
 fn fly(scenario: &Path, out: &Path, extra: &[&str]) -> Output {
+    fly_on("ideal", scenario, out, extra)
+}
+
+fn fly_on(plant: &str, scenario: &Path, out: &Path, extra: &[&str]) -> Output {
     let mut args = vec![
         "fly",
         scenario.to_str().expect("utf-8 path"),
         "--plant",
-        "ideal",
+        plant,
         "--out",
         out.to_str().expect("utf-8 path"),
     ];
@@ -286,8 +290,9 @@ fn fly_paper_on_the_ideal_plant_writes_spec_outputs() {
 }
 
 /// With the ERG off (w = r from t = 0) the paper flight breaks the thrust and
-/// attitude-error limits that the governed flight keeps. (It does not touch the sphere
-/// on the ideal plant: the unsaturated 176 N thrust lifts it 18 m over the sphere.)
+/// attitude-error limits that the governed flight keeps. (It does not touch the sphere:
+/// the saturated attitude transient throws it sideways past the sphere; see
+/// `tests/rapier_vs_ideal.rs` for the pinned figures and the contact-time check.)
 #[test]
 fn fly_without_the_erg_breaks_the_limits_the_erg_keeps() {
     let out = out_dir("paper-no-erg");
@@ -381,11 +386,11 @@ fn a_missing_file_is_an_error() {
     assert!(stderr(&o).contains("no/such/scenario.toml"));
 }
 
-/// Every scenario in scenarios/: zero thrust, wall, sphere and attitude violations on
-/// the ideal plant, no contact, r* reached within the duration, and the final yaw at
-/// the final yaw reference.
+/// Every scenario in scenarios/, on both plants: zero thrust, wall, sphere and attitude
+/// violations, no contact, r* reached within the duration, and the final yaw at the
+/// final yaw reference.
 #[test]
-fn every_scenario_flies_safely_and_reaches_on_the_ideal_plant() {
+fn every_scenario_flies_safely_and_reaches_on_both_plants() {
     let mut files: Vec<PathBuf> = std::fs::read_dir(scenarios_dir())
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -394,22 +399,25 @@ fn every_scenario_flies_safely_and_reaches_on_the_ideal_plant() {
     files.sort();
     assert!(files.len() >= 6, "the scenario set: {files:?}");
     for f in &files {
-        let name = f.file_stem().unwrap().to_string_lossy().into_owned();
-        let out = out_dir(&format!("all-{name}"));
-        let o = fly(f, &out, &["--no-figures"]);
-        assert!(o.status.success(), "{name}: {}", stderr(&o));
-        let s = read_json(&out.join("summary.json"));
-        assert_eq!(s["reached"], Value::Bool(true), "{name}: reached");
-        assert_eq!(safety_violations(&s), 0, "{name}: {}", s["violations"]);
-        assert!(s["first_contact_s"].is_null(), "{name}: contact");
-        let ttg = s["time_to_goal_s"].as_f64().unwrap();
-        assert!(ttg <= s["duration_s"].as_f64().unwrap(), "{name}");
-        let (header, rows) = read_csv(&out.join("trajectory.csv"));
-        let last = rows.last().unwrap();
-        let yaw_err = wrap(last[col(&header, "yaw")] - last[col(&header, "phi")]);
-        assert!(
-            yaw_err.abs() < 1f64.to_radians(),
-            "{name}: final yaw error {yaw_err} rad"
-        );
+        for plant in ["ideal", "rapier"] {
+            let name = format!("{}-{plant}", f.file_stem().unwrap().to_string_lossy());
+            let out = out_dir(&format!("all-{name}"));
+            let o = fly_on(plant, f, &out, &["--no-figures"]);
+            assert!(o.status.success(), "{name}: {}", stderr(&o));
+            let s = read_json(&out.join("summary.json"));
+            assert_eq!(s["plant"], Value::String(plant.into()));
+            assert_eq!(s["reached"], Value::Bool(true), "{name}: reached");
+            assert_eq!(safety_violations(&s), 0, "{name}: {}", s["violations"]);
+            assert!(s["first_contact_s"].is_null(), "{name}: contact");
+            let ttg = s["time_to_goal_s"].as_f64().unwrap();
+            assert!(ttg <= s["duration_s"].as_f64().unwrap(), "{name}");
+            let (header, rows) = read_csv(&out.join("trajectory.csv"));
+            let last = rows.last().unwrap();
+            let yaw_err = wrap(last[col(&header, "yaw")] - last[col(&header, "phi")]);
+            assert!(
+                yaw_err.abs() < 1f64.to_radians(),
+                "{name}: final yaw error {yaw_err} rad"
+            );
+        }
     }
 }

@@ -14,7 +14,11 @@ fn v3(a: [f64; 3]) -> Vector3<f64> {
 }
 
 fn random_pose(rng: &mut SplitMix64) -> State {
-    let p = Vector3::new(rng.range(-5.0, 5.0), rng.range(-5.0, 5.0), rng.range(-5.0, 5.0));
+    let p = Vector3::new(
+        rng.range(-5.0, 5.0),
+        rng.range(-5.0, 5.0),
+        rng.range(-5.0, 5.0),
+    );
     let axis = nalgebra::Unit::new_normalize(v3(rng.unit3()));
     let q = UnitQuaternion::from_axis_angle(&axis, rng.range(-3.1, 3.1));
     State {
@@ -36,7 +40,11 @@ fn random_geometry(rng: &mut SplitMix64) -> (Vec<Wall>, Vec<Sphere>) {
         .collect();
     let spheres = (0..3)
         .map(|_| Sphere {
-            center: Vector3::new(rng.range(-4.0, 4.0), rng.range(-4.0, 4.0), rng.range(-4.0, 4.0)),
+            center: Vector3::new(
+                rng.range(-4.0, 4.0),
+                rng.range(-4.0, 4.0),
+                rng.range(-4.0, 4.0),
+            ),
             radius: rng.range(0.2, 3.0),
         })
         .collect();
@@ -128,13 +136,19 @@ fn ball_distances_are_exact() {
             }
             for (s, d) in spheres.iter().zip(&ds) {
                 let exact = s.distance(&x.p) - r;
-                assert!((d - exact).abs() < 1e-12, "sphere: parry {d}, exact {exact}");
+                assert!(
+                    (d - exact).abs() < 1e-12,
+                    "sphere: parry {d}, exact {exact}"
+                );
                 checked.1 += usize::from(exact < 0.0);
             }
         }
     }
     // Both signs were exercised.
-    assert!(checked.0 > 50 && checked.1 > 50, "penetrating cases: {checked:?}");
+    assert!(
+        checked.0 > 50 && checked.1 > 50,
+        "penetrating cases: {checked:?}"
+    );
 }
 
 #[test]
@@ -144,7 +158,11 @@ fn cuboid_distances_match_support_point_brute_force() {
     let mut penetrating = (0, 0);
     for _ in 0..20 {
         let (walls, spheres) = random_geometry(&mut rng);
-        let h = [rng.range(0.05, 0.6), rng.range(0.05, 0.6), rng.range(0.02, 0.2)];
+        let h = [
+            rng.range(0.05, 0.6),
+            rng.range(0.05, 0.6),
+            rng.range(0.02, 0.2),
+        ];
         let g = ParryGeometry::new(&ShapeSpec::Cuboid { half_extents: h }, &walls, &spheres);
         for _ in 0..10 {
             let x = random_pose(&mut rng);
@@ -153,7 +171,10 @@ fn cuboid_distances_match_support_point_brute_force() {
             for (w, d) in walls.iter().zip(&dw) {
                 // The wall's signed distance to a convex shape is that of its support
                 // point towards -c: the lowest corner.
-                let brute = c.iter().map(|v| w.distance(v)).fold(f64::INFINITY, f64::min);
+                let brute = c
+                    .iter()
+                    .map(|v| w.distance(v))
+                    .fold(f64::INFINITY, f64::min);
                 worst.0 = worst.0.max((d - brute).abs());
                 penetrating.0 += usize::from(brute < 0.0);
             }
@@ -207,7 +228,13 @@ fn no_contact_when_clear() {
         center: Vector3::new(0.0, 5.0, 0.0),
         radius: 1.0,
     };
-    let mut g = ParryGeometry::new(&ShapeSpec::Cuboid { half_extents: [0.3, 0.3, 0.1] }, &[], &[sphere]);
+    let mut g = ParryGeometry::new(
+        &ShapeSpec::Cuboid {
+            half_extents: [0.3, 0.3, 0.1],
+        },
+        &[],
+        &[sphere],
+    );
     for k in 0..100 {
         let x = State::at_rest(Vector3::new(0.0, 0.03 * k as f64, 0.0), 0.1 * k as f64);
         let (_, ds) = g.distances(0.01 * k as f64, &x);

@@ -30,10 +30,22 @@ fn scenario(name: &str, r: [f64; 3]) -> Scenario {
 
 fn fly(s: &Scenario) -> (Summary, MpcStats) {
     let design = Design::new(&s.params()).expect("design");
-    let mut plant = IdealPlant::new(&design.params.vehicle, s.initial_state(), s.sim.plant_step_s);
+    let mut plant = IdealPlant::new(
+        &design.params.vehicle,
+        s.initial_state(),
+        s.sim.plant_step_s,
+    );
     let mut geometry = BallGeometry::for_scenario(s);
-    fly_mpc(s, &design, MpcConfig::default(), &mut plant, &mut geometry, "ideal", |_| {})
-        .expect("MPC flight")
+    fly_mpc(
+        s,
+        &design,
+        MpcConfig::default(),
+        &mut plant,
+        &mut geometry,
+        "ideal",
+        |_| {},
+    )
+    .expect("MPC flight")
 }
 
 fn assert_safe_and_reached(s: &Scenario) {
@@ -52,7 +64,11 @@ fn assert_safe_and_reached(s: &Scenario) {
     let design = Design::new(&s.params()).unwrap();
     let target = r_star(&design, &s.reference_at(s.duration_s).r);
     let fin = nalgebra::Vector3::from(sum.final_position);
-    assert!((fin - target).norm() < s.tolerance_m, "{}: {fin} vs r* {target}", s.name);
+    assert!(
+        (fin - target).norm() < s.tolerance_m,
+        "{}: {fin} vs r* {target}",
+        s.name
+    );
     assert_eq!(stats.fallbacks, 0, "{}: {stats:?}", s.name);
     assert!(stats.solves > 0);
 }
@@ -93,7 +109,10 @@ fn every_plan_ends_admissible_and_respects_its_slope_bound() {
             }
             for j in 1..plan.len() - 1 {
                 let d2 = plan[j + 1] - 2.0 * plan[j] + plan[j - 1];
-                assert!(d2.amax() <= slope * (1.0 + 1e-6) + 1e-9, "slope {d2} > {slope}");
+                assert!(
+                    d2.amax() <= slope * (1.0 + 1e-6) + 1e-9,
+                    "slope {d2} > {slope}"
+                );
             }
             checked += 1;
         }
@@ -119,7 +138,10 @@ fn bad_settings_are_typed_errors() {
     };
     assert!(matches!(
         MpcGovernor::new(&design, &x, short),
-        Err(MpcError::Config { field: "horizon", .. })
+        Err(MpcError::Config {
+            field: "horizon",
+            ..
+        })
     ));
     let odd = MpcConfig {
         knot_s: 0.0105,
@@ -127,6 +149,9 @@ fn bad_settings_are_typed_errors() {
     };
     assert!(matches!(
         MpcGovernor::new(&design, &x, odd),
-        Err(MpcError::Config { field: "knot_s", .. })
+        Err(MpcError::Config {
+            field: "knot_s",
+            ..
+        })
     ));
 }

@@ -120,7 +120,9 @@ fn substeps_reduce_the_open_loop_error() {
         );
         errors.push(e);
     }
-    assert!(errors.windows(2).all(|w| w[1].0 < w[0].0 && w[1].1 < w[0].1));
+    assert!(errors
+        .windows(2)
+        .all(|w| w[1].0 < w[0].0 && w[1].1 < w[0].1));
 }
 
 // ---------------------------------------------------------------- closed loop
@@ -280,9 +282,16 @@ fn other_scenarios_agree_and_are_safe() {
 
 // ---------------------------------------------------------------- collision, ERG off
 
+fn scenario_file(name: &str) -> Scenario {
+    Scenario::from_file(&scenario_dir().join(name)).expect("scenario")
+}
+
+/// The collision check against the analytic contact time. With the ERG off the paper
+/// flight does NOT touch the sphere (pinned below); the goal inside the sphere does:
+/// w = r drives the vehicle straight into it.
 #[test]
-fn erg_off_paper_flight_hits_the_sphere_at_the_analytic_time() {
-    let s = Scenario::paper();
+fn erg_off_flight_into_the_sphere_contact_time_matches_the_analytic_one() {
+    let s = scenario_file("goal_in_sphere.toml");
     let design = Design::new(&s.params()).expect("design");
     let ideal = fly(&s, &design, &mut ideal_plant(&s), false, "ideal");
     let mut rp = RapierPlant::new(&s).expect("rapier plant");
@@ -307,24 +316,73 @@ fn erg_off_paper_flight_hits_the_sphere_at_the_analytic_time() {
     let t_event = rp.first_event_time().expect("rapier intersection event");
     let physics_dt = rp.dt();
     println!(
-        "ERG off: analytic (ideal trajectory) {t_analytic:.6} s, parry on rapier {t_parry:.6} s (diff {:.2e} s), parry on ideal {:?}, rapier event {t_event:.6} s, {} events started, min obstacle distance {:.3} m",
+        "ERG off, goal in sphere: analytic (ideal trajectory) {t_analytic:.6} s, parry on rapier {t_parry:.6} s (diff {:.2e} s), parry on ideal {:?}, rapier event {t_event:.6} s, {} events started, min obstacle distance {:.3} m",
         t_parry - t_analytic,
         ideal.summary.first_contact_s,
         rp.events_started(),
         rapier.summary.min_obstacle_distance_m
     );
-    // Straight through: deep inside the sphere and out the other side.
-    let centre = spheres[0].center;
     assert!(rapier.summary.violations.obstacle > 0 && ideal.summary.violations.obstacle > 0);
-    assert!(rapier.summary.min_obstacle_distance_m < -0.9 * spheres[0].radius);
-    assert!(rapier.positions.last().unwrap().y > centre.y + spheres[0].radius);
+    assert!(rapier.summary.min_obstacle_distance_m < -1.0);
     // The contact times.
-    assert!((t_parry - t_analytic).abs() <= physics_dt, "parry {t_parry} vs analytic {t_analytic}");
-    let t_ideal = ideal.summary.first_contact_s.expect("parry on the ideal plant");
-    assert!((t_ideal - t_analytic).abs() < 1e-9, "parry on ideal {t_ideal}");
+    assert!(
+        (t_parry - t_analytic).abs() <= physics_dt,
+        "parry {t_parry} vs analytic {t_analytic}"
+    );
+    let t_ideal = ideal
+        .summary
+        .first_contact_s
+        .expect("parry on the ideal plant");
+    assert!(
+        (t_ideal - t_analytic).abs() < 1e-9,
+        "parry on ideal {t_ideal}"
+    );
     // Rapier's sensor event is reported at the first physics step whose start pose overlaps.
     assert!(
         t_event >= t_parry - 1e-9 && t_event <= t_parry + physics_dt + 1e-9,
         "event {t_event} vs parry {t_parry}"
     );
+}
+
+/// Pinned behaviour: with the ERG off, the paper flight (r = (0, 80, 0) straight through
+/// the sphere's centre, phi = 180 deg) breaks the thrust, torque and attitude limits; the
+/// saturated attitude transient of the 180 deg yaw demand throws the vehicle about 10 m
+/// sideways (x), so it passes BESIDE the sphere without touching it (measured miss
+/// 1.6 m). The collision check is shown by the goal-in-sphere flight above.
+#[test]
+fn erg_off_paper_flight_breaks_the_limits_and_passes_beside_the_sphere() {
+    let s = Scenario::paper();
+    let design = Design::new(&s.params()).expect("design");
+    let (_, spheres) = s.geometry();
+    for (name, f) in [
+        (
+            "ideal",
+            fly(&s, &design, &mut ideal_plant(&s), false, "ideal"),
+        ),
+        (
+            "rapier",
+            fly(
+                &s,
+                &design,
+                &mut RapierPlant::new(&s).expect("rapier"),
+                false,
+                "rapier",
+            ),
+        ),
+    ] {
+        let v = &f.summary.violations;
+        let xmax = f.positions.iter().map(|p| p.x.abs()).fold(0.0, f64::max);
+        println!(
+            "{name}: ERG off paper flight: min obstacle distance {:.3} m, max |x| {xmax:.2} m, violations {v:?}",
+            f.summary.min_obstacle_distance_m
+        );
+        assert!(
+            v.thrust > 0 && v.torque > 0 && v.attitude > 0,
+            "{name}: {v:?}"
+        );
+        assert_eq!(f.summary.first_contact_s, None, "{name}");
+        let d = f.summary.min_obstacle_distance_m;
+        assert!((0.5..3.0).contains(&d), "{name}: min obstacle distance {d}");
+        assert!(xmax > spheres[0].radius, "{name}: max |x| {xmax}");
+    }
 }
