@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Regenerate the README's figures and flight figures: the paper flight on both plants
+# (and with the ERG off), every scenario's summary line; PNGs copied to docs/figures/.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+cargo build --release --locked --bin uav-erg
+BIN="$(cargo metadata --format-version 1 --no-deps --locked |
+  python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')/release/uav-erg"
+mkdir -p docs/figures
+"$BIN" fly scenarios/paper.toml --plant ideal --out out/paper
+"$BIN" fly scenarios/paper.toml --plant rapier --out out/paper-rapier
+"$BIN" fly scenarios/paper.toml --plant ideal --no-erg --out out/paper-no-erg
+for f in top_view constraints tracking; do
+  cp "out/paper/$f.png" "docs/figures/paper_$f.png"
+done
+cp out/paper-no-erg/top_view.png docs/figures/paper_no_erg_top_view.png
+for s in scenarios/*.toml; do
+  for p in ideal rapier; do
+    "$BIN" fly "$s" --plant "$p" --no-figures --out "out/$(basename "$s" .toml)-$p"
+  done
+done
