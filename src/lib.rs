@@ -37,3 +37,8 @@ pub mod scenario;
 pub mod sim;
 
 pub use error::ParamError;
+
+/// The README's Rust example compiles and runs (`cargo test --doc`).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

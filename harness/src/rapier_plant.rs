@@ -35,12 +35,12 @@
 
 use crate::error::HarnessError;
 use nalgebra::{Matrix3, Unit, UnitQuaternion, Vector3};
+use rapier3d_f64::math::{Matrix as DMat3, Pose, Real, Rotation as DQuat, Vector as DVec3};
 use rapier3d_f64::prelude::{
     ActiveEvents, ColliderBuilder, ColliderSet, CollisionEvent, ContactPair, EventHandler,
-    MassProperties, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
-    SharedShape, SoftBodySet, SoftBodyTearEvent,
+    MassProperties, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, RigidBodySet, SharedShape,
+    SoftBodySet, SoftBodyTearEvent,
 };
-use rapier3d_f64::math::{Matrix as DMat3, Pose, Real, Rotation as DQuat, Vector as DVec3};
 use std::sync::atomic::{AtomicU64, Ordering};
 use uav_erg::model::{Command, Plant, State, E3};
 use uav_erg::params::{Sphere, Vehicle, Wall};
@@ -49,7 +49,6 @@ use uav_erg::ParamError;
 
 /// Rapier's default number of solver iterations = integration sub-steps per physics step.
 pub const DEFAULT_SUBSTEPS: usize = 4;
-
 
 /// Counts rapier collision events (allocation-free; rapier wants a `Sync` handler).
 #[derive(Debug, Default)]
@@ -144,7 +143,10 @@ pub(crate) fn vehicle_shape(shape: &ShapeSpec) -> SharedShape {
 pub(crate) fn wall_shape(w: &Wall) -> (SharedShape, Pose) {
     let n = Unit::new_normalize(w.c);
     let shape = SharedShape::halfspace(to_glam(&n));
-    (shape, Pose::from_translation(to_glam(&(-w.d * n.into_inner()))))
+    (
+        shape,
+        Pose::from_translation(to_glam(&(-w.d * n.into_inner()))),
+    )
 }
 
 /// A sphere obstacle as a parry ball at its centre.
@@ -411,7 +413,11 @@ mod tests {
         p.advance(&cmd, 0.01);
         let x = p.state();
         let expected = 1e-3 / v.j[(0, 0)] * 0.01;
-        assert!((x.omega.x - expected).abs() < 1e-3 * expected, "{:?}", x.omega);
+        assert!(
+            (x.omega.x - expected).abs() < 1e-3 * expected,
+            "{:?}",
+            x.omega
+        );
         assert!(x.omega.y.abs() < 1e-9 * expected.max(1.0));
     }
 
