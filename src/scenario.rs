@@ -155,16 +155,25 @@ pub struct SimSpec {
     /// runs at `erg.erg_step`, which must be a multiple of it).
     #[serde(default = "default_plant_step")]
     pub plant_step_s: f64,
+    /// Integration sub-steps per rapier physics step (rapier's `num_solver_iterations`;
+    /// its default, 4). Ignored by the ideal plant.
+    #[serde(default = "default_rapier_substeps")]
+    pub rapier_substeps: u32,
 }
 
 fn default_plant_step() -> f64 {
     1e-3
 }
 
+fn default_rapier_substeps() -> u32 {
+    4
+}
+
 impl Default for SimSpec {
     fn default() -> Self {
         SimSpec {
             plant_step_s: default_plant_step(),
+            rapier_substeps: default_rapier_substeps(),
         }
     }
 }
@@ -242,6 +251,13 @@ impl Scenario {
                     "must be finite",
                 ));
             }
+        }
+        if !(1..=64).contains(&self.sim.rapier_substeps) {
+            return Err(ParamError::invalid(
+                "sim.rapier_substeps",
+                self.sim.rapier_substeps,
+                "must be between 1 and 64",
+            ));
         }
         let ratio = self.erg.erg_step / self.sim.plant_step_s;
         if (ratio - ratio.round()).abs() > 1e-9 || ratio.round() < 1.0 {

@@ -144,6 +144,14 @@ fn scenario_errors_name_the_key() {
             good.replace("erg_step = 0.001", "erg_step = 0.0015"),
             "sim.plant_step_s",
         ),
+        (
+            good.replace("tolerance_m = 0.1", "tolerance_m = 0.1\ntolerance_yaw_deg = 0.0"),
+            "tolerance_yaw_deg",
+        ),
+        (
+            format!("{good}\n[sim]\nrapier_substeps = 0\n"),
+            "sim.rapier_substeps",
+        ),
     ];
     for (text, key) in cases {
         let e = Scenario::from_toml(&text).expect_err(key);

@@ -158,15 +158,15 @@ pub(crate) fn sphere_shape(s: &Sphere) -> (SharedShape, Pose) {
 }
 
 impl RapierPlant {
-    /// The scenario's vehicle, initial state, geometry and plant step, with
-    /// [`DEFAULT_SUBSTEPS`] sub-steps.
+    /// The scenario's vehicle, initial state, geometry, plant step and sub-steps
+    /// (`sim.rapier_substeps`, [`DEFAULT_SUBSTEPS`] unless set).
     pub fn new(scenario: &Scenario) -> Result<Self, HarnessError> {
         let (walls, spheres) = scenario.geometry();
         RapierPlant::with_setup(RapierSetup {
             vehicle: scenario.params().vehicle,
             initial: scenario.initial_state(),
             dt: scenario.sim.plant_step_s,
-            substeps: DEFAULT_SUBSTEPS,
+            substeps: scenario.sim.rapier_substeps as usize,
             shape: scenario.vehicle.shape,
             walls,
             spheres,
