@@ -26,6 +26,8 @@ mkdir -p "$OUT"
 for id in uav_erg_controller uav_plant; do
   mkdir -p "$STAGE/$id/binaries/linux64"
   cp "$TARGET_DIR/release/lib$id.so" "$STAGE/$id/binaries/linux64/$id.so"
+  # release builds carry debug info (profile.release debug = 1): 14 MB -> ~1 MB
+  if command -v strip >/dev/null; then strip --strip-debug "$STAGE/$id/binaries/linux64/$id.so"; fi
   rm -f "$OUT/$id.fmu"
   (cd "$STAGE/$id" && python3 -m zipfile -c "$OUT/$id.fmu" modelDescription.xml binaries documentation)
   echo "built $OUT/$id.fmu"

@@ -93,12 +93,18 @@ fn nan_input_and_wrong_order_give_error_and_log() {
     assert_eq!(inst.do_step(0.0, 1e-3), Status::Error);
     let logs = inst.logs();
     assert!(
-        logs.iter()
-            .any(|(s, c, m)| *s == Status::Error && c == "logStatusError" && m.contains("fmi2DoStep")),
+        logs.iter().any(|(s, c, m)| *s == Status::Error
+            && c == "logStatusError"
+            && m.contains("fmi2DoStep")),
         "{logs:?}"
     );
-    let inst = fmu.instantiate("bad2", &guid::<Controller>(), true).unwrap();
-    assert_eq!(inst.set_real(&[R::V_Y as u32], &[f64::INFINITY]), Status::Error);
+    let inst = fmu
+        .instantiate("bad2", &guid::<Controller>(), true)
+        .unwrap();
+    assert_eq!(
+        inst.set_real(&[R::V_Y as u32], &[f64::INFINITY]),
+        Status::Error
+    );
     assert!(inst.logs().iter().any(|(_, _, m)| m.contains("`v_y`")));
 }
 
@@ -140,5 +146,8 @@ fn serialized_state_restores_identical_outputs() {
     assert!(saved.0.is_null() && restored.0.is_null());
     // a truncated buffer is an error, not a crash
     let mut bad = State(std::ptr::null_mut());
-    assert_eq!(inst.deserialize(&bytes[..bytes.len() / 2], &mut bad), Status::Error);
+    assert_eq!(
+        inst.deserialize(&bytes[..bytes.len() / 2], &mut bad),
+        Status::Error
+    );
 }

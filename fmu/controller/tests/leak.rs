@@ -13,10 +13,15 @@ use uav_erg_fmu_models::controller::{Controller, R};
 /// One instantiate ... free cycle; `full` also runs the offline design and a step;
 /// `leak_a_state` forgets to free one FMU state (to show the measurement sees leaks).
 fn cycle(fmu: &Fmu, full: bool, leak_a_state: bool) {
-    let inst = fmu.instantiate("leak", &guid::<Controller>(), true).unwrap();
+    let inst = fmu
+        .instantiate("leak", &guid::<Controller>(), true)
+        .unwrap();
     assert_eq!(inst.setup(0.0), Status::Ok);
     assert_eq!(inst.enter_init(), Status::Ok);
-    assert_eq!(inst.set_real(&[R::R_X as u32, R::KP as u32], &[1.0, 1.0966]), Status::Ok);
+    assert_eq!(
+        inst.set_real(&[R::R_X as u32, R::KP as u32], &[1.0, 1.0966]),
+        Status::Ok
+    );
     if full {
         assert_eq!(inst.exit_init(), Status::Ok);
         assert_eq!(inst.do_step(0.0, 0.01), Status::Ok);
@@ -40,12 +45,20 @@ fn no_leak_over_1000_instantiate_free_cycles() {
     if !std::env::var("GLIBC_TUNABLES").is_ok_and(|v| v.contains(TUNABLE)) {
         let exe = std::env::current_exe().unwrap();
         let out = std::process::Command::new(exe)
-            .args(["--exact", "no_leak_over_1000_instantiate_free_cycles", "--nocapture"])
+            .args([
+                "--exact",
+                "no_leak_over_1000_instantiate_free_cycles",
+                "--nocapture",
+            ])
             .env("GLIBC_TUNABLES", TUNABLE)
             .output()
             .unwrap();
         eprintln!("{}", String::from_utf8_lossy(&out.stderr));
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stdout)
+        );
         return;
     }
     let path = cdylib_beside_test("uav_erg_controller");
@@ -70,5 +83,8 @@ fn no_leak_over_1000_instantiate_free_cycles() {
     assert!(a == 0 && c == 0, "full cycles leak: {report:?}");
     assert!(b == 0, "instantiate/free cycles leak: {report:?}");
     // the measurement sees a leak of 100 states (each holds every variable value)
-    assert!(d > 100 * 8 * R::TABLE.len() as i64, "detector blind: {report:?}");
+    assert!(
+        d > 100 * 8 * R::TABLE.len() as i64,
+        "detector blind: {report:?}"
+    );
 }

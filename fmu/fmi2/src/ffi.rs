@@ -612,7 +612,9 @@ pub unsafe fn get_string_status<M: Model>(
     unsupported::<M>(
         c,
         "fmi2GetStringStatus",
-        &format!("status kind {kind}: there is no asynchronous step whose status it could describe"),
+        &format!(
+            "status kind {kind}: there is no asynchronous step whose status it could describe"
+        ),
     )
 }
 

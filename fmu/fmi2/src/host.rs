@@ -159,13 +159,24 @@ impl Fmu {
         let name = CString::new(name).ok()?;
         let guid = CString::new(guid).ok()?;
         let (res, cb) = if with_logger {
-            (c"file:///tmp".as_ptr(), &*callbacks as *const CallbackFunctions)
+            (
+                c"file:///tmp".as_ptr(),
+                &*callbacks as *const CallbackFunctions,
+            )
         } else {
             (std::ptr::null(), std::ptr::null())
         };
         // SAFETY: valid strings and callbacks that outlive the instance.
         let c = unsafe {
-            (self.instantiate)(name.as_ptr(), CO_SIMULATION, guid.as_ptr(), res, cb, FALSE, FALSE)
+            (self.instantiate)(
+                name.as_ptr(),
+                CO_SIMULATION,
+                guid.as_ptr(),
+                res,
+                cb,
+                FALSE,
+                FALSE,
+            )
         };
         if c.is_null() {
             return None;

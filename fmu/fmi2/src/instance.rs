@@ -15,6 +15,9 @@
 //! - `fmi2DoStep` checks that `currentCommunicationPoint` is the end of the previous
 //!   step (relative tolerance 1e-9) and that the step is finite and positive; any
 //!   positive step is accepted (variable communication steps).
+//! - Outputs read in Initialization Mode are calculated on the spot from the current
+//!   parameters and inputs (they are InitialUnknowns); a master that propagates
+//!   initial values between FMUs sees the real ones, not 0 (see `initial_outputs`).
 
 use crate::bytes::{self, Reader};
 use crate::logger::{Logger, EVENTS};
@@ -59,7 +62,8 @@ pub mod mask {
     pub const ENTER_INIT: u8 = Instantiated as u8;
     pub const EXIT_INIT: u8 = InitializationMode as u8;
     pub const TERMINATE: u8 = StepComplete as u8;
-    pub const GET: u8 = InitializationMode as u8 | StepComplete as u8 | Terminated as u8 | Error as u8;
+    pub const GET: u8 =
+        InitializationMode as u8 | StepComplete as u8 | Terminated as u8 | Error as u8;
     pub const SET: u8 = Instantiated as u8 | InitializationMode as u8 | StepComplete as u8;
     pub const SET_PARAMETER: u8 = Instantiated as u8 | InitializationMode as u8;
     pub const DO_STEP: u8 = StepComplete as u8;
@@ -194,7 +198,9 @@ impl<M: Model> Instance<M> {
             return s;
         }
         if !start.is_finite() {
-            return self.fail(&format!("fmi2SetupExperiment: startTime = {start} must be finite"));
+            return self.fail(&format!(
+                "fmi2SetupExperiment: startTime = {start} must be finite"
+            ));
         }
         if let Some(t) = stop {
             if !(t.is_finite() && t >= start) {
@@ -268,30 +274,69 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// In Initialization Mode the outputs are not stored yet (the model is built in
+    /// `fmi2ExitInitializationMode`): when outputs are read there, calculate them as
+    /// `fmi2ExitInitializationMode` would, from the current parameters and inputs, on a
+    /// copy (nothing else changes; the model's own log messages are not repeated).
+    /// If they cannot be calculated yet: fmi2Warning, a logged reason, and the values
+    /// stay 0 (the instance stays in Initialization Mode, so the importer can fix it).
+    fn initial_outputs(
+        &mut self,
+        function: &str,
+        kind: Kind,
+        vrs: &[u32],
+    ) -> (Option<Values>, Status) {
+        let wants_output = vrs
+            .iter()
+            .any(|vr| Self::table(kind)[*vr as usize].causality == Causality::Output);
+        if self.core.phase != Phase::InitializationMode || !wants_output {
+            return (None, Status::Ok);
+        }
+        let mut v = self.core.values.clone();
+        let silent = Logger::silent(self.log.instance_name());
+        match M::initialize(&mut v, self.core.start_time, &silent) {
+            Ok(_) => (Some(v), Status::Ok),
+            Err(e) => {
+                self.log.warning(&format!(
+                    "{function} in initialization mode: the outputs cannot be calculated yet (they read 0): {e}"
+                ));
+                (None, Status::Warning)
+            }
+        }
+    }
+
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
         if let Err(s) = self.expect("fmi2GetReal", mask::GET) {
             return s;
         }
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+        for vr in vrs {
             if let Err(s) = self.lookup("fmi2GetReal", Kind::Real, *vr) {
                 return s;
             }
-            *o = self.core.values.real[*vr as usize];
         }
-        Status::Ok
+        let (calc, status) = self.initial_outputs("fmi2GetReal", Kind::Real, vrs);
+        let values = calc.as_ref().unwrap_or(&self.core.values);
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            *o = values.real[*vr as usize];
+        }
+        status
     }
 
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Status {
         if let Err(s) = self.expect("fmi2GetInteger", mask::GET) {
             return s;
         }
-        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+        for vr in vrs {
             if let Err(s) = self.lookup("fmi2GetInteger", Kind::Integer, *vr) {
                 return s;
             }
-            *o = self.core.values.integer[*vr as usize];
         }
-        Status::Ok
+        let (calc, status) = self.initial_outputs("fmi2GetInteger", Kind::Integer, vrs);
+        let values = calc.as_ref().unwrap_or(&self.core.values);
+        for (vr, o) in vrs.iter().zip(out.iter_mut()) {
+            *o = values.integer[*vr as usize];
+        }
+        status
     }
 
     /// Boolean and String: these FMUs have none; any value reference is an error.
@@ -408,7 +453,10 @@ impl<M: Model> Instance<M> {
         self.core = s.core.clone();
         self.log.debug(
             EVENTS,
-            &format!("FMU state restored (t = {}, phase {:?})", self.core.time, self.core.phase),
+            &format!(
+                "FMU state restored (t = {}, phase {:?})",
+                self.core.time, self.core.phase
+            ),
         );
         Status::Ok
     }
@@ -460,14 +508,18 @@ impl<M: Model> Instance<M> {
             ));
         }
         let phase = r.u8()?;
-        let phase = Phase::from_u8(phase).ok_or(format!("bad phase {phase} in serialized state"))?;
+        let phase =
+            Phase::from_u8(phase).ok_or(format!("bad phase {phase} in serialized state"))?;
         let time = r.f64()?;
         let start_time = r.f64()?;
         let has_stop = r.u8()? != 0;
         let stop = r.f64()?;
         let n = r.u32()? as usize;
         if n != M::REALS.len() {
-            return Err(format!("serialized state has {n} Reals, the FMU {}", M::REALS.len()));
+            return Err(format!(
+                "serialized state has {n} Reals, the FMU {}",
+                M::REALS.len()
+            ));
         }
         let real = (0..n).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
         let n = r.u32()? as usize;

@@ -60,7 +60,11 @@ unsafe impl Send for Logger {}
 
 /// Escape '%' for use as a printf format; drop interior NUL bytes.
 pub fn printf_safe(message: &str) -> CString {
-    let s: String = message.replace('%', "%%").chars().filter(|&c| c != '\0').collect();
+    let s: String = message
+        .replace('%', "%%")
+        .chars()
+        .filter(|&c| c != '\0')
+        .collect();
     CString::new(s).unwrap_or_default()
 }
 

@@ -37,8 +37,7 @@ pub trait Model: Sized + Clone + 'static {
     fn initialize(values: &mut Values, start_time: f64, log: &Logger) -> Result<Self, String>;
 
     /// `fmi2DoStep` from `t` to `t + h` with the inputs in `values` held.
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger)
-        -> Result<(), String>;
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String>;
 
     /// Append the model's internal state (not the variable values: the glue saves
     /// those) for `fmi2SerializeFMUstate`.

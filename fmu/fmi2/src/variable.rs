@@ -111,7 +111,11 @@ impl Variable {
     }
 
     /// A Real output that varies continuously between communication points.
-    pub const fn output(name: &'static str, unit: &'static str, description: &'static str) -> Variable {
+    pub const fn output(
+        name: &'static str,
+        unit: &'static str,
+        description: &'static str,
+    ) -> Variable {
         Variable::new(
             name,
             Kind::Real,
@@ -194,7 +198,10 @@ impl Variable {
         }
         if let (Some(lo), Some(hi)) = (self.min, self.max) {
             if !(lo..=hi).contains(&value) {
-                return Some(format!("`{}` = {value}: must lie in [{lo}, {hi}]", self.name));
+                return Some(format!(
+                    "`{}` = {value}: must lie in [{lo}, {hi}]",
+                    self.name
+                ));
             }
         }
         None

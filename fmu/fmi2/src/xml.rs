@@ -72,20 +72,118 @@ struct UnitDef {
 }
 
 const UNITS: &[UnitDef] = &[
-    UnitDef { name: "m", kg: 0, m: 1, s: 0, rad: 0, factor: 1.0 },
-    UnitDef { name: "m/s", kg: 0, m: 1, s: -1, rad: 0, factor: 1.0 },
-    UnitDef { name: "m/s2", kg: 0, m: 1, s: -2, rad: 0, factor: 1.0 },
-    UnitDef { name: "kg", kg: 1, m: 0, s: 0, rad: 0, factor: 1.0 },
-    UnitDef { name: "kg.m2", kg: 1, m: 2, s: 0, rad: 0, factor: 1.0 },
-    UnitDef { name: "N", kg: 1, m: 1, s: -2, rad: 0, factor: 1.0 },
-    UnitDef { name: "N.m", kg: 1, m: 2, s: -2, rad: 0, factor: 1.0 },
-    UnitDef { name: "N.m.s", kg: 1, m: 2, s: -1, rad: 0, factor: 1.0 },
-    UnitDef { name: "s", kg: 0, m: 0, s: 1, rad: 0, factor: 1.0 },
-    UnitDef { name: "1/s", kg: 0, m: 0, s: -1, rad: 0, factor: 1.0 },
-    UnitDef { name: "1/s2", kg: 0, m: 0, s: -2, rad: 0, factor: 1.0 },
-    UnitDef { name: "rad", kg: 0, m: 0, s: 0, rad: 1, factor: 1.0 },
-    UnitDef { name: "rad/s", kg: 0, m: 0, s: -1, rad: 1, factor: 1.0 },
-    UnitDef { name: "deg", kg: 0, m: 0, s: 0, rad: 1, factor: std::f64::consts::PI / 180.0 },
+    UnitDef {
+        name: "m",
+        kg: 0,
+        m: 1,
+        s: 0,
+        rad: 0,
+        factor: 1.0,
+    },
+    UnitDef {
+        name: "m/s",
+        kg: 0,
+        m: 1,
+        s: -1,
+        rad: 0,
+        factor: 1.0,
+    },
+    UnitDef {
+        name: "m/s2",
+        kg: 0,
+        m: 1,
+        s: -2,
+        rad: 0,
+        factor: 1.0,
+    },
+    UnitDef {
+        name: "kg",
+        kg: 1,
+        m: 0,
+        s: 0,
+        rad: 0,
+        factor: 1.0,
+    },
+    UnitDef {
+        name: "kg.m2",
+        kg: 1,
+        m: 2,
+        s: 0,
+        rad: 0,
+        factor: 1.0,
+    },
+    UnitDef {
+        name: "N",
+        kg: 1,
+        m: 1,
+        s: -2,
+        rad: 0,
+        factor: 1.0,
+    },
+    UnitDef {
+        name: "N.m",
+        kg: 1,
+        m: 2,
+        s: -2,
+        rad: 0,
+        factor: 1.0,
+    },
+    UnitDef {
+        name: "N.m.s",
+        kg: 1,
+        m: 2,
+        s: -1,
+        rad: 0,
+        factor: 1.0,
+    },
+    UnitDef {
+        name: "s",
+        kg: 0,
+        m: 0,
+        s: 1,
+        rad: 0,
+        factor: 1.0,
+    },
+    UnitDef {
+        name: "1/s",
+        kg: 0,
+        m: 0,
+        s: -1,
+        rad: 0,
+        factor: 1.0,
+    },
+    UnitDef {
+        name: "1/s2",
+        kg: 0,
+        m: 0,
+        s: -2,
+        rad: 0,
+        factor: 1.0,
+    },
+    UnitDef {
+        name: "rad",
+        kg: 0,
+        m: 0,
+        s: 0,
+        rad: 1,
+        factor: 1.0,
+    },
+    UnitDef {
+        name: "rad/s",
+        kg: 0,
+        m: 0,
+        s: -1,
+        rad: 1,
+        factor: 1.0,
+    },
+    UnitDef {
+        name: "deg",
+        kg: 0,
+        m: 0,
+        s: 0,
+        rad: 1,
+        factor: std::f64::consts::PI / 180.0,
+    },
 ];
 
 /// Escape text for an XML attribute.
@@ -134,7 +232,10 @@ pub fn model_description<M: Model>(
             continue;
         }
         if !UNITS.iter().any(|u| u.name == v.unit) {
-            return Err(format!("variable `{}`: unit `{}` is not defined", v.name, v.unit));
+            return Err(format!(
+                "variable `{}`: unit `{}` is not defined",
+                v.name, v.unit
+            ));
         }
         if !used.contains(&v.unit) {
             used.push(v.unit);
@@ -151,7 +252,11 @@ pub fn model_description<M: Model>(
         if u.factor != 1.0 {
             let _ = write!(base, r#" factor="{}""#, u.factor);
         }
-        let _ = writeln!(w, r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#, escape(u.name));
+        let _ = writeln!(
+            w,
+            r#"    <Unit name="{}"><BaseUnit{base}/></Unit>"#,
+            escape(u.name)
+        );
     }
     let _ = writeln!(w, "  </UnitDefinitions>");
     let _ = writeln!(w, "  <LogCategories>");

@@ -16,7 +16,9 @@ pub fn reject_inertia(j: &Matrix3<f64>) -> Option<String> {
     }
     let lmin = SymmetricEigen::new(*j).eigenvalues.min();
     (lmin <= 0.0).then(|| {
-        format!("invalid `J` (J_xx .. J_yz): smallest eigenvalue {lmin:e}: J must be positive definite")
+        format!(
+            "invalid `J` (J_xx .. J_yz): smallest eigenvalue {lmin:e}: J must be positive definite"
+        )
     })
 }
 

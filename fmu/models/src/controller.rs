@@ -22,7 +22,7 @@
 
 use crate::common::{inertia, params_key};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use std::f64::consts::PI;
+use std::f64::consts::{FRAC_1_SQRT_2, PI};
 use std::sync::Arc;
 use uav_erg::design::Design;
 use uav_erg::erg::{Governor, Reference, StepOutput};
@@ -97,8 +97,8 @@ variables! {
         CIRCULATION_A = V::param("circulation_a", "", 1.0, "a of eq. 55: mix of the two circulation directions").range(0.0, 1.0),
         ERG_STEP = V::param("erg_step", "s", 0.001, "Controller sample period and ERG integration step (<= 0.1 s)"),
 
-        WALL1_C_X = V::param("wall1_c_x", "", 0.7071067811865476, "Wall 1 normal c, x: constraint c^T p + d >= 0 (normalized on use)"),
-        WALL1_C_Y = V::param("wall1_c_y", "", 0.7071067811865476, "Wall 1 normal c, y"),
+        WALL1_C_X = V::param("wall1_c_x", "", FRAC_1_SQRT_2, "Wall 1 normal c, x: constraint c^T p + d >= 0 (normalized on use)"),
+        WALL1_C_Y = V::param("wall1_c_y", "", FRAC_1_SQRT_2, "Wall 1 normal c, y"),
         WALL1_C_Z = V::param("wall1_c_z", "", 0.0, "Wall 1 normal c, z"),
         WALL1_D = V::param("wall1_d", "m", 42.42640687119285, "Wall 1 offset d (60/sqrt(2))"),
         WALL2_C_X = V::param("wall2_c_x", "", 0.0, "Wall 2 normal c, x (used if n_walls >= 2)"),
@@ -169,7 +169,12 @@ pub fn params_from(v: &Values) -> Params {
         vehicle: Vehicle {
             m: v[R::M],
             j: inertia([
-                v[R::J_XX], v[R::J_YY], v[R::J_ZZ], v[R::J_XY], v[R::J_XZ], v[R::J_YZ],
+                v[R::J_XX],
+                v[R::J_YY],
+                v[R::J_ZZ],
+                v[R::J_XY],
+                v[R::J_XZ],
+                v[R::J_YZ],
             ]),
             g: v[R::G],
         },
@@ -382,7 +387,13 @@ impl Model for Controller {
         })
     }
 
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, _log: &Logger) -> Result<(), String> {
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        t: f64,
+        h: f64,
+        _log: &Logger,
+    ) -> Result<(), String> {
         let dt = self.design.params.erg.erg_step;
         let end = t + h;
         let tol = 1e-6 * dt;
@@ -400,7 +411,13 @@ impl Model for Controller {
     }
 
     fn save(&self, out: &mut Vec<u8>) {
-        for x in [self.gov.w.x, self.gov.w.y, self.gov.w.z, self.gov.theta, self.t0] {
+        for x in [
+            self.gov.w.x,
+            self.gov.w.y,
+            self.gov.w.z,
+            self.gov.theta,
+            self.t0,
+        ] {
             bytes::put_f64(out, x);
         }
         bytes::put_u64(out, self.next);

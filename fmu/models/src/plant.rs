@@ -72,7 +72,12 @@ fn positive(name: &str, x: f64) -> Result<f64, String> {
 
 fn vehicle_from(v: &Values) -> Result<Vehicle, String> {
     let j = inertia([
-        v[R::J_XX], v[R::J_YY], v[R::J_ZZ], v[R::J_XY], v[R::J_XZ], v[R::J_YZ],
+        v[R::J_XX],
+        v[R::J_YY],
+        v[R::J_ZZ],
+        v[R::J_XY],
+        v[R::J_XZ],
+        v[R::J_YZ],
     ]);
     if let Some(e) = reject_inertia(&j) {
         return Err(e);
@@ -87,7 +92,9 @@ fn vehicle_from(v: &Values) -> Result<Vehicle, String> {
 fn step_from(v: &Values) -> Result<f64, String> {
     let h = positive("step", v[R::STEP])?;
     if h > 1.0 {
-        return Err(format!("invalid `step` = {h}: the internal RK4 step must be at most 1 s"));
+        return Err(format!(
+            "invalid `step` = {h}: the internal RK4 step must be at most 1 s"
+        ));
     }
     Ok(h)
 }
@@ -137,9 +144,14 @@ impl Model for Plant {
     fn initialize(values: &mut Values, _t0: f64, _log: &Logger) -> Result<Self, String> {
         let vehicle = vehicle_from(values)?;
         let step = step_from(values)?;
-        let q = Quaternion::new(values[R::Q0_W], values[R::Q0_X], values[R::Q0_Y], values[R::Q0_Z]);
+        let q = Quaternion::new(
+            values[R::Q0_W],
+            values[R::Q0_X],
+            values[R::Q0_Y],
+            values[R::Q0_Z],
+        );
         let n = q.norm();
-        if !(n > 1e-9) {
+        if !(n.is_finite() && n > 1e-9) {
             return Err(format!(
                 "invalid initial attitude (q0_w, q0_x, q0_y, q0_z): norm {n}: must be a non-zero quaternion"
             ));
@@ -148,7 +160,11 @@ impl Model for Plant {
             p: Vector3::new(values[R::P0_X], values[R::P0_Y], values[R::P0_Z]),
             v: Vector3::new(values[R::V0_X], values[R::V0_Y], values[R::V0_Z]),
             q: UnitQuaternion::from_quaternion(q),
-            omega: Vector3::new(values[R::OMEGA0_X], values[R::OMEGA0_Y], values[R::OMEGA0_Z]),
+            omega: Vector3::new(
+                values[R::OMEGA0_X],
+                values[R::OMEGA0_Y],
+                values[R::OMEGA0_Z],
+            ),
         };
         write_state(values, &x0);
         Ok(Plant {
@@ -156,7 +172,13 @@ impl Model for Plant {
         })
     }
 
-    fn do_step(&mut self, values: &mut Values, _t: f64, h: f64, _log: &Logger) -> Result<(), String> {
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        _t: f64,
+        h: f64,
+        _log: &Logger,
+    ) -> Result<(), String> {
         let cmd = Command {
             thrust: values[R::T],
             torque: Vector3::new(values[R::TAU_X], values[R::TAU_Y], values[R::TAU_Z]),
@@ -181,7 +203,12 @@ impl Model for Plant {
         }
     }
 
-    fn load(values: &Values, data: &[u8], _current: Option<&Self>, _log: &Logger) -> Result<Self, String> {
+    fn load(
+        values: &Values,
+        data: &[u8],
+        _current: Option<&Self>,
+        _log: &Logger,
+    ) -> Result<Self, String> {
         let mut r = Reader::new(data);
         let mut a = [0.0; 13];
         for x in a.iter_mut() {

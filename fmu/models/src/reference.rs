@@ -57,15 +57,20 @@ pub fn row(s: &Sample) -> String {
 
 /// Fly the point-vehicle paper scenario for `duration_s` on the ideal plant (RK4,
 /// 1 ms), calling `on_sample` at every controller sample.
-pub fn fly_paper(
-    duration_s: f64,
-    on_sample: impl FnMut(&Sample),
-) -> Result<Summary, ParamError> {
+pub fn fly_paper(duration_s: f64, on_sample: impl FnMut(&Sample)) -> Result<Summary, ParamError> {
     let mut s = paper_point_scenario();
     s.duration_s = duration_s;
     let params = s.params();
     let design = Design::new(&params)?;
     let mut plant = IdealPlant::new(&params.vehicle, s.initial_state(), s.sim.plant_step_s);
     let mut geometry = BallGeometry::for_scenario(&s);
-    fly(&s, &design, &mut plant, &mut geometry, true, "ideal", on_sample)
+    fly(
+        &s,
+        &design,
+        &mut plant,
+        &mut geometry,
+        true,
+        "ideal",
+        on_sample,
+    )
 }

@@ -57,7 +57,10 @@ fn controller_names_are_those_of_spec_section_9() {
     params += " n_walls n_spheres";
     assert_eq!(names::<Controller>(Causality::Parameter).join(" "), params);
     assert_eq!(names::<Plant>(Causality::Output).join(" "), state);
-    assert_eq!(names::<Plant>(Causality::Input).join(" "), "T tau_x tau_y tau_z");
+    assert_eq!(
+        names::<Plant>(Causality::Input).join(" "),
+        "T tau_x tau_y tau_z"
+    );
 }
 
 #[test]
@@ -66,10 +69,19 @@ fn model_descriptions_list_every_output_without_direct_feedthrough() {
         (model_description_of::<Controller>().unwrap(), 12),
         (model_description_of::<Plant>().unwrap(), 13),
     ] {
-        let outputs = xml.split("<Outputs>").nth(1).unwrap().split("</Outputs>").next().unwrap();
+        let outputs = xml
+            .split("<Outputs>")
+            .nth(1)
+            .unwrap()
+            .split("</Outputs>")
+            .next()
+            .unwrap();
         assert_eq!(outputs.matches("<Unknown ").count(), n_out);
         assert_eq!(outputs.matches(r#"dependencies="""#).count(), n_out);
-        assert_eq!(xml.matches("<ScalarVariable ").count(), xml.matches("</ScalarVariable>").count());
+        assert_eq!(
+            xml.matches("<ScalarVariable ").count(),
+            xml.matches("</ScalarVariable>").count()
+        );
     }
 }
 

@@ -42,7 +42,10 @@ fn free_fall_from_rest_follows_g_t2_over_2() {
     assert_eq!(inst.terminate(), Status::Ok);
     // set after terminate: error + log
     assert_eq!(inst.set_real(&[R::T as u32], &[1.0]), Status::Error);
-    assert!(inst.logs().iter().any(|(s, _, m)| *s == Status::Error && m.contains("illegal call sequence")));
+    assert!(inst
+        .logs()
+        .iter()
+        .any(|(s, _, m)| *s == Status::Error && m.contains("illegal call sequence")));
 }
 
 #[test]
@@ -57,6 +60,31 @@ fn bad_inertia_and_nan_input_give_error() {
     inst.setup(0.0);
     inst.enter_init();
     assert_eq!(inst.exit_init(), Status::Ok);
-    assert_eq!(inst.set_real(&[R::TAU_X as u32], &[f64::NAN]), Status::Error);
+    assert_eq!(
+        inst.set_real(&[R::TAU_X as u32], &[f64::NAN]),
+        Status::Error
+    );
     assert!(inst.logs().iter().any(|(_, _, m)| m.contains("`tau_x`")));
+}
+
+#[test]
+fn outputs_read_in_initialization_mode_are_the_initial_state() {
+    let fmu = load();
+    let inst = fmu.instantiate("i", &guid::<Plant>(), true).unwrap();
+    assert_eq!(inst.setup(0.0), Status::Ok);
+    assert_eq!(inst.enter_init(), Status::Ok);
+    let set = inst.set_real(&[R::P0_Y as u32, R::Q0_W as u32], &[4.0, 2.0]);
+    assert_eq!(set, Status::Ok);
+    let (s, x) = inst.get_real(&[R::P_Y as u32, R::Q_W as u32]);
+    assert_eq!((s, x), (Status::Ok, vec![4.0, 1.0])); // q0 normalized
+                                                      // not calculable (J not positive definite): a warning, still in initialization mode
+    assert_eq!(inst.set_real(&[R::J_XX as u32], &[-1.0]), Status::Ok);
+    assert_eq!(inst.get_real(&[R::P_Y as u32]).0, Status::Warning);
+    assert!(inst
+        .logs()
+        .iter()
+        .any(|(s, _, m)| *s == Status::Warning && m.contains("cannot be calculated yet")));
+    assert_eq!(inst.set_real(&[R::J_XX as u32], &[0.0082]), Status::Ok);
+    assert_eq!(inst.exit_init(), Status::Ok);
+    assert_eq!(inst.get_real(&[R::P_Y as u32]), (Status::Ok, vec![4.0]));
 }

@@ -51,7 +51,9 @@ fn run(args: &[String]) -> Result<(), String> {
             );
             Ok(())
         }
-        _ => Err("usage: uav-erg-fmu package DIR | uav-erg-fmu reference OUT.csv [DURATION_S]".into()),
+        _ => Err(
+            "usage: uav-erg-fmu package DIR | uav-erg-fmu reference OUT.csv [DURATION_S]".into(),
+        ),
     }
 }
 

@@ -1,0 +1,401 @@
+"""Every parameter of SPEC section 9, set through fmpy, changes the behaviour it
+should. Each check is physical where the parameter has a direct effect:
+
+- vehicle and gains: the thrust and torque laws at one sample (eq. 10, eq. 14);
+- limits: closed-loop peaks below the new limit;
+- ERG margins (kappa_*, dGamma_*): at sample 0 (same state for both runs) the margin
+  becomes the active one and Delta_w / Delta_theta scale as eqs. 33-52 say, and w or
+  theta advance by erg_step * Delta (eq. 29);
+- navigation field (eta_w, eta_theta, zeta, delta, circulation_a): the w path;
+- walls/spheres (all 4 slots, every component): the margin of that slot follows
+  (signed distance)^2 (Gamma_W, eq. 48; Gamma_obs, eq. 52), and closed-loop paths.
+
+Parameters whose effect is only inside the offline design (epsilon, eta and the
+inertia J, which the control laws do not use) are shown to reach the design (the
+logDesign report) *and* to change a margin in the expected direction.
+"""
+
+import math
+import re
+
+import numpy as np
+import pytest
+from conftest import CONTROLLER, PLANT, baseline, controller_samples
+
+import closed_loop as cl
+
+H = 1e-3
+DEFAULTS = cl.start_values(CONTROLLER)
+M, G, KP, KD, HP, HD = (DEFAULTS[k] for k in ("m", "g", "kp", "kd", "hp", "hd"))
+DALPHA = math.radians(DEFAULTS["dalpha_deg"])
+
+
+def first(params=None, init=None, step=None, n=1, **kw):
+    return controller_samples(params, init, step, n=n, **kw)
+
+
+def design_log(params):
+    log = cl.Log()
+    controller_samples(params, n=1, log=log, categories=["logDesign"])
+    return "\n".join(m[3] for m in log.messages)
+
+
+def window(rows, t_end):
+    return rows[cl.col(rows, "t") <= t_end + 1e-9]
+
+
+# ---------------------------------------------------------------- vehicle and gains
+
+def check_m():
+    # eq. 10 at rest: T = m g; with a 1 m position error: T = m sqrt(g^2 + kp^2)
+    assert first({"m": 3.0})[0]["T"] == pytest.approx(3.0 * G, rel=1e-12)
+    assert first({"m": 3.0}, step={"p_x": 1.0})[0]["T"] == pytest.approx(3.0 * math.hypot(G, KP), rel=1e-12)
+
+
+def check_g():
+    assert first({"g": 9.0})[0]["T"] == pytest.approx(M * 9.0, rel=1e-12)
+    # and the hover of the closed loop with the plant's g too: stays at rest
+    rows = cl.fly(CONTROLLER, PLANT, 0.5, controller_params={"g": 9.0},
+                  plant_params={"g": 9.0}, reference=(0, 0, 0, 0))
+    assert np.max(np.abs(rows[:, 1:4])) < 1e-12
+
+
+def check_kp():
+    for kp in (KP, 1.5):
+        t = first({"kp": kp}, step={"p_x": 1.0})[0]["T"]
+        assert t == pytest.approx(M * math.hypot(G, kp), rel=1e-12)
+
+
+def check_kd():
+    for kd in (KD, 2.0):
+        t = first({"kd": kd}, step={"v_x": 1.0})[0]["T"]
+        assert t == pytest.approx(M * math.hypot(G, kd), rel=1e-12)
+
+
+ROLL = {"q_w": math.cos(0.05), "q_x": math.sin(0.05), "q_y": 0.0, "q_z": 0.0}  # 0.1 rad roll
+
+
+def check_hp():
+    # eq. 14, omega = 0: tau = -hp q~_I, restoring and linear in hp
+    a = first({"hp": HP}, step=ROLL)[0]["tau_x"]
+    b = first({"hp": 2 * HP}, step=ROLL)[0]["tau_x"]
+    assert a < 0 and b == pytest.approx(2 * a, rel=1e-12)
+    assert a == pytest.approx(-HP * math.sin(0.05), rel=1e-9)
+
+
+def check_hd():
+    for hd in (HD, 5.0):
+        tau = first({"hd": hd}, step={"omega_x": 0.01})[0]["tau_x"]
+        assert tau == pytest.approx(-hd * 0.01, rel=1e-12)
+
+
+SPIN = {"omega_x": 0.5, "omega_y": 0.5, "omega_z": 0.5}
+
+
+def check_inertia(name):
+    # J is used by V_In (eq. 15) and the offline design, not by the control laws: more
+    # rotational energy 1/2 omega^T J omega leaves less attitude margin, so
+    # Delta_theta (linear in Delta-alpha - phi_In(V_In), eq. 34) at a spinning state
+    # drops when an entry of J grows (tau_max raised so that Delta_tau is not the min).
+    base = {"tau_max": 10.0}
+    bigger = {**base, name: DEFAULTS[name] * 1.5 if DEFAULTS[name] else 0.002}
+    a = first(base, step=SPIN)[0]["delta_theta"]
+    b = first(bigger, step=SPIN)[0]["delta_theta"]
+    assert 0 < b < a, (a, b)
+    assert first(bigger, step=SPIN)[0]["tau_x"] == first(base, step=SPIN)[0]["tau_x"]
+
+
+# ---------------------------------------------------------------- limits (closed loop)
+
+def check_T_max():
+    base = window(baseline(5.0), 5.0)
+    rows = cl.fly(CONTROLLER, PLANT, 5.0, controller_params={"T_max": 19.9})
+    peak, peak0 = cl.col(rows, "T").max(), cl.col(base, "T").max()
+    assert peak <= 19.9 < peak0, (peak, peak0)
+    assert first({"T_max": 19.9})[0]["active_constraint"] == 3  # the thrust margin binds
+
+
+def check_tau_max():
+    base = baseline(3.0)
+    rows = cl.fly(CONTROLLER, PLANT, 3.0, controller_params={"tau_max": 0.01})
+    norm = lambda r: np.linalg.norm(r[:, [cl.COLUMNS.index(a) for a in ("tau_x", "tau_y", "tau_z")]], axis=1)
+    assert norm(rows).max() <= 0.01 < norm(base).max(), (norm(rows).max(), norm(base).max())
+    # Delta_tau = kappa_tau (tau_max - |tau|) (eq. 38) at rest
+    assert first({"tau_max": 0.1})[0]["delta_w"] == pytest.approx(DEFAULTS["kappa_tau"] * 0.1, rel=1e-12)
+
+
+def check_dalpha_deg():
+    base = baseline(8.0)
+    rows = cl.fly(CONTROLLER, PLANT, 8.0, controller_params={"dalpha_deg": 5.0})
+    a, a0 = cl.col(rows, "alpha_err_deg").max(), cl.col(base, "alpha_err_deg").max()
+    assert a <= 5.0 < a0, (a, a0)
+    # Delta_theta at rest = kappa_theta Delta-alpha (eq. 34, margin not saturated)
+    assert first({"dalpha_deg": 5.0})[0]["delta_theta"] == pytest.approx(math.radians(5.0), rel=1e-12)
+
+
+# ---------------------------------------------------------------- offline design choices
+
+def check_epsilon():
+    auto = float(re.search(r"epsilon = ([0-9.eE+-]+)", design_log({})).group(1))
+    assert 0 < auto < 1
+    assert "epsilon = 0.200000" in design_log({"epsilon": 0.2})
+    # epsilon shapes V_Out (eq. 11) and so Gamma_dalpha: the attitude margin changes
+    a = first({"kappa_w": 1e-3})[0]
+    b = first({"kappa_w": 1e-3, "epsilon": 0.2})[0]
+    assert a["active_constraint"] == b["active_constraint"] == 1
+    assert b["delta_w"] != a["delta_w"]
+
+
+def check_eta():
+    assert "eta = 5.000000e0" in design_log({"eta": 5.0})
+    # eta weighs q~ in V_In (eq. 15): at a tilted state the attitude margin changes
+    base = {"tau_max": 10.0}
+    a = first(base, step=ROLL)[0]["delta_theta"]
+    b = first({**base, "eta": 5.0}, step=ROLL)[0]["delta_theta"]
+    assert a != b and a > 0 and b > 0, (a, b)
+
+
+# ---------------------------------------------------------------- ERG margins at sample 0
+
+def margin_scales(param, code, small, out="delta_w"):
+    """With `param` small its margin is the minimum at sample 0 and Delta scales
+    linearly with it; w (or theta) advances by erg_step * Delta (eq. 29)."""
+    a = first({param: small}, n=2)
+    b = first({param: 2 * small}, n=2)
+    assert a[0]["active_constraint"] == b[0]["active_constraint"] == code
+    assert b[0][out] == pytest.approx(2 * a[0][out], rel=1e-9)
+    base = first(n=1)[0]
+    assert a[0][out] < base[out]
+    if out == "delta_w":  # r - w points along +y, |r - w| = 80 > eta_w
+        assert a[1]["w_y"] == pytest.approx(H * a[0]["delta_w"], rel=1e-12)
+    else:  # phi - theta = pi > eta_theta
+        assert a[1]["theta"] == pytest.approx(H * a[0]["delta_theta"], rel=1e-12)
+
+
+def check_kappa_w():
+    margin_scales("kappa_w", 1, 1e-3)
+
+
+def check_kappa_tau():
+    margin_scales("kappa_tau", 2, 5.0)
+
+
+def check_kappa_T():
+    margin_scales("kappa_T", 3, 1e-3)
+
+
+def check_kappa_wall():
+    margin_scales("kappa_wall", 11, 1e-6)
+
+
+def check_kappa_obs():
+    margin_scales("kappa_obs", 21, 1e-5)
+
+
+def check_kappa_theta():
+    margin_scales("kappa_theta", 2, 0.1, out="delta_theta")
+
+
+def check_dGamma_in():
+    # Delta_alpha^w = kappa_w (Gamma - V_Out) min((Delta-alpha - phi_In) / dGamma_in, 1):
+    # at rest the min is 1 unless dGamma_in > Delta-alpha
+    a = first({"kappa_w": 1e-3})[0]
+    b = first({"kappa_w": 1e-3, "dGamma_in": 2 * DALPHA})[0]
+    assert a["active_constraint"] == b["active_constraint"] == 1
+    assert b["delta_w"] == pytest.approx(a["delta_w"] / 2, rel=1e-12)
+
+
+def check_dGamma_out():
+    # Delta_alpha^theta = kappa_theta (Delta-alpha - phi_In) min((Gamma - V_Out) / dGamma_out, 1)
+    a = first({"dGamma_out": 1e3})[0]["delta_theta"]
+    b = first({"dGamma_out": 2e3})[0]["delta_theta"]
+    assert b == pytest.approx(a / 2, rel=1e-12) and a < first()[0]["delta_theta"]
+
+
+# ---------------------------------------------------------------- navigation field
+
+def check_eta_w():
+    # rho_w = (r - w) / max(|r - w|, eta_w) (eq. 31a): 5 m from r, eta_w = 10 halves the step
+    near = {"p_y": 75.0}
+    for eta_w, factor in ((1.0, 1.0), (10.0, 0.5)):
+        s = first({"eta_w": eta_w}, init=near, n=2)
+        assert s[1]["w_y"] - 75.0 == pytest.approx(H * s[0]["delta_w"] * factor, rel=1e-9)
+
+
+def check_eta_theta():
+    # rho_theta = (phi - theta) / max(|phi - theta|, eta_theta) (eq. 31b): phi - theta = pi
+    for eta_theta, factor in ((0.2, 1.0), (2 * math.pi, 0.5)):
+        s = first({"eta_theta": eta_theta}, n=2)
+        assert s[1]["theta"] == pytest.approx(H * s[0]["delta_theta"] * factor, rel=1e-9)
+
+
+def first_deviation(rows):
+    """Distance of w to sphere 1's surface when w first leaves the straight line."""
+    lateral = np.hypot(cl.col(rows, "w_x"), cl.col(rows, "w_z"))
+    k = int(np.argmax(lateral > 1e-6))
+    assert lateral[k] > 1e-6
+    return 23.0 - cl.col(rows, "w_y")[k] - 8.0
+
+
+def check_zeta():
+    # repulsion and circulation start at distance zeta from the sphere (eq. 53-55)
+    for zeta in (5.0, 8.0):
+        rows = baseline(10.0) if zeta == 5.0 else cl.fly(CONTROLLER, PLANT, 10.0, controller_params={"zeta": zeta})
+        assert first_deviation(rows) == pytest.approx(zeta, abs=0.05)
+
+
+NEAR_WALL = {"n_spheres": 0, "wall1_c_x": 0.0, "wall1_c_y": -1.0, "wall1_c_z": 0.0, "wall1_d": 3.0}  # y <= 3
+
+
+def check_delta():
+    # r = (0, 80, 0) beyond the wall y <= 3: w rests where the wall's repulsion balances
+    # the attraction, delta from the wall (eq. 50)
+    for delta in (1.0, 2.0):
+        rows = cl.fly(CONTROLLER, PLANT, 10.0, controller_params={**NEAR_WALL, "delta": delta})
+        assert cl.col(rows, "w_y")[-1] == pytest.approx(3.0 - delta, abs=0.01)
+        assert cl.col(rows, "p_y").max() < 3.0
+
+
+def check_circulation_a():
+    # a mixes the two circulation directions (eq. 55): the side the path takes changes
+    def side(rows):
+        k = np.argmin(np.abs(cl.col(rows, "w_y") - 23.0))  # abeam the sphere centre
+        return np.array([cl.col(rows, "w_x")[k], cl.col(rows, "w_z")[k]])
+    a = side(baseline(12.0))
+    b = side(cl.fly(CONTROLLER, PLANT, 12.0, controller_params={"circulation_a": 0.0}))
+    cos = a @ b / (np.linalg.norm(a) * np.linalg.norm(b))
+    assert np.linalg.norm(a) > 5 and np.linalg.norm(b) > 5  # both go around, outside R
+    assert cos < math.cos(math.radians(45)), (a, b)
+
+
+def check_erg_step():
+    # the controller samples every erg_step: with 10 ms, T changes only every 10th ms
+    rows = cl.fly(CONTROLLER, PLANT, 0.2, controller_params={"erg_step": 0.01})
+    changes = np.nonzero(np.diff(cl.col(rows, "T")))[0] + 1
+    assert len(changes) > 5 and np.all(changes % 10 == 0), changes
+    base = np.nonzero(np.diff(cl.col(baseline(0.2), "T")))[0] + 1
+    assert len(base) > 150  # every 1 ms sample by default
+    # and w advances by erg_step * Delta_w per sample (eq. 29)
+    s = first({"erg_step": 0.01}, n=1, step=None)
+    s2 = controller_samples({"erg_step": 0.01}, n=2, step=0.01)
+    assert s2[1]["w_y"] == pytest.approx(0.01 * s[0]["delta_w"], rel=1e-12)
+
+
+def check_n_walls():
+    # no wall margin and no repulsion with n_walls = 0: the path crosses y = 3
+    assert first({**NEAR_WALL, "kappa_wall": 1e-6})[0]["active_constraint"] == 11
+    s = first({**NEAR_WALL, "kappa_wall": 1e-6, "n_walls": 0})[0]
+    assert s["active_constraint"] == 2 and s["delta_w"] == first()[0]["delta_w"]
+    rows = cl.fly(CONTROLLER, PLANT, 6.0, controller_params={**NEAR_WALL, "n_walls": 0})
+    assert cl.col(rows, "w_y")[-1] > 4.0
+    assert not set(cl.col(rows, "active_constraint").astype(int)) & {11, 12, 13, 14}
+
+
+def check_n_spheres():
+    # no sphere: the straight line through the sphere's centre (it passes inside R)
+    rows = cl.fly(CONTROLLER, PLANT, 12.0, controller_params={"n_spheres": 0})
+    assert np.max(np.abs(cl.col(rows, "w_x"))) < 1e-9 and np.max(np.abs(cl.col(rows, "w_z"))) < 1e-9
+    d = np.linalg.norm(np.column_stack([cl.col(rows, "p_x"), cl.col(rows, "p_y") - 23, cl.col(rows, "p_z")]), axis=1) - 8
+    assert d.min() < 0  # with n_spheres = 1 (the paper flight) it stays > 0
+    assert not set(cl.col(rows, "active_constraint").astype(int)) & {21, 22, 23, 24}
+
+
+# ---------------------------------------------------------------- wall and sphere slots
+
+START = {"p_x": 1.0, "p_y": 2.0, "p_z": 3.0}
+WALL_K = {"c_x": 0.48, "c_y": -0.6, "c_z": 0.64, "d": 10.0}  # |c| = 1, distance 11.2 from START
+WALL_CHANGE = {"c_x": 0.8, "c_y": -0.3, "c_z": 0.2, "d": 14.0}
+SPHERE_K = {"x": 4.0, "y": -5.0, "z": 6.0, "R": 2.0}  # distance 6.19 from START
+SPHERE_CHANGE = {"x": 5.0, "y": -6.5, "z": 7.0, "R": 2.5}
+
+
+def wall_params(k, **change):
+    p = {"n_walls": k, "n_spheres": 0, "kappa_wall": 1e-6}
+    for i in range(1, k):  # the other walls: the paper's wall, farther away
+        p.update({f"wall{i}_{a}": DEFAULTS[f"wall1_{a}"] for a in ("c_x", "c_y", "c_z", "d")})
+    p.update({f"wall{k}_{a}": v for a, v in {**WALL_K, **change}.items()})
+    return p
+
+
+def sphere_params(k, **change):
+    p = {"n_spheres": k, "n_walls": 0, "kappa_obs": 1e-5}
+    for i in range(1, k):  # the other spheres: farther away, influence regions apart
+        p.update({f"sphere{i}_x": 0.0, f"sphere{i}_y": 30.0 + 30.0 * i, f"sphere{i}_z": 0.0,
+                  f"sphere{i}_R": 8.0})
+    p.update({f"sphere{k}_{a}": v for a, v in {**SPHERE_K, **change}.items()})
+    return p
+
+
+def distance(p, kind, k):
+    walls, spheres = cl.geometry(p, DEFAULTS)
+    x = np.array([START["p_x"], START["p_y"], START["p_z"]])
+    if kind == "wall":
+        c, d = walls[k - 1]
+        return c @ x + d
+    c0, r = spheres[k - 1]
+    return np.linalg.norm(x - c0) - r
+
+
+def check_slot(kind, k, comp):
+    make = wall_params if kind == "wall" else sphere_params
+    change = (WALL_CHANGE if kind == "wall" else SPHERE_CHANGE)[comp]
+    a_p, b_p = make(k), make(k, **{comp: change})
+    a, b = first(a_p, init=START)[0], first(b_p, init=START)[0]
+    code = (10 if kind == "wall" else 20) + k
+    assert a["active_constraint"] == b["active_constraint"] == code
+    # Gamma_W = (c^T w + d)^2 / (c_W^T P_W^-1 c_W), Gamma_obs = (|w - p0| - R)^2 / ... and V_W = 0
+    ratio = (distance(b_p, kind, k) / distance(a_p, kind, k)) ** 2
+    assert ratio != pytest.approx(1.0)
+    assert b["delta_w"] / a["delta_w"] == pytest.approx(ratio, rel=1e-9)
+
+
+def check_sphere_moves_the_path():
+    # the issue's example: move the sphere 3 m towards the side the path takes (x = -3):
+    # the straight line now passes off-centre, so the path goes around the other (+x)
+    # side; the old path would cut through the moved sphere
+    moved = {"sphere1_x": -3.0}
+    rows = cl.fly(CONTROLLER, PLANT, 14.0, controller_params=moved)
+    base = baseline(14.0)
+    s = cl.summary(rows, CONTROLLER, moved)
+    assert s["violations"]["obstacle"] == 0 and s["min_obstacle_distance_m"] > 0
+    assert cl.summary(base, CONTROLLER, moved)["min_obstacle_distance_m"] < 0
+
+    def abeam(r):
+        return cl.col(r, "w_x")[np.argmin(np.abs(cl.col(r, "w_y") - 23.0))]
+    assert abeam(base) < -8.0  # paper: abeam the centre on the -x side, outside R
+    assert abeam(rows) > -3.0 + 8.0, abeam(rows)  # moved: on the +x side, outside R
+
+
+CHECKS = {
+    "m": check_m, "g": check_g, "kp": check_kp, "kd": check_kd, "hp": check_hp, "hd": check_hd,
+    **{j: (lambda j=j: check_inertia(j)) for j in ("J_xx", "J_yy", "J_zz", "J_xy", "J_xz", "J_yz")},
+    "T_max": check_T_max, "tau_max": check_tau_max, "dalpha_deg": check_dalpha_deg,
+    "epsilon": check_epsilon, "eta": check_eta,
+    "kappa_w": check_kappa_w, "kappa_theta": check_kappa_theta, "kappa_tau": check_kappa_tau,
+    "kappa_T": check_kappa_T, "kappa_wall": check_kappa_wall, "kappa_obs": check_kappa_obs,
+    "dGamma_in": check_dGamma_in, "dGamma_out": check_dGamma_out,
+    "eta_w": check_eta_w, "eta_theta": check_eta_theta, "zeta": check_zeta, "delta": check_delta,
+    "circulation_a": check_circulation_a, "erg_step": check_erg_step,
+    "n_walls": check_n_walls, "n_spheres": check_n_spheres,
+    **{f"wall{k}_{c}": (lambda k=k, c=c: check_slot("wall", k, c))
+       for k in range(1, 5) for c in ("c_x", "c_y", "c_z", "d")},
+    **{f"sphere{k}_{c}": (lambda k=k, c=c: check_slot("sphere", k, c))
+       for k in range(1, 5) for c in ("x", "y", "z", "R")},
+}
+
+
+def test_every_parameter_of_the_fmu_has_a_check():
+    from fmpy import read_model_description
+
+    params = {v.name for v in read_model_description(str(CONTROLLER)).modelVariables
+              if v.causality == "parameter"}
+    assert params == set(CHECKS)
+
+
+@pytest.mark.parametrize("name", list(CHECKS))
+def test_parameter_changes_behaviour(name):
+    CHECKS[name]()
+
+
+def test_moving_the_sphere_moves_the_path():
+    check_sphere_moves_the_path()
