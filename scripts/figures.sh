@@ -15,6 +15,8 @@ for f in top_view constraints tracking; do
   cp "out/paper/$f.png" "docs/figures/paper_$f.png"
 done
 cp out/paper-no-erg/top_view.png docs/figures/paper_no_erg_top_view.png
+"$BIN" fly scenarios/goal_in_sphere.toml --plant rapier --no-erg --out out/goal_in_sphere-rapier-no-erg
+cp out/goal_in_sphere-rapier-no-erg/constraints.png docs/figures/goal_in_sphere_no_erg_constraints.png
 for s in scenarios/*.toml; do
   for p in ideal rapier; do
     "$BIN" fly "$s" --plant "$p" --no-figures --out "out/$(basename "$s" .toml)-$p"
