@@ -287,8 +287,11 @@ pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
         m.viol.obstacle += u64::from(ds < 0.0);
         // Reached: position at r*, at rest, yaw at the final phi (SPEC section 8, with the
         // yaw added so that a yaw-only manoeuvre is not "reached" at t = 0).
-        let yaw_off = wrap_angle(yaw_of(&x.q) - final_ref.phi).abs();
-        if (x.p - target).norm() >= tol || x.v.norm() >= tol || yaw_off >= tol_yaw {
+        // (the yaw, an atan2, only once position and speed are within tolerance)
+        if (x.p - target).norm() >= tol
+            || x.v.norm() >= tol
+            || wrap_angle(yaw_of(&x.q) - final_ref.phi).abs() >= tol_yaw
+        {
             m.last_outside = Some(t);
         }
         on_sample(&Sample {

@@ -66,6 +66,9 @@ fn fly(
     growth
 }
 
+/// A threshold Gamma(w) and the signed distance to its constraint.
+type Threshold = (f64, Box<dyn Fn(&Vector3<f64>) -> f64>);
+
 fn random_wall(rng: &mut SplitMix64) -> Wall {
     let c = Vector3::from(rng.unit3());
     Wall {
@@ -80,7 +83,7 @@ fn random_wall(rng: &mut SplitMix64) -> Wall {
 fn campaign(
     scale: f64,
     seed: u64,
-    gamma: impl Fn(&Design, &Vector3<f64>, &mut SplitMix64) -> (f64, Box<dyn Fn(&Vector3<f64>) -> f64>),
+    gamma: impl Fn(&Design, &Vector3<f64>, &mut SplitMix64) -> Threshold,
 ) -> (f64, f64, usize) {
     let d = Design::new(&Params::paper()).unwrap();
     let mut rng = SplitMix64::new(seed);
@@ -107,11 +110,7 @@ fn campaign(
     (worst, growth, crossed)
 }
 
-fn wall_gamma(
-    d: &Design,
-    w: &Vector3<f64>,
-    rng: &mut SplitMix64,
-) -> (f64, Box<dyn Fn(&Vector3<f64>) -> f64>) {
+fn wall_gamma(d: &Design, w: &Vector3<f64>, rng: &mut SplitMix64) -> Threshold {
     let mut wall = random_wall(rng);
     // put w on the admissible side, 0.5..20 m from the plane
     wall.d += rng.range(0.5, 20.0) - wall.distance(w);
@@ -119,11 +118,7 @@ fn wall_gamma(
     (g, Box::new(move |p| wall.distance(p)))
 }
 
-fn sphere_gamma(
-    d: &Design,
-    w: &Vector3<f64>,
-    rng: &mut SplitMix64,
-) -> (f64, Box<dyn Fn(&Vector3<f64>) -> f64>) {
+fn sphere_gamma(d: &Design, w: &Vector3<f64>, rng: &mut SplitMix64) -> Threshold {
     let radius = rng.range(0.5, 10.0);
     let gap = rng.range(0.5, 20.0);
     let center = w - Vector3::from(rng.unit3()) * (radius + gap);
