@@ -37,30 +37,37 @@ pub fn thrust_vectoring(u: &Vector3<f64>, theta: f64) -> (f64, UnitQuaternion<f6
     if t == 0.0 {
         return (0.0, q_theta);
     }
-    let b = u / t;
-    let bxy = (b.x * b.x + b.y * b.y).sqrt();
+    let b = u * (1.0 / t);
     let q_beta = if b.z > -0.9 {
         // The same rotation without trigonometry: the half-way quaternion
         // (1 + e3.b, e3 x b) / sqrt(2 (1 + b_z)) has cos(beta/2) and sin(beta/2) axis.
         let h = Quaternion::new(1.0 + b.z, -b.y, b.x, 0.0);
-        h / (2.0 * (1.0 + b.z)).sqrt()
-    } else if bxy == 0.0 {
-        if b.z >= 0.0 {
-            Quaternion::identity()
-        } else {
-            // b3_C = -e3: half turn about x (any horizontal axis; x is our choice).
-            Quaternion::new(0.0, 1.0, 0.0, 0.0)
-        }
+        h * (1.0 / (2.0 * (1.0 + b.z)).sqrt())
     } else {
-        let beta = bxy.atan2(b.z);
-        let (s, c) = (0.5 * beta).sin_cos();
-        // axis e3 x b / |e3 x b| = (-b_y, b_x, 0) / |b_xy|
-        Quaternion::new(c, -s * b.y / bxy, s * b.x / bxy, 0.0)
+        let bxy = (b.x * b.x + b.y * b.y).sqrt();
+        if bxy == 0.0 {
+            if b.z >= 0.0 {
+                Quaternion::identity()
+            } else {
+                // b3_C = -e3: half turn about x (any horizontal axis; x is our choice).
+                Quaternion::new(0.0, 1.0, 0.0, 0.0)
+            }
+        } else {
+            let beta = bxy.atan2(b.z);
+            let (s, c) = (0.5 * beta).sin_cos();
+            // axis e3 x b / |e3 x b| = (-b_y, b_x, 0) / |b_xy|
+            Quaternion::new(c, -s * b.y / bxy, s * b.x / bxy, 0.0)
+        }
     };
-    (
-        t,
-        UnitQuaternion::new_unchecked(q_beta * q_theta.into_inner()),
-    )
+    // q_beta (x) q_theta with q_theta = (c, 0, 0, s): the Hamilton product written out
+    let (c, s) = (q_theta.w, q_theta.k);
+    let q_c = Quaternion::new(
+        q_beta.w * c - q_beta.k * s,
+        q_beta.i * c + q_beta.j * s,
+        q_beta.j * c - q_beta.i * s,
+        q_beta.w * s + q_beta.k * c,
+    );
+    (t, UnitQuaternion::new_unchecked(q_c))
 }
 
 /// q~ = q_C^* (x) q, sign chosen so that q~_R >= 0 (eq. 12 with E8: body frame).
@@ -77,7 +84,63 @@ pub fn attitude_error(q_c: &UnitQuaternion<f64>, q: &UnitQuaternion<f64>) -> Qua
 /// alpha~ = 2 acos(q~_R), for q~_R >= 0 in [0, pi].
 #[inline]
 pub fn error_angle(q_err: &Quaternion<f64>) -> f64 {
-    2.0 * q_err.w.clamp(-1.0, 1.0).acos()
+    2.0 * acos(q_err.w.clamp(-1.0, 1.0))
+}
+
+/// acos(x) for x in [-1, 1] (NaN outside), the FreeBSD/fdlibm e_acos.c algorithm and
+/// coefficients (given by their bits)
+/// (error below 1 ulp): a rational approximation on |x| < 1/2 and the half-angle
+/// form 2 asin(sqrt((1 - |x|)/2)) beyond. The per-sample path calls it twice; the
+/// platform's acos spends about four times as many instructions (it rounds correctly).
+/// Same function, results equal to the last bit or one ulp apart.
+#[inline]
+pub fn acos(x: f64) -> f64 {
+    const PIO2_HI: f64 = std::f64::consts::FRAC_PI_2;
+    const PIO2_LO: f64 = f64::from_bits(0x3c91_a626_3314_5c07); // 6.12323399573676604e-17
+    #[inline(always)]
+    fn r(z: f64) -> f64 {
+        const PS0: f64 = f64::from_bits(0x3fc5_5555_5555_5555); // 1.66666666666666657e-01
+        const PS1: f64 = f64::from_bits(0xbfd4_d612_03eb_6f7d); // -3.25565818622400915e-01
+        const PS2: f64 = f64::from_bits(0x3fc9_c155_0e88_4455); // 2.01212532134862926e-01
+        const PS3: f64 = f64::from_bits(0xbfa4_8228_b568_8f3b); // -4.00555345006794114e-02
+        const PS4: f64 = f64::from_bits(0x3f49_efe0_7501_b288); // 7.91534994289814532e-04
+        const PS5: f64 = f64::from_bits(0x3f02_3de1_0dfd_f709); // 3.47933107596021168e-05
+        const QS1: f64 = f64::from_bits(0xc003_3a27_1c8a_2d4b); // -2.40339491173441422e+00
+        const QS2: f64 = f64::from_bits(0x4000_2ae5_9c59_8ac8); // 2.02094576023350569e+00
+        const QS3: f64 = f64::from_bits(0xbfe6_066c_1b8d_0159); // -6.88283971605453293e-01
+        const QS4: f64 = f64::from_bits(0x3fb3_b8c5_b12e_9282); // 7.70381505559019353e-02
+        let p = z * (PS0 + z * (PS1 + z * (PS2 + z * (PS3 + z * (PS4 + z * PS5)))));
+        let q = 1.0 + z * (QS1 + z * (QS2 + z * (QS3 + z * QS4)));
+        p / q
+    }
+    let ax = x.abs();
+    if ax >= 1.0 {
+        return if x == 1.0 {
+            0.0
+        } else if x == -1.0 {
+            std::f64::consts::PI
+        } else {
+            f64::NAN
+        };
+    }
+    if ax < 0.5 {
+        if ax <= f64::from_bits(0x3c60_0000_0000_0000) {
+            return PIO2_HI + PIO2_LO; // |x| <= 2^-57
+        }
+        return PIO2_HI - (x - (PIO2_LO - x * r(x * x)));
+    }
+    if x < 0.0 {
+        let z = (1.0 + x) * 0.5;
+        let s = z.sqrt();
+        let w = r(z) * s - PIO2_LO;
+        return 2.0 * (PIO2_HI - (s + w));
+    }
+    let z = (1.0 - x) * 0.5;
+    let s = z.sqrt();
+    let df = f64::from_bits(s.to_bits() & 0xffff_ffff_0000_0000);
+    let c = (z - df * df) / (s + df);
+    let w = r(z) * s + c;
+    2.0 * (df + w)
 }
 
 /// tau = -hp q~_I - hd omega (eq. 14).
@@ -150,6 +213,30 @@ mod tests {
         // level: q_C is the pure yaw
         let (_, qc) = thrust_vectoring(&Vector3::new(0.0, 0.0, 19.62), 0.7);
         assert!((crate::model::yaw_of(&qc) - 0.7).abs() < 1e-12);
+    }
+
+    #[test]
+    fn acos_matches_the_platform_to_one_ulp() {
+        let mut rng = crate::rng::SplitMix64::new(11);
+        let ulp = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).abs();
+        let mut xs: Vec<f64> = (0..200_000).map(|_| rng.range(-1.0, 1.0)).collect();
+        xs.extend((0..100_000).map(|_| 1.0 - rng.uniform() * 1e-6)); // near q~_R = 1
+        xs.extend([
+            -1.0,
+            -0.5,
+            -0.0,
+            0.0,
+            0.5,
+            1.0,
+            1e-20,
+            -1e-20,
+            0.999_999_999_999,
+        ]);
+        for x in xs {
+            let (a, b) = (acos(x), x.acos());
+            assert!(ulp(a, b) <= 1, "acos({x:e}) = {a:e}, platform {b:e}");
+        }
+        assert!(acos(1.5).is_nan() && acos(f64::NAN).is_nan());
     }
 
     #[test]

@@ -122,7 +122,7 @@ pub fn kernel_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
 pub fn rho_w(design: &Design, w: &Vector3<f64>, r: &Vector3<f64>) -> Vector3<f64> {
     let e = &design.params.erg;
     let diff = r - w;
-    let attraction = diff / diff.norm().max(e.eta_w);
+    let attraction = diff * (1.0 / diff.norm().max(e.eta_w));
     let mut rho_wall = Vector3::zeros();
     for wall in &design.params.walls {
         // eq. 50
@@ -138,7 +138,7 @@ pub fn rho_w(design: &Design, w: &Vector3<f64>, r: &Vector3<f64>) -> Vector3<f64
         if gain == 0.0 || dist == 0.0 {
             continue;
         }
-        let n = to_c / dist;
+        let n = to_c * (1.0 / dist);
         let (k1, k2) = kernel_basis(&n);
         let a = e.circulation_a;
         let perp = a * k1 + (1.0 - a * a).sqrt() * k2; // eq. 55

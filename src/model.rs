@@ -44,14 +44,81 @@ impl State {
 /// q_theta = (cos theta/2, sin theta/2 e3) (App. A).
 #[inline]
 pub fn yaw_quaternion(theta: f64) -> UnitQuaternion<f64> {
-    let (s, c) = (0.5 * theta).sin_cos();
+    let (s, c) = sin_cos(0.5 * theta);
     UnitQuaternion::new_unchecked(Quaternion::new(c, 0.0, 0.0, s))
+}
+
+/// (sin x, cos x). On |x| <= 3 pi/4 (half of any wrapped yaw) the FreeBSD/fdlibm
+/// k_sin.c / k_cos.c kernels (error below 1 ulp) with the one-step reduction
+/// x = +-(pi/2 - y) beyond pi/4; elsewhere the platform's `sin_cos`. The per-sample
+/// path calls it once; the platform's version spends about three times as many
+/// instructions. Same function, results equal to the last bit or one ulp apart.
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+    const PIO2_LO: f64 = f64::from_bits(0x3c91_a626_3314_5c07); // pi/2 - FRAC_PI_2
+    let ax = x.abs();
+    if ax <= FRAC_PI_4 {
+        return (k_sin(x, 0.0, false), k_cos(x, 0.0));
+    }
+    if ax <= 3.0 * FRAC_PI_4 {
+        // y = pi/2 - |x| as hi + lo: FRAC_PI_2 - |x| is exact (Sterbenz), then two-sum
+        let a = FRAC_PI_2 - ax;
+        let hi = a + PIO2_LO;
+        let bb = hi - a;
+        let lo = (a - (hi - bb)) + (PIO2_LO - bb);
+        let s = k_cos(hi, lo);
+        return (if x < 0.0 { -s } else { s }, k_sin(hi, lo, true));
+    }
+    x.sin_cos()
+}
+
+// Coefficients of k_sin.c (S) and k_cos.c (C), by their bits.
+const S1: f64 = f64::from_bits(0xbfc5_5555_5555_5549);
+const S2: f64 = f64::from_bits(0x3f81_1111_1110_f8a6);
+const S3: f64 = f64::from_bits(0xbf2a_01a0_19c1_61d5);
+const S4: f64 = f64::from_bits(0x3ec7_1de3_57b1_fe7d);
+const S5: f64 = f64::from_bits(0xbe5a_e5e6_8a2b_9ceb);
+const S6: f64 = f64::from_bits(0x3de5_d93a_5acf_d57c);
+const C1: f64 = f64::from_bits(0x3fa5_5555_5555_554c);
+const C2: f64 = f64::from_bits(0xbf56_c16c_16c1_5177);
+const C3: f64 = f64::from_bits(0x3efa_01a0_19cb_1590);
+const C4: f64 = f64::from_bits(0xbe92_7e4f_809c_52ad);
+const C5: f64 = f64::from_bits(0x3e21_ee9e_bdb4_b1c4);
+const C6: f64 = f64::from_bits(0xbda8_fae9_be88_38d4);
+
+/// sin(x + y) for |x| <= pi/4, y the tail of x (k_sin.c).
+#[inline(always)]
+fn k_sin(x: f64, y: f64, tail: bool) -> f64 {
+    let z = x * x;
+    let w = z * z;
+    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let v = z * x;
+    if tail {
+        x - ((z * (0.5 * y - v * r) - y) - v * S1)
+    } else {
+        x + v * (S1 + z * r)
+    }
+}
+
+/// cos(x + y) for |x| <= pi/4, y the tail of x (k_cos.c).
+#[inline(always)]
+fn k_cos(x: f64, y: f64) -> f64 {
+    let z = x * x;
+    let w = z * z;
+    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    w + (((1.0 - w) - hz) + (z * r - x * y))
 }
 
 /// Yaw of q: the rotation about e3 of the body x axis projected on the horizontal plane.
 pub fn yaw_of(q: &UnitQuaternion<f64>) -> f64 {
-    let bx = q * Vector3::x();
-    bx.y.atan2(bx.x)
+    // b_x = R(q) e1, first column of eq. 1: only its x and y components are needed
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let bx_x = 1.0 - 2.0 * (y * y + z * z);
+    let bx_y = 2.0 * (x * y + w * z);
+    bx_y.atan2(bx_x)
 }
 
 /// [v]x, the cross-product matrix.
@@ -116,26 +183,34 @@ struct Deriv {
     wd: Vector3<f64>,
 }
 
-/// The rigid-body dynamics of eq. 2, precomputed J^-1.
+/// The rigid-body dynamics of eq. 2, precomputed J^-1. Built by [`Dynamics::new`]
+/// only: a diagonal J (the usual principal-axes inertia) is detected there and its
+/// products are taken component-wise (the same numbers, a third of the operations).
 #[derive(Debug, Clone)]
 pub struct Dynamics {
     pub m: f64,
     pub g: f64,
     pub j: Matrix3<f64>,
     pub j_inv: Matrix3<f64>,
+    /// diag(J) and diag(J^-1) when J is diagonal.
+    diag: Option<(Vector3<f64>, Vector3<f64>)>,
 }
 
 impl Dynamics {
     pub fn new(v: &Vehicle) -> Self {
+        let j_inv = v.j.try_inverse().unwrap_or_else(Matrix3::zeros);
+        let off_zero =
+            (0..3).all(|i| (0..3).all(|k| i == k || (v.j[(i, k)] == 0.0 && j_inv[(i, k)] == 0.0)));
         Dynamics {
             m: v.m,
             g: v.g,
             j: v.j,
-            j_inv: v.j.try_inverse().unwrap_or_else(Matrix3::zeros),
+            j_inv,
+            diag: off_zero.then(|| (v.j.diagonal(), j_inv.diagonal())),
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn deriv(
         &self,
         v: &Vector3<f64>,
@@ -146,10 +221,19 @@ impl Dynamics {
         // eq. 2: m p'' = m g e3 - T R(q) e3; R(q) e3 is the third column of eq. 1.
         let b3 = third_column(q);
         let a = self.g * E3 - (cmd.thrust / self.m) * b3;
-        // eq. 3: [q_R'; q_I'] = 1/2 E(q) omega = 1/2 q (x) (0, omega)
-        let qd = q * Quaternion::from_imag(*w) * 0.5;
+        // eq. 3: [q_R'; q_I'] = 1/2 E(q) omega = 1/2 q (x) (0, omega), written out
+        let (h, x, y, z) = (0.5 * q.w, 0.5 * q.i, 0.5 * q.j, 0.5 * q.k);
+        let qd = Quaternion::new(
+            -(x * w.x + y * w.y + z * w.z),
+            h * w.x + y * w.z - z * w.y,
+            h * w.y + z * w.x - x * w.z,
+            h * w.z + x * w.y - y * w.x,
+        );
         // J omega' = -omega x J omega + tau
-        let wd = self.j_inv * (cmd.torque - w.cross(&(self.j * w)));
+        let wd = match &self.diag {
+            Some((jd, jid)) => (cmd.torque - w.cross(&jd.component_mul(w))).component_mul(jid),
+            None => self.j_inv * (cmd.torque - w.cross(&(self.j * w))),
+        };
         Deriv { v: *v, a, qd, wd }
     }
 
@@ -169,7 +253,7 @@ impl Dynamics {
         State {
             p: p1,
             v: v1,
-            q: UnitQuaternion::from_quaternion(q1),
+            q: UnitQuaternion::new_unchecked(q1 * (1.0 / q1.norm())),
             omega: w1,
         }
     }
@@ -200,6 +284,11 @@ impl Plant for IdealPlant {
     }
 
     fn advance(&mut self, cmd: &Command, dt: f64) {
+        if dt <= self.max_step {
+            // ceil(dt / max_step) = 1: the usual case (plant step = controller step)
+            self.state = self.dynamics.rk4(&self.state, cmd, dt);
+            return;
+        }
         let n = (dt / self.max_step).ceil().max(1.0) as usize;
         let h = dt / n as f64;
         for _ in 0..n {
@@ -257,6 +346,27 @@ mod tests {
         let h1 = x.q * (v.j * x.omega);
         assert!((e1 - e0).abs() < 1e-9 * e0);
         assert!((h1 - h0).norm() < 1e-9);
+    }
+
+    #[test]
+    fn sin_cos_matches_the_platform_to_one_ulp() {
+        use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+        let mut rng = crate::rng::SplitMix64::new(5);
+        let ulp = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).abs();
+        let mut xs: Vec<f64> = (0..300_000).map(|_| rng.range(-2.5, 2.5)).collect();
+        xs.extend((0..50_000).map(|_| FRAC_PI_2 - rng.uniform() * 1e-6));
+        xs.extend([
+            0.0, -0.0, 1e-300, FRAC_PI_4, -FRAC_PI_4, FRAC_PI_2, -FRAC_PI_2,
+        ]);
+        xs.extend([3.0 * FRAC_PI_4, PI, -PI, 10.0, -1e6]);
+        for x in xs {
+            let ((s, c), (s0, c0)) = (sin_cos(x), x.sin_cos());
+            assert!(
+                ulp(s, s0) <= 1 && ulp(c, c0) <= 1,
+                "sin_cos({x:e}) = ({s:e}, {c:e}), platform ({s0:e}, {c0:e})"
+            );
+        }
+        assert!(sin_cos(f64::NAN).0.is_nan());
     }
 
     #[test]

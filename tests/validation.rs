@@ -145,7 +145,10 @@ fn scenario_errors_name_the_key() {
             "sim.plant_step_s",
         ),
         (
-            good.replace("tolerance_m = 0.1", "tolerance_m = 0.1\ntolerance_yaw_deg = 0.0"),
+            good.replace(
+                "tolerance_m = 0.1",
+                "tolerance_m = 0.1\ntolerance_yaw_deg = 0.0",
+            ),
             "tolerance_yaw_deg",
         ),
         (

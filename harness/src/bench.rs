@@ -13,11 +13,14 @@
 //!   (`MpcGovernor::reset_at` with zero slope: the ERG's w moves at up to 4 m/s, a slope
 //!   history the MPC's own bound never builds up; with it a quarter of the problems are
 //!   infeasible); each solve timed alone, failed solves included (`mpc_solved_fraction`).
-//!   The MPC solves once per knot (0.2 s), the ERG steps every 1 ms: the figures compare
-//!   one step each.
-//! - Real-time factors: simulated seconds per wall-clock second of `sim::fly` (controller
-//!   + ERG + plant at 1 kHz, no trajectory output: a no-op sample callback and a no-op
-//!   geometry), median of `RTF_RUNS` runs of the 60 s paper flight.
+//!   `mpc_step_ns_*` is the cost of one complete solve, i.e. of one controller step of
+//!   an MPC governor that re-solves at every 1 ms sample (the MPC of this harness
+//!   re-plans once per 0.2 s knot, which makes it affordable in flight, not cheaper per
+//!   solve). The MPC's solve times along its own paper flight (receding horizon, its
+//!   own slope history) are reported beside them (`mpc_flight_solve_ns_*`).
+//! - Real-time factors: simulated seconds per wall-clock second of `sim::fly`
+//!   (controller, ERG and plant at 1 kHz, no trajectory output: a no-op sample callback
+//!   and a no-op geometry), median of `RTF_RUNS` runs of the 60 s paper flight.
 //! - Design: `Design::new` of the paper's parameters, median of `DESIGN_RUNS`.
 //!   All timing runs single-threaded.
 
@@ -36,12 +39,22 @@ use uav_erg::scenario::Scenario;
 use uav_erg::sim::{self, BallGeometry, Geometry};
 use uav_erg::ParamError;
 
-/// Every how many controller samples a state is recorded (60 s at 1 kHz: 2001 states).
+/// Every how many controller samples a state is recorded (60 s at 1 kHz: 2001 states;
+/// `--quick`: every 120th, 501 states).
 pub const RECORD_EVERY: u64 = 30;
+pub const RECORD_EVERY_QUICK: u64 = 120;
 pub const ERG_BATCH: usize = 64;
 pub const ERG_PASSES: usize = 8;
+/// Runs of each real-time-factor measurement (`--quick`: 1).
 pub const RTF_RUNS: usize = 3;
 pub const DESIGN_RUNS: usize = 7;
+
+/// What to run.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BenchOptions {
+    /// Fewer states and one run per real-time factor (a smoke run of a few seconds).
+    pub quick: bool,
+}
 
 #[derive(Debug, Error)]
 pub enum BenchError {
@@ -90,6 +103,12 @@ pub struct Report {
     /// their time is included).
     pub mpc_solved_fraction: f64,
     pub mpc_iterations_mean: f64,
+    /// One QP solve along the MPC's own paper flight (every knot, receding horizon).
+    pub mpc_flight_solve_ns_median: f64,
+    pub mpc_flight_solve_ns_p99: f64,
+    pub mpc_flight_solves: usize,
+    pub rtf_runs: usize,
+    pub quick: bool,
     pub erg_batch: usize,
     pub flight_s: f64,
 }
@@ -116,13 +135,17 @@ fn sorted(mut v: Vec<f64>) -> Vec<f64> {
     v
 }
 
-fn record(s: &Scenario, design: &Design) -> Result<Vec<Recorded>, ParamError> {
-    let mut plant = IdealPlant::new(&design.params.vehicle, s.initial_state(), s.sim.plant_step_s);
+fn record(s: &Scenario, design: &Design, every: u64) -> Result<Vec<Recorded>, ParamError> {
+    let mut plant = IdealPlant::new(
+        &design.params.vehicle,
+        s.initial_state(),
+        s.sim.plant_step_s,
+    );
     let mut geo = BallGeometry::for_scenario(s);
     let mut out = Vec::new();
     let mut k = 0u64;
     sim::fly(s, design, &mut plant, &mut geo, true, "ideal", |smp| {
-        if k % RECORD_EVERY == 0 {
+        if k % every == 0 {
             out.push(Recorded {
                 x: smp.x,
                 reference: smp.reference,
@@ -172,6 +195,37 @@ fn time_mpc(
     Ok((times, frac, iters))
 }
 
+/// Time every QP solve of the MPC's own flight of `s` on the ideal plant.
+fn time_mpc_flight(s: &Scenario, design: &Design, cfg: MpcConfig) -> Result<Vec<f64>, MpcError> {
+    let mut plant = IdealPlant::new(
+        &design.params.vehicle,
+        s.initial_state(),
+        s.sim.plant_step_s,
+    );
+    let mut gov = MpcGovernor::new(design, &plant.state(), cfg)?;
+    let dt = design.params.erg.erg_step;
+    let n = (s.duration_s / dt).round() as u64;
+    let mut times = Vec::new();
+    for k in 0..n {
+        let x = plant.state();
+        let reference = s.reference_at(k as f64 * dt);
+        let t0 = Instant::now();
+        let step = gov.step(&x, &reference)?;
+        let ns = t0.elapsed().as_nanos() as f64;
+        if step.solved {
+            times.push(ns);
+        }
+        plant.advance(
+            &uav_erg::model::Command {
+                thrust: step.thrust,
+                torque: step.torque,
+            },
+            dt,
+        );
+    }
+    Ok(times)
+}
+
 /// No geometry: the real-time factor measures controller, ERG and plant only.
 struct NoGeometry;
 
@@ -188,10 +242,11 @@ impl Geometry for NoGeometry {
 fn rtf<P: Plant>(
     s: &Scenario,
     design: &Design,
+    runs: usize,
     mut make: impl FnMut() -> Result<P, BenchError>,
 ) -> Result<f64, BenchError> {
-    let mut v = Vec::with_capacity(RTF_RUNS);
-    for _ in 0..RTF_RUNS {
+    let mut v = Vec::with_capacity(runs);
+    for _ in 0..runs {
         let mut plant = make()?;
         let mut geo = NoGeometry;
         let t0 = Instant::now();
@@ -212,26 +267,40 @@ pub fn default_out() -> PathBuf {
 }
 
 /// Run every measurement on the paper scenario and write the report to `out`.
-pub fn run(out: &Path) -> Result<Report, BenchError> {
+pub fn run(out: &Path, opts: BenchOptions) -> Result<Report, BenchError> {
     let s = Scenario::paper();
     let params = s.params();
     let design = Design::new(&params)?;
-    let states = record(&s, &design)?;
+    let every = if opts.quick {
+        RECORD_EVERY_QUICK
+    } else {
+        RECORD_EVERY
+    };
+    let runs = if opts.quick { 1 } else { RTF_RUNS };
+    let states = record(&s, &design, every)?;
 
     let erg = sorted(time_erg(&design, &states));
     let cfg = MpcConfig::default();
     let (mpc, solved_fraction, iters) = time_mpc(&design, &states, cfg)?;
     let mpc = sorted(mpc);
+    let mpc_flight = sorted(time_mpc_flight(&s, &design, cfg)?);
 
-    let ideal_rtf = rtf(&s, &design, || {
-        Ok(IdealPlant::new(&design.params.vehicle, s.initial_state(), s.sim.plant_step_s))
+    let ideal_rtf = rtf(&s, &design, runs, || {
+        Ok(IdealPlant::new(
+            &design.params.vehicle,
+            s.initial_state(),
+            s.sim.plant_step_s,
+        ))
     })?;
     let (rapier_rtf, rapier_note) = match RapierPlant::new(&s) {
         Ok(_) => {
-            let r = rtf(&s, &design, || {
+            let r = rtf(&s, &design, runs, || {
                 RapierPlant::new(&s).map_err(|e| BenchError::Plant(e.to_string()))
             })?;
-            (Some(r), format!("RapierPlant, plant step {} s", s.sim.plant_step_s))
+            (
+                Some(r),
+                format!("RapierPlant, plant step {} s", s.sim.plant_step_s),
+            )
         }
         Err(e) => (None, format!("rapier plant unavailable: {e}")),
     };
@@ -265,6 +334,11 @@ pub fn run(out: &Path) -> Result<Report, BenchError> {
         states: states.len(),
         mpc_solved_fraction: solved_fraction,
         mpc_iterations_mean: iters,
+        mpc_flight_solve_ns_median: quantile(&mpc_flight, 0.5),
+        mpc_flight_solve_ns_p99: quantile(&mpc_flight, 0.99),
+        mpc_flight_solves: mpc_flight.len(),
+        rtf_runs: runs,
+        quick: opts.quick,
         erg_batch: ERG_BATCH,
         flight_s: s.duration_s,
     };
@@ -280,4 +354,52 @@ pub fn run(out: &Path) -> Result<Report, BenchError> {
         source,
     })?;
     Ok(report)
+}
+
+/// The CLI's error type has no bench variant (harness/src/error.rs): the MPC and
+/// rapier failures are reported as plant errors naming which one failed.
+impl From<BenchError> for crate::HarnessError {
+    fn from(e: BenchError) -> Self {
+        use crate::HarnessError as H;
+        match e {
+            BenchError::Param(p) => H::Param(p),
+            BenchError::Io { path, source } => H::Io { path, source },
+            BenchError::Json(j) => H::Json(j),
+            BenchError::Mpc(m) => H::Plant {
+                plant: "mpc",
+                reason: m.to_string(),
+            },
+            BenchError::Plant(reason) => H::Plant {
+                plant: "rapier",
+                reason,
+            },
+        }
+    }
+}
+
+impl Report {
+    /// The keys, one `key = value` line each.
+    pub fn lines(&self) -> String {
+        let r = |x: Option<f64>| x.map_or("null".to_string(), |v| format!("{v:.1}"));
+        format!(
+            "erg_step_ns_median   = {:.1}\nerg_step_ns_p99      = {:.1}\nmpc_step_ns_median   = {:.0}\nmpc_step_ns_p99      = {:.0}\nerg_over_mpc_speedup = {:.0}\nideal_rtf            = {:.0}\nrapier_rtf           = {}\ndesign_ms            = {:.2}\n(MPC: {} knots x {} s = {} s horizon, {} QP variables, solved {:.1} % of the ERG states, {:.1} iterations; own flight: median {:.0} ns, p99 {:.0} ns over {} solves)\n",
+            self.erg_step_ns_median,
+            self.erg_step_ns_p99,
+            self.mpc_step_ns_median,
+            self.mpc_step_ns_p99,
+            self.erg_over_mpc_speedup,
+            self.ideal_rtf,
+            r(self.rapier_rtf),
+            self.design_ms,
+            self.horizon.knots,
+            self.horizon.knot_s,
+            self.horizon.horizon_s,
+            self.horizon.qp_variables,
+            100.0 * self.mpc_solved_fraction,
+            self.mpc_iterations_mean,
+            self.mpc_flight_solve_ns_median,
+            self.mpc_flight_solve_ns_p99,
+            self.mpc_flight_solves,
+        )
+    }
 }

@@ -26,6 +26,15 @@ pub enum Command {
     Design(DesignArgs),
     /// Fly a scenario; write trajectory.csv, summary.json and PNG figures.
     Fly(FlyArgs),
+    /// Time the ERG step against the MPC reference governor's step on the same states,
+    /// the plants' real-time factors and the offline design; write report.json.
+    Bench(BenchArgs),
+    /// Monte-Carlo safety campaign: random scenarios meeting Theorem 2, flown in
+    /// parallel; writes cases.jsonl and aggregate.json.
+    Campaign(CampaignArgs),
+    /// Fly scenarios with the ERG and with the MPC reference governor (ideal plant):
+    /// a markdown table, compare.json and a PNG top view of both paths.
+    Compare(CompareArgs),
 }
 
 impl Command {
@@ -33,6 +42,9 @@ impl Command {
         match self {
             Command::Design(a) => design(&a),
             Command::Fly(a) => fly(&a),
+            Command::Bench(a) => bench(&a),
+            Command::Campaign(a) => campaign(&a),
+            Command::Compare(a) => compare(&a),
         }
     }
 }
@@ -62,6 +74,97 @@ pub struct FlyArgs {
     /// Do not draw the PNG figures.
     #[arg(long)]
     pub no_figures: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Report path [default: $CARGO_TARGET_DIR/bench/report.json, else target/bench/report.json].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// A short smoke run: fewer states, one run per real-time factor.
+    #[arg(long)]
+    pub quick: bool,
+}
+
+fn bench(a: &BenchArgs) -> Result<(), HarnessError> {
+    let out = a.out.clone().unwrap_or_else(crate::bench::default_out);
+    let rep = crate::bench::run(&out, crate::bench::BenchOptions { quick: a.quick })?;
+    print!("{}", rep.lines());
+    println!("-> {}", out.display());
+    Ok(())
+}
+
+#[derive(Debug, Args)]
+pub struct CampaignArgs {
+    /// Number of random cases.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub cases: u64,
+    /// The plant to fly on.
+    #[arg(long, value_enum, default_value_t = PlantKind::Ideal)]
+    pub plant: PlantKind,
+    /// Campaign seed (each case derives its own).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads [default: all cores].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub threads: Option<u64>,
+    /// Output directory for cases.jsonl and aggregate.json.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    pub no_progress: bool,
+}
+
+fn campaign(a: &CampaignArgs) -> Result<(), HarnessError> {
+    let opts = crate::campaign::CampaignOptions {
+        cases: a.cases,
+        plant: a.plant,
+        seed: a.seed,
+        threads: a.threads.map_or(0, |t| t as usize),
+        out: a.out.clone(),
+        progress: !a.no_progress,
+    };
+    let (lines, agg) = crate::campaign::run(&opts)?;
+    crate::campaign::write(&a.out, &lines, &agg)?;
+    println!("{}", serde_json::to_string_pretty(&agg)?);
+    println!("-> {}", a.out.display());
+    Ok(())
+}
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Scenario files (TOML), e.g. scenarios/paper.toml scenarios/goal_behind_wall.toml.
+    #[arg(required = true)]
+    pub scenarios: Vec<PathBuf>,
+    /// Output directory for compare.md, compare.json and erg_vs_mpc.png.
+    #[arg(long, default_value = "out/compare")]
+    pub out: PathBuf,
+}
+
+fn compare(a: &CompareArgs) -> Result<(), HarnessError> {
+    use crate::mpc::{compare, MpcConfig};
+    let scenarios = a
+        .scenarios
+        .iter()
+        .map(|p| load(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut rows = Vec::new();
+    for s in &scenarios {
+        rows.extend(compare::compare(s, MpcConfig::default())?);
+    }
+    std::fs::create_dir_all(&a.out).map_err(HarnessError::io(&a.out))?;
+    let table = compare::table(&rows);
+    let md = a.out.join("compare.md");
+    std::fs::write(&md, &table).map_err(HarnessError::io(&md))?;
+    let json = a.out.join("compare.json");
+    std::fs::write(&json, serde_json::to_string_pretty(&rows)? + "\n")
+        .map_err(HarnessError::io(&json))?;
+    let png = a.out.join("erg_vs_mpc.png");
+    compare::figure(&png, &scenarios, &rows)?;
+    print!("{table}");
+    println!("-> {}, {}, {}", md.display(), json.display(), png.display());
+    Ok(())
 }
 
 fn load(path: &Path) -> Result<Scenario, HarnessError> {

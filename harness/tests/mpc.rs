@@ -85,8 +85,27 @@ fn goal_behind_wall_stops_at_r_star_without_violations() {
 }
 
 #[test]
-fn every_plan_ends_admissible_and_respects_its_slope_bound() {
-    let s = Scenario::paper();
+fn walls_and_spheres_weaves_through_without_violations() {
+    assert_safe_and_reached(&scenario("walls_and_spheres", [70.0, 0.0, 0.0]));
+}
+
+/// Every solve's plan on the three compared scenarios keeps its predicted positions
+/// on the admissible side of every wall and outside every sphere with the margin delta
+/// (up to the solve's slack, itself below 1 mm), ends at an admissible steady state and
+/// respects its slope bound.
+#[test]
+fn every_plan_respects_its_constraints_on_the_compared_scenarios() {
+    for (name, r) in [
+        ("paper", [0.0, 80.0, 0.0]),
+        ("goal_behind_wall", [-50.0, -50.0, 0.0]),
+        ("walls_and_spheres", [70.0, 0.0, 0.0]),
+    ] {
+        let s = scenario(name, r);
+        check_plans(&s);
+    }
+}
+
+fn check_plans(s: &Scenario) {
     let design = Design::new(&s.params()).unwrap();
     let p = &design.params;
     let mut plant = IdealPlant::new(&p.vehicle, s.initial_state(), s.sim.plant_step_s);
@@ -98,6 +117,24 @@ fn every_plan_ends_admissible_and_respects_its_slope_bound() {
         let x = plant.state();
         let out = gov.step(&x, &s.reference_at(k as f64 * 1e-3)).unwrap();
         if out.solved {
+            let slack = gov.last.expect("solve statistics").slack;
+            assert!(slack < 1e-3, "{}: slack {slack}", s.name);
+            for q in &gov.predicted()[1..] {
+                for w in &p.walls {
+                    assert!(
+                        w.distance(q) >= delta - slack - 1e-6,
+                        "{}: wall at {q}",
+                        s.name
+                    );
+                }
+                for sp in &p.spheres {
+                    assert!(
+                        sp.distance(q) >= delta - slack - 1e-6,
+                        "{}: sphere at {q}",
+                        s.name
+                    );
+                }
+            }
             let plan = gov.plan();
             let last = plan[plan.len() - 1];
             // the terminal steady state w_N = p_N lies in the admissible set with margin delta
@@ -124,7 +161,7 @@ fn every_plan_ends_admissible_and_respects_its_slope_bound() {
             1e-3,
         );
     }
-    assert!(checked >= 100, "{checked}");
+    assert!(checked >= 100, "{}: {checked}", s.name);
 }
 
 #[test]

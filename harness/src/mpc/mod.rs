@@ -1,6 +1,19 @@
 //! An MPC reference governor: the baseline a control engineer would pick instead of
 //! the ERG, on the same pre-stabilized system and the same constraints.
 //!
+//! Horizon decision (the issue suggests 20-40 steps at the controller's rate): at
+//! erg_step = 1 ms that is a 20-40 ms look-ahead, while the pre-stabilized outer loop
+//! has its poles at -0.73 +- 0.75i rad/s (kp = 1.0966, kd = 1.4661: natural frequency
+//! 1.05 rad/s, time constant 1.4 s) and needs seconds to stop: a governor that cannot see a wall until it is 40 ms away cannot stop before
+//! it. So the prediction is *move-blocked*: N = 25 knots of 0.2 s (a 5 s horizon, about
+//! 3.6 outer-loop time constants), the reference first-order-held between knots, the
+//! constraints imposed at the knots. This is the standard move-blocking choice; the
+//! model is still the exact discretization of the closed loop, and the controller
+//! still applies a new reference every 1 ms. In flight the QP is solved once per knot
+//! (receding horizon in steps of 0.2 s). The benchmark (`uav-erg bench`) times one
+//! complete solve on the ERG's states, i.e. the per-step cost of an MPC governor that
+//! re-solves at every controller sample; that is the number compared with the ERG step.
+//!
 //! Decisions (each documented where it is implemented):
 //! - Prediction model ([`model`]): the closed outer loop p'' = -kp (p - w) - kd p'
 //!   (linear, 3 decoupled axes, 6 states), discretized exactly over knots `knot_s`
@@ -36,6 +49,7 @@
 //! - Infeasible or failed solve (plant/model mismatch): the previous plan, shifted by one
 //!   knot, is applied (the standard recursive-feasibility fallback); counted in [`MpcStats`].
 
+pub mod compare;
 pub mod fly;
 pub mod model;
 pub mod qp;
@@ -223,17 +237,12 @@ impl MpcGovernor {
         let (kp, kd) = (p.gains.kp, p.gains.kd);
         let tau_h = 2.0 * p.gains.hd / p.gains.hp;
         let horizontal = AxisModel::new(kp, kd, tau_h, cfg.knot_s);
-        let axis = [horizontal, horizontal, AxisModel::new(kp, kd, dt, cfg.knot_s)];
-        let qp = Qp::new(
-            &cfg,
-            axis,
-            p.gains.kp,
-            p.gains.kd,
-            limits,
-            &p.walls,
-            &p.spheres,
-            p.erg.delta,
-        )?;
+        let axis = [
+            horizontal,
+            horizontal,
+            AxisModel::new(kp, kd, dt, cfg.knot_s),
+        ];
+        let qp = Qp::new(&cfg, axis, limits, p)?;
         let yaw = Governor::new(design, x0, None)?;
         let n = cfg.horizon;
         Ok(MpcGovernor {
@@ -268,6 +277,11 @@ impl MpcGovernor {
         &self.plan_w
     }
 
+    /// The current plan's predicted positions p_0..p_N (p_0: the state at the solve).
+    pub fn predicted(&self) -> &[Vector3<f64>] {
+        &self.plan_p
+    }
+
     /// Set the governor's memory as if it had flown to `x` with applied reference `w0`
     /// moving at `w_rate` [m/s] (the bench uses it to solve on states of an ERG flight).
     pub fn reset_at(&mut self, x: &State, w0: Vector3<f64>, w_rate: Vector3<f64>) {
@@ -297,7 +311,11 @@ impl MpcGovernor {
             let (k1, k2) = kernel_basis(&n);
             let a = e.circulation_a;
             let perp = a * k1 + (1.0 - a * a).sqrt() * k2;
-            let sgn = if (r - w_end).dot(&perp) >= 0.0 { 1.0 } else { -1.0 };
+            let sgn = if (r - w_end).dot(&perp) >= 0.0 {
+                1.0
+            } else {
+                -1.0
+            };
             t += gain * (r - w_end).norm() * sgn * perp;
         }
         t
@@ -359,6 +377,12 @@ impl MpcGovernor {
             self.plan_w[k] = self.plan_w[k + 1];
             self.plan_p[k] = self.plan_p[k + 1];
         }
+    }
+
+    /// The cascade's output for the current applied reference, without moving it
+    /// (after a solver error).
+    pub fn hold(&self, design: &Design, x: &State) -> StepOutput {
+        self.yaw.output(design, x)
     }
 
     /// One controller sample: solve at each knot, apply w on the planned line, yaw by

@@ -177,7 +177,7 @@ mod tests {
         let v = b.vertices();
         assert!(v.len() >= 14);
         let max = v.iter().map(|v| v.norm()).fold(0.0, f64::max);
-        assert!(max <= 9.81 * (1.0 + 1e-9) && max >= 9.81 * (1.0 - 1e-9));
+        assert!((9.81 * (1.0 - 1e-9)..=9.81 * (1.0 + 1e-9)).contains(&max));
         // the inscribed radius is the offset: at least 80 % of the ball
         assert!(b.offset > 0.8 * 9.81, "{}", b.offset);
     }

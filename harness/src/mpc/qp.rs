@@ -26,7 +26,6 @@
 //! Cost: sum_k q_track |w_k - r|^2 + q_terminal |w_N - r|^2 + q_smooth sum_k |w_k - w_{k-1}|^2
 //! + SLACK_PENALTY sigma + sigma^2 / 2.
 
-
 use super::model::{AxisModel, BallPolytope};
 use super::{Limits, MpcConfig, MpcError};
 use clarabel::algebra::CscMatrix;
@@ -34,7 +33,7 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 use nalgebra::Vector3;
-use uav_erg::params::{Sphere, Wall};
+use uav_erg::params::{Params, Sphere};
 
 /// L1 penalty on the wall/sphere slack [cost per m]: above the constraints' multipliers
 /// for the distances flown here (cost gradients of order 2 (N q_track + q_terminal) |r - w|).
@@ -150,16 +149,16 @@ pub struct Qp {
 }
 
 impl Qp {
+    /// The QP for the (validated, inflated) parameters `params`: gains kp, kd, walls,
+    /// spheres and the margin delta are read from it.
     pub fn new(
         cfg: &MpcConfig,
         axis: [AxisModel; 3],
-        kp: f64,
-        kd: f64,
         limits: Limits,
-        walls: &[Wall],
-        spheres: &[Sphere],
-        delta: f64,
+        params: &Params,
     ) -> Result<Qp, MpcError> {
+        let (kp, kd) = (params.gains.kp, params.gains.kd);
+        let (walls, spheres, delta) = (&params.walls[..], &params.spheres[..], params.erg.delta);
         let n = cfg.horizon;
         let nv = PER_KNOT * n + 1;
         let isl = PER_KNOT * n;
@@ -394,13 +393,18 @@ impl Qp {
         self.solver.update_q(&self.q).map_err(err)?;
         if !self.sphere_nz.is_empty() {
             self.solver
-                .update_A(&std::iter::zip(self.sphere_nz.iter(), self.sphere_val.iter()))
+                .update_A(&std::iter::zip(
+                    self.sphere_nz.iter(),
+                    self.sphere_val.iter(),
+                ))
                 .map_err(err)?;
         }
         self.solver.solve();
         let sol = &self.solver.solution;
-        let solved = matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved)
-            && sol.x.iter().all(|x| x.is_finite());
+        let solved = matches!(
+            sol.status,
+            SolverStatus::Solved | SolverStatus::AlmostSolved
+        ) && sol.x.iter().all(|x| x.is_finite());
         if solved {
             for k in 1..=n {
                 w[k - 1] = Vector3::new(sol.x[iw(k, 0)], sol.x[iw(k, 1)], sol.x[iw(k, 2)]);
@@ -410,7 +414,11 @@ impl Qp {
         Ok(QpStats {
             iterations: sol.iterations,
             solved,
-            slack: if solved { sol.x[PER_KNOT * n].max(0.0) } else { 0.0 },
+            slack: if solved {
+                sol.x[PER_KNOT * n].max(0.0)
+            } else {
+                0.0
+            },
             status: sol.status,
         })
     }

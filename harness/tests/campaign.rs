@@ -1,0 +1,97 @@
+//! The Monte-Carlo campaign: on a small campaign of random scenarios meeting Theorem 2
+//! the ERG on the ideal plant has no thrust, wall, sphere or attitude violation, the
+//! generated scenarios are what they claim (admissible, switching references), and the
+//! per-case lines are deterministic whatever the thread count.
+
+use uav_erg_harness::campaign::{self, admissible, generate, CampaignOptions, WEDGE_MIN_COS};
+use uav_erg_harness::plant::PlantKind;
+
+fn opts(cases: u64, threads: usize, seed: u64) -> CampaignOptions {
+    CampaignOptions {
+        cases,
+        plant: PlantKind::Ideal,
+        seed,
+        threads,
+        out: std::env::temp_dir().join("uav-erg-campaign-test"),
+        progress: false,
+    }
+}
+
+#[test]
+fn fifty_cases_have_no_safety_violation() {
+    let (lines, agg) = campaign::run(&opts(50, 0, 7)).expect("campaign runs");
+    assert_eq!(lines.len(), 50);
+    assert_eq!(agg.cases, 50);
+    let v = agg.violations;
+    assert_eq!(
+        (v.thrust, v.wall, v.obstacle, v.attitude),
+        (0, 0, 0, 0),
+        "{agg:#?}"
+    );
+    for l in &lines {
+        assert!(
+            l.first_contact_s.is_none(),
+            "case {} touched: {l:?}",
+            l.case
+        );
+        assert!(l.thrust_ratio <= 1.0 && l.attitude_ratio <= 1.0, "{l:?}");
+        if let Some(d) = l.min_wall_distance_m {
+            assert!(d > 0.0, "{l:?}");
+        }
+        if let Some(d) = l.min_obstacle_distance_m {
+            assert!(d > 0.0, "{l:?}");
+        }
+    }
+    // the generator really produces obstacles and switching references
+    assert!(agg.walls_total > 0 && agg.spheres_total > 0, "{agg:#?}");
+    assert!(lines.iter().any(|l| l.references > 1));
+    // most cases settle on r* within the settle time (not all: a reference deep
+    // behind an obstacle can take longer)
+    assert!(agg.reached >= 40, "{agg:#?}");
+}
+
+#[test]
+fn lines_are_deterministic_and_independent_of_threads() {
+    let (a, _) = campaign::run(&opts(12, 1, 3)).unwrap();
+    let (b, agg) = campaign::run(&opts(12, 2, 3)).unwrap();
+    assert_eq!(agg.threads, 2);
+    assert_eq!(a, b);
+    // a case does not depend on the campaign's size
+    let (c, _) = campaign::run(&opts(4, 2, 3)).unwrap();
+    assert_eq!(&a[..4], &c[..]);
+    // another seed gives other cases
+    let (d, _) = campaign::run(&opts(4, 2, 4)).unwrap();
+    assert_ne!(&a[..4], &d[..]);
+}
+
+#[test]
+fn generated_scenarios_meet_the_assumptions() {
+    for case in 0..40 {
+        let (s, d, attempts) = generate(11, case).unwrap();
+        assert!(attempts >= 1);
+        assert!(admissible(&s).is_some());
+        // Theorem 2 as the design checks it: every condition the design reports
+        // about non-overlapping influence regions holds
+        for c in d.conditions.iter().filter(|c| c.name.contains("Theorem 2")) {
+            assert!(c.holds, "case {case}: {c:?}");
+        }
+        for (i, a) in d.params.walls.iter().enumerate() {
+            for b in d.params.walls.iter().skip(i + 1) {
+                assert!(a.c.dot(&b.c) >= WEDGE_MIN_COS);
+            }
+        }
+        // references are piecewise constant, switching in time, ending with the settle
+        let r = &s.references;
+        assert!(r.windows(2).all(|w| w[1].t > w[0].t));
+        assert!((s.duration_s - r.last().unwrap().t - campaign::SETTLE_S).abs() < 1e-12);
+        assert!(s.duration_s <= 40.0);
+        // the start is clear of every obstacle
+        let p0 = nalgebra::Vector3::from(s.initial.p);
+        for w in &d.params.walls {
+            assert!(w.distance(&p0) > 0.0);
+        }
+        for sp in &d.params.spheres {
+            assert!(sp.distance(&p0) > 0.0);
+        }
+    }
+}
