@@ -55,7 +55,7 @@ pub fn phi_in_gain(gains: &Gains, eta: f64, j: &Matrix3<f64>) -> f64 {
 #[inline]
 pub fn phi_in(v_in: f64, k: f64) -> f64 {
     let x = (1.0 - v_in / (2.0 * k)).clamp(-1.0, 1.0);
-    (2.0 * x.acos()).min(std::f64::consts::PI)
+    (2.0 * crate::control::acos(x)).min(std::f64::consts::PI)
 }
 
 /// A point of the torque-constraint boundary |tau| = tau_max, parametrized by the
