@@ -286,12 +286,13 @@ fn scenario_file(name: &str) -> Scenario {
     Scenario::from_file(&scenario_dir().join(name)).expect("scenario")
 }
 
-/// The collision check against the analytic contact time. With the ERG off the paper
-/// flight does NOT touch the sphere (pinned below); the goal inside the sphere does:
-/// w = r drives the vehicle straight into it.
-#[test]
-fn erg_off_flight_into_the_sphere_contact_time_matches_the_analytic_one() {
-    let s = scenario_file("goal_in_sphere.toml");
+/// The collision check against the analytic contact time, on a flight with the ERG off
+/// that enters the sphere: parry's first contact on the ideal plant equals the analytic
+/// one (the distance of the ideal trajectory's ball to the sphere, interpolated), on the
+/// rapier plant within one physics step of it, and rapier's sensor event comes at the
+/// step after.
+fn contact_time_matches_the_analytic_one(s: &Scenario, label: &str) {
+    let s = s.clone();
     let design = Design::new(&s.params()).expect("design");
     let ideal = fly(&s, &design, &mut ideal_plant(&s), false, "ideal");
     let mut rp = RapierPlant::new(&s).expect("rapier plant");
@@ -316,7 +317,7 @@ fn erg_off_flight_into_the_sphere_contact_time_matches_the_analytic_one() {
     let t_event = rp.first_event_time().expect("rapier intersection event");
     let physics_dt = rp.dt();
     println!(
-        "ERG off, goal in sphere: analytic (ideal trajectory) {t_analytic:.6} s, parry on rapier {t_parry:.6} s (diff {:.2e} s), parry on ideal {:?}, rapier event {t_event:.6} s, {} events started, min obstacle distance {:.3} m",
+        "ERG off, {label}: analytic (ideal trajectory) {t_analytic:.6} s, parry on rapier {t_parry:.6} s (diff {:.2e} s), parry on ideal {:?}, rapier event {t_event:.6} s, {} events started, min obstacle distance {:.3} m",
         t_parry - t_analytic,
         ideal.summary.first_contact_s,
         rp.events_started(),
@@ -342,6 +343,21 @@ fn erg_off_flight_into_the_sphere_contact_time_matches_the_analytic_one() {
         t_event >= t_parry - 1e-9 && t_event <= t_parry + physics_dt + 1e-9,
         "event {t_event} vs parry {t_parry}"
     );
+}
+
+/// The goal inside the sphere with the ERG off: w = r drives the vehicle straight in.
+#[test]
+fn erg_off_flight_into_the_sphere_contact_time_matches_the_analytic_one() {
+    contact_time_matches_the_analytic_one(&scenario_file("goal_in_sphere.toml"), "goal in sphere");
+}
+
+/// The paper's position manoeuvre with the yaw reference held at 0 and the ERG off: the
+/// vehicle flies through the sphere (with the paper's phi = 180 deg it does not, below).
+#[test]
+fn erg_off_paper_flight_with_yaw_held_hits_the_sphere_at_the_analytic_time() {
+    let mut s = Scenario::paper();
+    s.references[0].phi_deg = 0.0;
+    contact_time_matches_the_analytic_one(&s, "paper, yaw held");
 }
 
 /// Pinned behaviour: with the ERG off, the paper flight (r = (0, 80, 0) straight through
