@@ -365,10 +365,7 @@ impl From<BenchError> for crate::HarnessError {
             BenchError::Param(p) => H::Param(p),
             BenchError::Io { path, source } => H::Io { path, source },
             BenchError::Json(j) => H::Json(j),
-            BenchError::Mpc(m) => H::Plant {
-                plant: "mpc",
-                reason: m.to_string(),
-            },
+            BenchError::Mpc(m) => m.into(),
             BenchError::Plant(reason) => H::Plant {
                 plant: "rapier",
                 reason,

@@ -20,6 +20,9 @@ pub enum HarnessError {
     /// A plant could not be built or is not available.
     #[error("plant `{plant}`: {reason}")]
     Plant { plant: &'static str, reason: String },
+    /// The MPC reference governor (the baseline of `bench` and `compare`) failed.
+    #[error("MPC reference governor: {0}")]
+    Mpc(#[source] crate::mpc::MpcError),
     /// Drawing a figure failed.
     #[error("figure {}: {reason}", path.display())]
     Figure { path: PathBuf, reason: String },

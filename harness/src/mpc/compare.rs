@@ -35,10 +35,7 @@ impl From<MpcError> for HarnessError {
     fn from(e: MpcError) -> Self {
         match e {
             MpcError::Param(p) => HarnessError::Param(p),
-            other => HarnessError::Plant {
-                plant: "mpc",
-                reason: other.to_string(),
-            },
+            other => HarnessError::Mpc(other),
         }
     }
 }
