@@ -161,3 +161,22 @@ fn scenario_errors_name_the_key() {
         assert!(e.to_string().contains(key), "{e} should name {key}");
     }
 }
+
+#[test]
+fn a_design_reused_for_new_constraints_equals_a_fresh_one() {
+    let base = Design::new(&Params::paper()).unwrap();
+    let mut p = Params::paper();
+    p.walls[0].d += 7.0;
+    p.spheres[0].center.x += 3.0;
+    p.spheres[0].radius = 5.0;
+    p.erg.zeta = 4.0;
+    assert_eq!(base.with_constraints(&p).unwrap(), Design::new(&p).unwrap());
+    // overlapping influence regions stay an error naming Theorem 2
+    p.spheres[0].center = nalgebra::Vector3::new(-30.0, -30.0, 0.0);
+    let e = base.with_constraints(&p).unwrap_err();
+    assert!(e.to_string().contains("Theorem 2"), "{e}");
+    // another vehicle: a full design
+    p = Params::paper();
+    p.vehicle.m = 2.5;
+    assert_eq!(base.with_constraints(&p).unwrap(), Design::new(&p).unwrap());
+}

@@ -31,6 +31,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 use std::time::Instant;
 use uav_erg::design::Design;
 use uav_erg::erg::Governor;
@@ -230,7 +231,13 @@ pub fn draw(rng: &mut SplitMix64) -> Scenario {
 
 /// Whether a drawn scenario meets the assumptions the campaign asks for; its design.
 pub fn admissible(s: &Scenario) -> Option<Design> {
-    let d = Design::new(&s.params()).ok()?; // Theorem 2's non-overlap and the design
+    // Theorem 2's non-overlap and the design; the offline part (the paper's vehicle,
+    // gains and limits, the same in every case) is computed once per process.
+    static BASE: OnceLock<Design> = OnceLock::new();
+    let base = BASE.get_or_init(|| {
+        Design::new(&Scenario::paper().params()).expect("scenarios/paper.toml designs")
+    });
+    let d = base.with_constraints(&s.params()).ok()?;
     Governor::new(&d, &s.initial_state(), None).ok()?; // eq. 56
     let w = &d.params.walls;
     let wedge_ok = w

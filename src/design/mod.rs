@@ -127,7 +127,7 @@ impl Design {
         let gamma_t =
             (lim.t_max - veh.m * veh.g).powi(2) / (veh.m * veh.m * c_t.dot(&(pt.q * c_t)));
 
-        let mut d = Design {
+        let d = Design {
             j_inv: veh.j.try_inverse().unwrap_or_else(Matrix3::zeros),
             epsilon,
             dalpha_max,
@@ -146,8 +146,33 @@ impl Design {
             conditions: Vec::new(),
             params,
         };
-        d.conditions = d.theory_report();
-        if let Some(c) = d
+        d.report_and_check()
+    }
+
+    /// The design for `params` reusing this one's offline part: when `params` has the
+    /// same vehicle, gains, limits and design choices (the inputs of steps 1-6), only
+    /// the walls, spheres and ERG tuning change, and only the theory report and
+    /// Theorem 2's check are redone. The result equals `Design::new(params)` bit for bit
+    /// (`tests/validation.rs`); otherwise this is `Design::new(params)`. For campaigns
+    /// of many geometries around one vehicle.
+    pub fn with_constraints(&self, params: &Params) -> Result<Design, ParamError> {
+        let p = &self.params;
+        if params.vehicle != p.vehicle
+            || params.gains != p.gains
+            || params.limits != p.limits
+            || params.choices != p.choices
+        {
+            return Design::new(params);
+        }
+        let mut d = self.clone();
+        d.params = params.validated()?;
+        d.report_and_check()
+    }
+
+    /// Fill the theory report; Theorem 2's non-overlap is an error.
+    fn report_and_check(mut self) -> Result<Design, ParamError> {
+        self.conditions = self.theory_report();
+        if let Some(c) = self
             .conditions
             .iter()
             .find(|c| c.name.starts_with("Theorem 2") && !c.holds)
@@ -158,7 +183,7 @@ impl Design {
                 "influence regions (zeta) must not overlap (Theorem 2)",
             ));
         }
-        Ok(d)
+        Ok(self)
     }
 
     /// Conditions the paper's theorems assume, each with its value.
