@@ -278,15 +278,40 @@ impl Drop for Instance<'_> {
 }
 
 /// The cdylib `lib<name>.so` that cargo built next to the running test binary
-/// (`target/<profile>/deps/<test>` -> `target/<profile>/lib<name>.so`).
+/// (`target/<profile>/deps/<test>` -> `target/<profile>/lib<name>.so`). `cargo test`
+/// does not build cdylibs, so if it is missing it is built here once per process with
+/// `cargo build --lib --workspace` for the same profile and target directory (the
+/// dependencies are the ones the tests were built with: only the link is new).
 pub fn cdylib_beside_test(name: &str) -> std::path::PathBuf {
+    static BUILT: std::sync::Mutex<bool> = std::sync::Mutex::new(false);
     let exe = std::env::current_exe().unwrap_or_default();
     let profile_dir = exe
         .parent()
         .and_then(|d| d.parent())
         .map(|d| d.to_path_buf())
         .unwrap_or_default();
-    profile_dir.join(format!("lib{name}.so"))
+    let path = profile_dir.join(format!("lib{name}.so"));
+    let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
+    if !path.exists() && !*built {
+        *built = true;
+        let profile = profile_dir
+            .file_name()
+            .and_then(|p| p.to_str())
+            .map(|p| if p == "debug" { "dev" } else { p })
+            .unwrap_or("dev")
+            .to_string();
+        let target_dir = profile_dir.parent().unwrap_or(&profile_dir);
+        let status = std::process::Command::new(env!("CARGO"))
+            .args(["build", "--lib", "--workspace", "--profile", &profile])
+            .arg("--target-dir")
+            .arg(target_dir)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .status();
+        if !matches!(status, Ok(s) if s.success()) {
+            eprintln!("building the cdylibs for {} failed: {status:?}", path.display());
+        }
+    }
+    path
 }
 
 /// Bytes in use by malloc (all arenas plus mmapped chunks), from glibc's `mallinfo2`.
