@@ -308,7 +308,10 @@ pub fn cdylib_beside_test(name: &str) -> std::path::PathBuf {
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .status();
         if !matches!(status, Ok(s) if s.success()) {
-            eprintln!("building the cdylibs for {} failed: {status:?}", path.display());
+            eprintln!(
+                "building the cdylibs for {} failed: {status:?}",
+                path.display()
+            );
         }
     }
     path
