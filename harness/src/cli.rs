@@ -202,6 +202,18 @@ fn fly(a: &FlyArgs) -> Result<(), HarnessError> {
     record::write_csv(&out.join("trajectory.csv"), &flight.samples)?;
     let summary = record::summary_json(&flight, scenario.sim.plant_step_s)?;
     record::write_summary(&out.join("summary.json"), &summary)?;
+    // the design the flight used, as `uav-erg design` prints it (the flight ran, so the
+    // initial condition held)
+    let rep = report::DesignReport {
+        scenario: scenario.clone(),
+        design: flight.design.clone(),
+        initial: Ok(()),
+    };
+    let design_json = out.join("design.json");
+    std::fs::write(&design_json, serde_json::to_string_pretty(&rep.json())?)
+        .map_err(HarnessError::io(&design_json))?;
+    let design_txt = out.join("design.txt");
+    std::fs::write(&design_txt, rep.text()).map_err(HarnessError::io(&design_txt))?;
     if !a.no_figures {
         figures::draw_all(&out, &scenario, &flight)?;
     }

@@ -252,6 +252,14 @@ fn fly_paper_on_the_ideal_plant_writes_spec_outputs() {
     );
     assert!(rows.iter().all(|r| r.len() == header.len()));
 
+    let dj = read_json(&out.join("design.json"));
+    assert!(
+        dj["epsilon"].as_f64().unwrap() > 0.0,
+        "design.json beside the flight"
+    );
+    assert!(std::fs::read_to_string(out.join("design.txt"))
+        .unwrap()
+        .contains("theory conditions"));
     let s = read_json(&out.join("summary.json"));
     for k in SUMMARY_KEYS {
         assert!(s.get(k).is_some(), "summary key {k} missing");
