@@ -24,7 +24,7 @@ pub struct Cli {
 pub enum Command {
     /// Run the offline design of a scenario and print it with the theory report.
     Design(DesignArgs),
-    /// Fly a scenario; write trajectory.csv, summary.json and PNG figures.
+    /// Fly a scenario; write trajectory.csv, summary.json, design.json/.txt and PNG figures.
     Fly(FlyArgs),
     /// Time the ERG step against the MPC reference governor's step on the same states,
     /// the plants' real-time factors and the offline design; write report.json.
