@@ -5,6 +5,7 @@
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use uav_erg::model::wrap_angle;
 
 const SPEC_HEADER: [&str; 31] = [
     "t",
@@ -146,16 +147,6 @@ fn safety_violations(summary: &Value) -> u64 {
         .iter()
         .map(|k| summary["violations"][k].as_u64().expect("a count"))
         .sum()
-}
-
-fn wrap(a: f64) -> f64 {
-    let tau = std::f64::consts::TAU;
-    let r = (a + std::f64::consts::PI).rem_euclid(tau) - std::f64::consts::PI;
-    if r <= -std::f64::consts::PI {
-        r + tau
-    } else {
-        r
-    }
 }
 
 #[test]
@@ -421,7 +412,7 @@ fn every_scenario_flies_safely_and_reaches_on_both_plants() {
             assert!(ttg <= s["duration_s"].as_f64().unwrap(), "{name}");
             let (header, rows) = read_csv(&out.join("trajectory.csv"));
             let last = rows.last().unwrap();
-            let yaw_err = wrap(last[col(&header, "yaw")] - last[col(&header, "phi")]);
+            let yaw_err = wrap_angle(last[col(&header, "yaw")] - last[col(&header, "phi")]);
             assert!(
                 yaw_err.abs() < 1f64.to_radians(),
                 "{name}: final yaw error {yaw_err} rad"
