@@ -73,13 +73,13 @@ fn main() -> Result<(), String> {
         None => 1000,
     };
     let leak = std::env::args().nth(2).as_deref() == Some("leak");
-    let load = |name: &str| {
-        let path = cdylib_beside_test(name);
+    let load = |name: &str, package: &str| {
+        let path = cdylib_beside_test(name, package);
         // SAFETY: our own FMU binaries.
         unsafe { Fmu::load(&path) }.map_err(|e| format!("{}: {e}", path.display()))
     };
-    let c = load("uav_erg_controller")?;
-    let p = load("uav_plant")?;
+    let c = load("uav_erg_controller", "uav-erg-controller-fmu")?;
+    let p = load("uav_plant", "uav-plant-fmu")?;
     for k in 0..n {
         controller_cycle(&c, k < 3 && !leak, leak)?;
         plant_cycle(&p, leak)?;

@@ -277,12 +277,12 @@ impl Drop for Instance<'_> {
     }
 }
 
-/// The cdylib `lib<name>.so` that cargo built next to the running test binary
-/// (`target/<profile>/deps/<test>` -> `target/<profile>/lib<name>.so`). `cargo test`
-/// does not build cdylibs, so if it is missing it is built here once per process with
-/// `cargo build --lib --workspace` for the same profile and target directory (the
-/// dependencies are the ones the tests were built with: only the link is new).
-pub fn cdylib_beside_test(name: &str) -> std::path::PathBuf {
+/// The cdylib `lib<name>.so` of the package `package` that cargo built next to the
+/// running test binary (`target/<profile>/deps/<test>` -> `target/<profile>/lib<name>.so`).
+/// `cargo test` does not build cdylibs, so if it is missing it is built here once per
+/// process with `cargo build --lib -p <package>` for the same profile and target
+/// directory.
+pub fn cdylib_beside_test(name: &str, package: &str) -> std::path::PathBuf {
     static BUILT: std::sync::Mutex<bool> = std::sync::Mutex::new(false);
     let exe = std::env::current_exe().unwrap_or_default();
     let profile_dir = exe
@@ -302,7 +302,7 @@ pub fn cdylib_beside_test(name: &str) -> std::path::PathBuf {
             .to_string();
         let target_dir = profile_dir.parent().unwrap_or(&profile_dir);
         let status = std::process::Command::new(env!("CARGO"))
-            .args(["build", "--lib", "--workspace", "--profile", &profile])
+            .args(["build", "--lib", "-p", package, "--profile", &profile])
             .arg("--target-dir")
             .arg(target_dir)
             .current_dir(env!("CARGO_MANIFEST_DIR"))
