@@ -18,13 +18,7 @@ fn states() -> (Design, Vec<(Sample, Governor)>) {
     let mut picked = Vec::new();
     fly(&s, &d, &mut plant, &mut geo, true, "ideal", |x| {
         if (x.t - 10.0).abs() < 1e-9 || (x.t - 20.0).abs() < 1e-9 {
-            picked.push((
-                *x,
-                Governor {
-                    w: x.out.w,
-                    theta: x.out.theta,
-                },
-            ));
+            picked.push((*x, Governor::at(x.out.w, x.out.theta)));
         }
     })
     .unwrap();

@@ -32,18 +32,28 @@ pub fn thrust_vector(veh: &Vehicle, gains: &Gains, x: &State, w: &Vector3<f64>) 
 /// For u = 0 (a commanded free fall) b3_C is undefined; q_beta = identity.
 #[inline]
 pub fn thrust_vectoring(u: &Vector3<f64>, theta: f64) -> (f64, UnitQuaternion<f64>) {
+    thrust_vectoring_yaw(u, &yaw_quaternion(theta))
+}
+
+/// [`thrust_vectoring`] with q_theta = [`yaw_quaternion`](theta) given (a caller that
+/// holds theta constant over many samples computes it once).
+#[inline]
+pub fn thrust_vectoring_yaw(
+    u: &Vector3<f64>,
+    q_theta: &UnitQuaternion<f64>,
+) -> (f64, UnitQuaternion<f64>) {
     let t = u.norm();
-    let q_theta = yaw_quaternion(theta);
     if t == 0.0 {
-        return (0.0, q_theta);
+        return (0.0, *q_theta);
     }
-    let b = u * (1.0 / t);
-    let q_beta = if b.z > -0.9 {
-        // The same rotation without trigonometry: the half-way quaternion
-        // (1 + e3.b, e3 x b) / sqrt(2 (1 + b_z)) has cos(beta/2) and sin(beta/2) axis.
-        let h = Quaternion::new(1.0 + b.z, -b.y, b.x, 0.0);
-        h * (1.0 / (2.0 * (1.0 + b.z)).sqrt())
+    let q_beta = if u.z > -0.9 * t {
+        // b_z > -0.9. The same rotation without trigonometry: the half-way quaternion
+        // (1 + e3.b, e3 x b) / sqrt(2 (1 + b_z)) has cos(beta/2) and sin(beta/2) axis;
+        // with b = u / t it is (t + u_z, -u_y, u_x, 0) / sqrt(2 t (t + u_z)), no 1/t.
+        let tz = t + u.z;
+        Quaternion::new(tz, -u.y, u.x, 0.0) * (1.0 / (2.0 * t * tz).sqrt())
     } else {
+        let b = u * (1.0 / t);
         let bxy = (b.x * b.x + b.y * b.y).sqrt();
         if bxy == 0.0 {
             if b.z >= 0.0 {
@@ -158,8 +168,20 @@ pub fn cascade(
     w: &Vector3<f64>,
     theta: f64,
 ) -> CascadeOutput {
+    cascade_yaw(veh, gains, x, w, &yaw_quaternion(theta))
+}
+
+/// [`cascade`] with q_theta = [`yaw_quaternion`](theta) given.
+#[inline]
+pub fn cascade_yaw(
+    veh: &Vehicle,
+    gains: &Gains,
+    x: &State,
+    w: &Vector3<f64>,
+    q_theta: &UnitQuaternion<f64>,
+) -> CascadeOutput {
     let u = thrust_vector(veh, gains, x, w);
-    let (thrust, q_c) = thrust_vectoring(&u, theta);
+    let (thrust, q_c) = thrust_vectoring_yaw(&u, q_theta);
     let q_err = attitude_error(&q_c, &x.q);
     CascadeOutput {
         thrust,

@@ -4,12 +4,12 @@
 //! explicit Euler at the controller's sample period. Every margin factor is clamped
 //! at zero before it is used (E4), and thresholds use the clamped signed distance (E9).
 
-use crate::control::{cascade, v_in, v_out, CascadeOutput};
+use crate::control::{cascade_yaw, v_in, v_out, CascadeOutput};
 use crate::design::{inner::phi_in, Design};
 use crate::error::ParamError;
-use crate::model::{wrap_angle, yaw_of, State, E3};
+use crate::model::{wrap_angle, yaw_of, yaw_quaternion, State, E3};
 use crate::params::{Sphere, Wall};
-use nalgebra::{Matrix2, Vector3};
+use nalgebra::{Matrix2, UnitQuaternion, Vector3};
 
 /// The guidance reference (r, phi).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,13 +95,13 @@ fn quad(p: &Matrix2<f64>, e: &Vector3<f64>, v: &Vector3<f64>) -> f64 {
 /// Gamma_W(w) = max(c^T w + d, 0)^2 / (c_W^T P_W^-1 c_W) (eq. 48 with E9).
 #[inline]
 pub fn gamma_wall(design: &Design, wall: &Wall, w: &Vector3<f64>) -> f64 {
-    wall.distance(w).max(0.0).powi(2) / design.cw_pinv_cw
+    wall.distance(w).max(0.0).powi(2) * (1.0 / design.cw_pinv_cw)
 }
 
 /// Gamma_obs(w) = max(|w - p0| - R, 0)^2 / (c_W^T P_W^-1 c_W) (eq. 51-52 with E5, E9).
 #[inline]
 pub fn gamma_obs(design: &Design, s: &Sphere, w: &Vector3<f64>) -> f64 {
-    s.distance(w).max(0.0).powi(2) / design.cw_pinv_cw
+    s.distance(w).max(0.0).powi(2) * (1.0 / design.cw_pinv_cw)
 }
 
 /// The deterministic orthonormal basis (Ker_1, Ker_2) of the plane orthogonal to n
@@ -110,8 +110,9 @@ pub fn gamma_obs(design: &Design, s: &Sphere, w: &Vector3<f64>) -> f64 {
 #[inline]
 pub fn kernel_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let h = E3.cross(n);
-    let k1 = if h.norm() > 1e-9 {
-        h.normalize()
+    let n_h = h.norm();
+    let k1 = if n_h > 1e-9 {
+        h * (1.0 / n_h)
     } else {
         Vector3::x()
     };
@@ -119,6 +120,10 @@ pub fn kernel_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
 }
 
 /// The navigation field rho_w (eq. 31a, 50, 53-55).
+///
+/// (Here and in the margins, a division by a constant parameter is written as a product
+/// with its reciprocal: inlined into a control loop, the reciprocal is computed once.)
+#[inline]
 pub fn rho_w(design: &Design, w: &Vector3<f64>, r: &Vector3<f64>) -> Vector3<f64> {
     let e = &design.params.erg;
     let diff = r - w;
@@ -126,7 +131,7 @@ pub fn rho_w(design: &Design, w: &Vector3<f64>, r: &Vector3<f64>) -> Vector3<f64
     let mut rho_wall = Vector3::zeros();
     for wall in &design.params.walls {
         // eq. 50
-        let s = ((e.zeta - wall.distance(w)) / (e.zeta - e.delta)).max(0.0);
+        let s = ((e.zeta - wall.distance(w)) * (1.0 / (e.zeta - e.delta))).max(0.0);
         rho_wall += s * wall.c;
     }
     let mut field = attraction + rho_wall;
@@ -134,7 +139,7 @@ pub fn rho_w(design: &Design, w: &Vector3<f64>, r: &Vector3<f64>) -> Vector3<f64
     for s in &design.params.spheres {
         let to_c = s.center - w;
         let dist = to_c.norm();
-        let gain = ((e.zeta - (dist - s.radius)) / (e.zeta - e.delta)).max(0.0);
+        let gain = ((e.zeta - (dist - s.radius)) * (1.0 / (e.zeta - e.delta))).max(0.0);
         if gain == 0.0 || dist == 0.0 {
             continue;
         }
@@ -166,13 +171,45 @@ struct Raw {
 }
 
 /// The governor's state: the applied reference (w, theta).
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// It also keeps q_theta = yaw_quaternion(theta) of the last theta it moved to (theta
+/// is constant most of a flight: its sine and cosine are then not recomputed each
+/// sample); the cache is keyed on theta's bits, so writing `theta` directly is safe.
+#[derive(Debug, Clone, Copy)]
 pub struct Governor {
     pub w: Vector3<f64>,
     pub theta: f64,
+    yaw: (f64, UnitQuaternion<f64>),
+}
+
+/// Equal applied references (the yaw cache is not part of the state).
+impl PartialEq for Governor {
+    fn eq(&self, other: &Self) -> bool {
+        self.w == other.w && self.theta == other.theta
+    }
 }
 
 impl Governor {
+    /// The governor at (w, theta) as it is, without eq. 56's check (for restoring a
+    /// saved state; [`Governor::new`] starts a flight).
+    pub fn at(w: Vector3<f64>, theta: f64) -> Governor {
+        Governor {
+            w,
+            theta,
+            yaw: (theta, yaw_quaternion(theta)),
+        }
+    }
+
+    /// q_theta for the current theta: the cached one when theta has not been changed.
+    #[inline(always)]
+    fn q_theta(&self) -> UnitQuaternion<f64> {
+        if self.yaw.0.to_bits() == self.theta.to_bits() {
+            self.yaw.1
+        } else {
+            yaw_quaternion(self.theta)
+        }
+    }
+
     /// Start at w(0) = p(0), theta(0) = yaw(q(0)) unless `start` gives them, and check
     /// eq. 56 on the unclamped margins: an error names the failing margin.
     pub fn new(
@@ -188,10 +225,7 @@ impl Governor {
             ));
         }
         let (w, theta) = start.unwrap_or((x.p, yaw_of(&x.q)));
-        let gov = Governor {
-            w,
-            theta: wrap_angle(theta),
-        };
+        let gov = Governor::at(w, wrap_angle(theta));
         gov.check_initial(design, x)?;
         Ok(gov)
     }
@@ -263,7 +297,7 @@ impl Governor {
     #[inline]
     fn evaluate(&self, design: &Design, x: &State) -> (CascadeOutput, Lyapunov) {
         let p = &design.params;
-        let c = cascade(&p.vehicle, &p.gains, x, &self.w, self.theta);
+        let c = cascade_yaw(&p.vehicle, &p.gains, x, &self.w, &self.q_theta());
         let e = x.p - self.w;
         let vi = v_in(&p.gains, design.eta, &p.vehicle.j, &c.q_err, &x.omega);
         let lyap = Lyapunov {
@@ -289,6 +323,7 @@ impl Governor {
 
     /// One sample: the cascade's (T, tau) for the current (w, theta), the margins, and
     /// the Euler update of (w, theta) for the next sample. Allocation-free.
+    #[inline]
     pub fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
         let out = self.output(design, x);
         self.integrate(design, &out, reference);
@@ -297,6 +332,7 @@ impl Governor {
 
     /// The cascade's (T, tau) and all dynamic safety margins for the current (w, theta),
     /// without moving them (for monitoring, or for navigators other than the ERG).
+    #[inline(always)]
     pub fn output(&self, design: &Design, x: &State) -> StepOutput {
         let p = &design.params;
         let e = &p.erg;
@@ -304,8 +340,8 @@ impl Governor {
         let raw = self.raw(design, &c, &lyap);
         let (out, inn) = (raw.out.max(0.0), raw.inn.max(0.0));
         // eq. 33, 34 with E4
-        let d_alpha_w = e.kappa_w * out * (inn / e.dgamma_in).min(1.0);
-        let d_alpha_theta = e.kappa_theta * inn * (out / e.dgamma_out).min(1.0);
+        let d_alpha_w = e.kappa_w * out * (inn * (1.0 / e.dgamma_in)).min(1.0);
+        let d_alpha_theta = e.kappa_theta * inn * (out * (1.0 / e.dgamma_out)).min(1.0);
         let d_tau = e.kappa_tau * raw.tau.max(0.0); // eq. 38
         let d_thrust = e.kappa_t * raw.thrust.max(0.0); // eq. 45
                                                         // eq. 30: Delta_w = min over all margins (one place)
@@ -347,16 +383,21 @@ impl Governor {
     }
 
     /// w' = Delta_w rho_w, theta' = Delta_theta rho_theta (eq. 29), one Euler step.
+    #[inline]
     pub fn integrate(&mut self, design: &Design, out: &StepOutput, reference: &Reference) {
         let (delta_w, delta_theta) = (out.delta_w, out.delta_theta);
         let h = design.params.erg.erg_step;
         let rw = rho_w(design, &self.w, &reference.r);
         let rt = rho_theta(design, self.theta, reference.phi);
-        if (delta_w * h) * rw.norm() > 0.0 && rw.iter().all(|v| v.is_finite()) {
+        // (a zero step leaves w as it is; |rw|^2 > 0 is |rw| > 0 without the sqrt)
+        if delta_w * h > 0.0 && rw.norm_squared() > 0.0 && rw.iter().all(|v| v.is_finite()) {
             self.w += (h * delta_w) * rw;
         }
         if rt.is_finite() {
             self.theta = wrap_angle(self.theta + h * delta_theta * rt);
+            if self.theta.to_bits() != self.yaw.0.to_bits() {
+                self.yaw = (self.theta, yaw_quaternion(self.theta));
+            }
         }
     }
 }
@@ -371,6 +412,7 @@ pub trait Navigator {
 }
 
 impl Navigator for Governor {
+    #[inline]
     fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
         Governor::step(self, design, x, reference)
     }
@@ -381,11 +423,8 @@ impl Navigator for Governor {
 pub struct Direct;
 
 impl Navigator for Direct {
+    #[inline]
     fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
-        Governor {
-            w: reference.r,
-            theta: wrap_angle(reference.phi),
-        }
-        .output(design, x)
+        Governor::at(reference.r, wrap_angle(reference.phi)).output(design, x)
     }
 }

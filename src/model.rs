@@ -121,6 +121,37 @@ pub fn yaw_of(q: &UnitQuaternion<f64>) -> f64 {
     bx_y.atan2(bx_x)
 }
 
+/// The attitudes whose yaw ([`yaw_of`]) is within `tol` of `phi`, tested without the
+/// atan2: |wrap(yaw - phi)| < tol <=> cos(yaw - phi) > cos(tol) for tol in (0, pi), and
+/// cos(yaw - phi) |h| = h . (cos phi, sin phi) for the horizontal heading h = R(q) e1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct YawBand {
+    cos_phi: f64,
+    sin_phi: f64,
+    cos_tol: f64,
+}
+
+impl YawBand {
+    pub fn new(phi: f64, tol: f64) -> Self {
+        let (sin_phi, cos_phi) = phi.sin_cos();
+        YawBand {
+            cos_phi,
+            sin_phi,
+            cos_tol: tol.cos(),
+        }
+    }
+
+    /// |wrap(yaw_of(q) - phi)| < tol (false for a vertical body x axis, where the yaw
+    /// is undefined).
+    #[inline]
+    pub fn contains(&self, q: &UnitQuaternion<f64>) -> bool {
+        let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+        let hx = 1.0 - 2.0 * (y * y + z * z); // as in yaw_of
+        let hy = 2.0 * (x * y + w * z);
+        hx * self.cos_phi + hy * self.sin_phi > self.cos_tol * (hx * hx + hy * hy).sqrt()
+    }
+}
+
 /// [v]x, the cross-product matrix.
 #[inline]
 pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
@@ -174,10 +205,10 @@ pub trait Plant {
     fn advance(&mut self, cmd: &Command, dt: f64);
 }
 
-/// Time derivative of eq. 2, with q' = 1/2 q (x) (0, omega) (eq. 3).
+/// Time derivative of eq. 2, with q' = 1/2 q (x) (0, omega) (eq. 3); p' = v is not
+/// stored (RK4 combines it in closed form, see [`Dynamics::rk4`]).
 #[derive(Debug, Clone, Copy)]
 struct Deriv {
-    v: Vector3<f64>,
     a: Vector3<f64>,
     qd: Quaternion<f64>,
     wd: Vector3<f64>,
@@ -210,46 +241,62 @@ impl Dynamics {
         }
     }
 
-    #[inline(always)]
-    fn deriv(
-        &self,
-        v: &Vector3<f64>,
-        q: &Quaternion<f64>,
-        w: &Vector3<f64>,
-        cmd: &Command,
-    ) -> Deriv {
-        // eq. 2: m p'' = m g e3 - T R(q) e3; R(q) e3 is the third column of eq. 1.
-        let b3 = third_column(q);
-        let a = self.g * E3 - (cmd.thrust / self.m) * b3;
-        // eq. 3: [q_R'; q_I'] = 1/2 E(q) omega = 1/2 q (x) (0, omega), written out
-        let (h, x, y, z) = (0.5 * q.w, 0.5 * q.i, 0.5 * q.j, 0.5 * q.k);
-        let qd = Quaternion::new(
-            -(x * w.x + y * w.y + z * w.z),
-            h * w.x + y * w.z - z * w.y,
-            h * w.y + z * w.x - x * w.z,
-            h * w.z + x * w.y - y * w.x,
-        );
-        // J omega' = -omega x J omega + tau
-        let wd = match &self.diag {
-            Some((jd, jid)) => (cmd.torque - w.cross(&jd.component_mul(w))).component_mul(jid),
-            None => self.j_inv * (cmd.torque - w.cross(&(self.j * w))),
-        };
-        Deriv { v: *v, a, qd, wd }
+    /// One classical RK4 step of length dt, command held; quaternion renormalized.
+    #[inline]
+    pub fn rk4(&self, x: &State, cmd: &Command, dt: f64) -> State {
+        // the inertia's form is chosen once per step, not in each of the four stages
+        match &self.diag {
+            Some((jd, jid)) => self.rk4_with(x, cmd, dt, |w: &Vector3<f64>| {
+                (cmd.torque - w.cross(&jd.component_mul(w))).component_mul(jid)
+            }),
+            None => self.rk4_with(x, cmd, dt, |w: &Vector3<f64>| {
+                self.j_inv * (cmd.torque - w.cross(&(self.j * w)))
+            }),
+        }
     }
 
-    /// One classical RK4 step of length dt, command held; quaternion renormalized.
-    pub fn rk4(&self, x: &State, cmd: &Command, dt: f64) -> State {
+    /// RK4 with omega' = `omega_dot(omega)` (J omega' = -omega x J omega + tau, eq. 2).
+    #[inline(always)]
+    fn rk4_with(
+        &self,
+        x: &State,
+        cmd: &Command,
+        dt: f64,
+        omega_dot: impl Fn(&Vector3<f64>) -> Vector3<f64>,
+    ) -> State {
+        let t_m = cmd.thrust / self.m;
+        let deriv = |q: &Quaternion<f64>, w: &Vector3<f64>| {
+            // eq. 2: m p'' = m g e3 - T R(q) e3; R(q) e3 is the third column of eq. 1.
+            let b3 = third_column(q);
+            let a = Vector3::new(-t_m * b3.x, -t_m * b3.y, self.g - t_m * b3.z);
+            // eq. 3: [q_R'; q_I'] = 1/2 E(q) omega = 1/2 q (x) (0, omega), written out
+            let (h, x, y, z) = (0.5 * q.w, 0.5 * q.i, 0.5 * q.j, 0.5 * q.k);
+            let qd = Quaternion::new(
+                -(x * w.x + y * w.y + z * w.z),
+                h * w.x + y * w.z - z * w.y,
+                h * w.y + z * w.x - x * w.z,
+                h * w.z + x * w.y - y * w.x,
+            );
+            Deriv {
+                a,
+                qd,
+                wd: omega_dot(w),
+            }
+        };
         let (p, v, q, w) = (x.p, x.v, *x.q.quaternion(), x.omega);
-        let k1 = self.deriv(&v, &q, &w, cmd);
         let h2 = 0.5 * dt;
-        let k2 = self.deriv(&(v + h2 * k1.a), &(q + k1.qd * h2), &(w + h2 * k1.wd), cmd);
-        let k3 = self.deriv(&(v + h2 * k2.a), &(q + k2.qd * h2), &(w + h2 * k2.wd), cmd);
-        let k4 = self.deriv(&(v + dt * k3.a), &(q + k3.qd * dt), &(w + dt * k3.wd), cmd);
+        let k1 = deriv(&q, &w);
+        let k2 = deriv(&(q + k1.qd * h2), &(w + h2 * k1.wd));
+        let k3 = deriv(&(q + k2.qd * h2), &(w + h2 * k2.wd));
+        let k4 = deriv(&(q + k3.qd * dt), &(w + dt * k3.wd));
         let s = dt / 6.0;
-        let p1 = p + s * (k1.v + 2.0 * k2.v + 2.0 * k3.v + k4.v);
-        let v1 = v + s * (k1.a + 2.0 * k2.a + 2.0 * k3.a + k4.a);
-        let q1 = q + (k1.qd + k2.qd * 2.0 + k3.qd * 2.0 + k4.qd) * s;
-        let w1 = w + s * (k1.wd + 2.0 * k2.wd + 2.0 * k3.wd + k4.wd);
+        // p' = v is linear: with k1.v = v, k2.v = v + dt/2 k1.a, k3.v = v + dt/2 k2.a,
+        // k4.v = v + dt k3.a, RK4's dt/6 (k1.v + 2 k2.v + 2 k3.v + k4.v) is exactly
+        // dt v + dt^2/6 (k1.a + k2.a + k3.a)
+        let p1 = p + dt * (v + s * (k1.a + k2.a + k3.a));
+        let v1 = v + s * (k1.a + 2.0 * (k2.a + k3.a) + k4.a);
+        let q1 = q + (k1.qd + (k2.qd + k3.qd) * 2.0 + k4.qd) * s;
+        let w1 = w + s * (k1.wd + 2.0 * (k2.wd + k3.wd) + k4.wd);
         State {
             p: p1,
             v: v1,
@@ -279,10 +326,12 @@ impl IdealPlant {
 }
 
 impl Plant for IdealPlant {
+    #[inline]
     fn state(&self) -> State {
         self.state
     }
 
+    #[inline]
     fn advance(&mut self, cmd: &Command, dt: f64) {
         if dt <= self.max_step {
             // ceil(dt / max_step) = 1: the usual case (plant step = controller step)
@@ -367,6 +416,32 @@ mod tests {
             );
         }
         assert!(sin_cos(f64::NAN).0.is_nan());
+    }
+
+    #[test]
+    fn yaw_band_is_the_wrapped_yaw_error_test() {
+        let mut rng = crate::rng::SplitMix64::new(3);
+        let (mut inside, mut outside) = (0, 0);
+        for _ in 0..20_000 {
+            let phi = rng.range(-4.0, 4.0);
+            let tol = rng.range(1e-3, 3.0);
+            let band = YawBand::new(phi, tol);
+            // attitudes near the band's edge: yaw = phi +- tol (1 + small), tilted
+            let yaw = phi + tol * rng.range(-1.1, 1.1);
+            let q =
+                UnitQuaternion::from_euler_angles(rng.range(-0.5, 0.5), rng.range(-0.5, 0.5), yaw);
+            let err = wrap_angle(yaw_of(&q) - phi).abs();
+            if (err - tol).abs() > 1e-9 {
+                assert_eq!(
+                    band.contains(&q),
+                    err < tol,
+                    "phi {phi} tol {tol} yaw {yaw}"
+                );
+                inside += usize::from(err < tol);
+                outside += usize::from(err >= tol);
+            }
+        }
+        assert!(inside > 1_000 && outside > 1_000, "{inside} {outside}");
     }
 
     #[test]

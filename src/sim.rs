@@ -5,7 +5,7 @@
 use crate::design::Design;
 use crate::erg::{Direct, Governor, Navigator, Reference, StepOutput};
 use crate::error::ParamError;
-use crate::model::{wrap_angle, yaw_of, Command, Plant, State};
+use crate::model::{wrap_angle, yaw_of, Command, Plant, State, YawBand};
 use crate::params::{Sphere, Wall};
 use crate::scenario::Scenario;
 use nalgebra::Vector3;
@@ -258,6 +258,7 @@ pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
     let target = r_star(design, &final_ref.r);
     let tol = scenario.tolerance_m;
     let tol_yaw = scenario.tolerance_yaw_deg.to_radians();
+    let yaw_band = YawBand::new(final_ref.phi, tol_yaw);
     let mut m = Metrics {
         min_wall: f64::INFINITY,
         min_obs: f64::INFINITY,
@@ -287,11 +288,7 @@ pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
         m.viol.obstacle += u64::from(ds < 0.0);
         // Reached: position at r*, at rest, yaw at the final phi (SPEC section 8, with the
         // yaw added so that a yaw-only manoeuvre is not "reached" at t = 0).
-        // (the yaw, an atan2, only once position and speed are within tolerance)
-        if (x.p - target).norm() >= tol
-            || x.v.norm() >= tol
-            || wrap_angle(yaw_of(&x.q) - final_ref.phi).abs() >= tol_yaw
-        {
+        if (x.p - target).norm() >= tol || x.v.norm() >= tol || !yaw_band.contains(&x.q) {
             m.last_outside = Some(t);
         }
         on_sample(&Sample {

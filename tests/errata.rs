@@ -128,10 +128,7 @@ fn e4_product_of_negative_factors_gives_no_margin() {
     let mut x = uav_erg::model::State::at_rest(Vector3::zeros(), 0.0);
     x.v = Vector3::new(0.0, 40.0, 0.0); // V_Out >> Gamma_dalpha
     x.q = UnitQuaternion::from_euler_angles(1.2, 0.0, 0.0); // far beyond Delta-alpha
-    let gov = uav_erg::erg::Governor {
-        w: Vector3::zeros(),
-        theta: 0.0,
-    };
+    let gov = uav_erg::erg::Governor::at(Vector3::zeros(), 0.0);
     let mut g2 = gov;
     let out = g2.step(&d, &x, &uav_erg::erg::Reference::new([0.0, 80.0, 0.0], 0.0));
     assert!(out.lyapunov.v_out > d.gamma_dalpha && out.lyapunov.phi_in > params.limits.dalpha);

@@ -149,10 +149,7 @@ fn record(s: &Scenario, design: &Design, every: u64) -> Result<Vec<Recorded>, Pa
             out.push(Recorded {
                 x: smp.x,
                 reference: smp.reference,
-                gov: Governor {
-                    w: smp.out.w,
-                    theta: smp.out.theta,
-                },
+                gov: Governor::at(smp.out.w, smp.out.theta),
             });
         }
         k += 1;

@@ -54,7 +54,8 @@ pub fn phi_in_gain(gains: &Gains, eta: f64, j: &Matrix3<f64>) -> f64 {
 /// phi_In(V_In) = 2 acos(1 - V_In / (2 K)) clamped to [0, pi] (eq. 20, Lemma 5).
 #[inline]
 pub fn phi_in(v_in: f64, k: f64) -> f64 {
-    let x = (1.0 - v_in / (2.0 * k)).clamp(-1.0, 1.0);
+    // (times 1/(2K), not over 2K: K is constant, so the division leaves the control loop)
+    let x = (1.0 - v_in * (0.5 / k)).clamp(-1.0, 1.0);
     (2.0 * crate::control::acos(x)).min(std::f64::consts::PI)
 }
 

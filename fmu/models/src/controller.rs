@@ -442,7 +442,7 @@ impl Model for Controller {
         };
         Ok(Controller {
             design,
-            gov: Governor { w, theta },
+            gov: Governor::at(w, theta),
             next,
             t0,
             key,
