@@ -37,7 +37,7 @@ pub fn thrust_vectoring(u: &Vector3<f64>, theta: f64) -> (f64, UnitQuaternion<f6
 
 /// [`thrust_vectoring`] with q_theta = [`yaw_quaternion`](theta) given (a caller that
 /// holds theta constant over many samples computes it once).
-#[inline]
+#[inline(always)]
 pub fn thrust_vectoring_yaw(
     u: &Vector3<f64>,
     q_theta: &UnitQuaternion<f64>,
@@ -103,7 +103,7 @@ pub fn error_angle(q_err: &Quaternion<f64>) -> f64 {
 /// form 2 asin(sqrt((1 - |x|)/2)) beyond. The per-sample path calls it twice; the
 /// platform's acos spends about four times as many instructions (it rounds correctly).
 /// Same function, results equal to the last bit or one ulp apart.
-#[inline]
+#[inline(always)]
 pub fn acos(x: f64) -> f64 {
     const PIO2_HI: f64 = std::f64::consts::FRAC_PI_2;
     const PIO2_LO: f64 = f64::from_bits(0x3c91_a626_3314_5c07); // 6.12323399573676604e-17
@@ -172,7 +172,7 @@ pub fn cascade(
 }
 
 /// [`cascade`] with q_theta = [`yaw_quaternion`](theta) given.
-#[inline]
+#[inline(always)]
 pub fn cascade_yaw(
     veh: &Vehicle,
     gains: &Gains,

@@ -123,7 +123,7 @@ pub fn kernel_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
 ///
 /// (Here and in the margins, a division by a constant parameter is written as a product
 /// with its reciprocal: inlined into a control loop, the reciprocal is computed once.)
-#[inline]
+#[inline(always)]
 pub fn rho_w(design: &Design, w: &Vector3<f64>, r: &Vector3<f64>) -> Vector3<f64> {
     let e = &design.params.erg;
     let diff = r - w;
@@ -294,7 +294,7 @@ impl Governor {
         Ok(())
     }
 
-    #[inline]
+    #[inline(always)]
     fn evaluate(&self, design: &Design, x: &State) -> (CascadeOutput, Lyapunov) {
         let p = &design.params;
         let c = cascade_yaw(&p.vehicle, &p.gains, x, &self.w, &self.q_theta());
@@ -323,7 +323,7 @@ impl Governor {
 
     /// One sample: the cascade's (T, tau) for the current (w, theta), the margins, and
     /// the Euler update of (w, theta) for the next sample. Allocation-free.
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
         let out = self.output(design, x);
         self.integrate(design, &out, reference);
@@ -383,7 +383,7 @@ impl Governor {
     }
 
     /// w' = Delta_w rho_w, theta' = Delta_theta rho_theta (eq. 29), one Euler step.
-    #[inline]
+    #[inline(always)]
     pub fn integrate(&mut self, design: &Design, out: &StepOutput, reference: &Reference) {
         let (delta_w, delta_theta) = (out.delta_w, out.delta_theta);
         let h = design.params.erg.erg_step;
@@ -412,7 +412,7 @@ pub trait Navigator {
 }
 
 impl Navigator for Governor {
-    #[inline]
+    #[inline(always)]
     fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
         Governor::step(self, design, x, reference)
     }
@@ -423,7 +423,7 @@ impl Navigator for Governor {
 pub struct Direct;
 
 impl Navigator for Direct {
-    #[inline]
+    #[inline(always)]
     fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
         Governor::at(reference.r, wrap_angle(reference.phi)).output(design, x)
     }

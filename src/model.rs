@@ -210,21 +210,22 @@ pub trait Plant {
 #[derive(Debug, Clone, Copy)]
 struct Deriv {
     a: Vector3<f64>,
-    qd: Quaternion<f64>,
+    /// 2 q'.
+    qd2: Quaternion<f64>,
     wd: Vector3<f64>,
 }
 
 /// The rigid-body dynamics of eq. 2, precomputed J^-1. Built by [`Dynamics::new`]
-/// only: a diagonal J (the usual principal-axes inertia) is detected there and its
-/// products are taken component-wise (the same numbers, a third of the operations).
+/// only: a diagonal J (the usual principal-axes inertia) is detected there and
+/// omega' is then taken in Euler's form (fewer operations, a shorter dependency chain).
 #[derive(Debug, Clone)]
 pub struct Dynamics {
     pub m: f64,
     pub g: f64,
     pub j: Matrix3<f64>,
     pub j_inv: Matrix3<f64>,
-    /// diag(J) and diag(J^-1) when J is diagonal.
-    diag: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// For a diagonal J: (1/J_i, ((J2 - J3)/J1, (J3 - J1)/J2, (J1 - J2)/J3)).
+    euler: Option<(Vector3<f64>, Vector3<f64>)>,
 }
 
 impl Dynamics {
@@ -232,23 +233,37 @@ impl Dynamics {
         let j_inv = v.j.try_inverse().unwrap_or_else(Matrix3::zeros);
         let off_zero =
             (0..3).all(|i| (0..3).all(|k| i == k || (v.j[(i, k)] == 0.0 && j_inv[(i, k)] == 0.0)));
+        let (j1, j2, j3) = (v.j[(0, 0)], v.j[(1, 1)], v.j[(2, 2)]);
         Dynamics {
             m: v.m,
             g: v.g,
             j: v.j,
             j_inv,
-            diag: off_zero.then(|| (v.j.diagonal(), j_inv.diagonal())),
+            euler: off_zero.then(|| {
+                (
+                    j_inv.diagonal(),
+                    Vector3::new((j2 - j3) / j1, (j3 - j1) / j2, (j1 - j2) / j3),
+                )
+            }),
         }
     }
 
     /// One classical RK4 step of length dt, command held; quaternion renormalized.
-    #[inline]
+    #[inline(always)]
     pub fn rk4(&self, x: &State, cmd: &Command, dt: f64) -> State {
         // the inertia's form is chosen once per step, not in each of the four stages
-        match &self.diag {
-            Some((jd, jid)) => self.rk4_with(x, cmd, dt, |w: &Vector3<f64>| {
-                (cmd.torque - w.cross(&jd.component_mul(w))).component_mul(jid)
-            }),
+        match &self.euler {
+            Some((jid, e)) => {
+                // Euler's equations: J_1 omega_1' = (J_2 - J_3) omega_2 omega_3 + tau_1, ...
+                let tj = cmd.torque.component_mul(jid);
+                self.rk4_with(x, cmd, dt, |w: &Vector3<f64>| {
+                    Vector3::new(
+                        tj.x + e.x * (w.y * w.z),
+                        tj.y + e.y * (w.z * w.x),
+                        tj.z + e.z * (w.x * w.y),
+                    )
+                })
+            }
             None => self.rk4_with(x, cmd, dt, |w: &Vector3<f64>| {
                 self.j_inv * (cmd.torque - w.cross(&(self.j * w)))
             }),
@@ -269,9 +284,10 @@ impl Dynamics {
             // eq. 2: m p'' = m g e3 - T R(q) e3; R(q) e3 is the third column of eq. 1.
             let b3 = third_column(q);
             let a = Vector3::new(-t_m * b3.x, -t_m * b3.y, self.g - t_m * b3.z);
-            // eq. 3: [q_R'; q_I'] = 1/2 E(q) omega = 1/2 q (x) (0, omega), written out
-            let (h, x, y, z) = (0.5 * q.w, 0.5 * q.i, 0.5 * q.j, 0.5 * q.k);
-            let qd = Quaternion::new(
+            // eq. 3: [q_R'; q_I'] = 1/2 E(q) omega = 1/2 q (x) (0, omega); qd2 is
+            // q (x) (0, omega) = 2 q', written out (the 1/2 goes into the step lengths)
+            let (h, x, y, z) = (q.w, q.i, q.j, q.k);
+            let qd2 = Quaternion::new(
                 -(x * w.x + y * w.y + z * w.z),
                 h * w.x + y * w.z - z * w.y,
                 h * w.y + z * w.x - x * w.z,
@@ -279,30 +295,45 @@ impl Dynamics {
             );
             Deriv {
                 a,
-                qd,
+                qd2,
                 wd: omega_dot(w),
             }
         };
         let (p, v, q, w) = (x.p, x.v, *x.q.quaternion(), x.omega);
-        let h2 = 0.5 * dt;
+        let (h2, h4) = (0.5 * dt, 0.25 * dt);
         let k1 = deriv(&q, &w);
-        let k2 = deriv(&(q + k1.qd * h2), &(w + h2 * k1.wd));
-        let k3 = deriv(&(q + k2.qd * h2), &(w + h2 * k2.wd));
-        let k4 = deriv(&(q + k3.qd * dt), &(w + dt * k3.wd));
+        let k2 = deriv(&(q + k1.qd2 * h4), &(w + h2 * k1.wd));
+        let k3 = deriv(&(q + k2.qd2 * h4), &(w + h2 * k2.wd));
+        let k4 = deriv(&(q + k3.qd2 * h2), &(w + dt * k3.wd));
         let s = dt / 6.0;
         // p' = v is linear: with k1.v = v, k2.v = v + dt/2 k1.a, k3.v = v + dt/2 k2.a,
         // k4.v = v + dt k3.a, RK4's dt/6 (k1.v + 2 k2.v + 2 k3.v + k4.v) is exactly
         // dt v + dt^2/6 (k1.a + k2.a + k3.a)
         let p1 = p + dt * (v + s * (k1.a + k2.a + k3.a));
         let v1 = v + s * (k1.a + 2.0 * (k2.a + k3.a) + k4.a);
-        let q1 = q + (k1.qd + (k2.qd + k3.qd) * 2.0 + k4.qd) * s;
+        let q1 = q + (k1.qd2 + (k2.qd2 + k3.qd2) * 2.0 + k4.qd2) * (0.5 * s);
         let w1 = w + s * (k1.wd + 2.0 * (k2.wd + k3.wd) + k4.wd);
         State {
             p: p1,
             v: v1,
-            q: UnitQuaternion::new_unchecked(q1 * (1.0 / q1.norm())),
+            q: UnitQuaternion::new_unchecked(q1 * unit_scale(q1.norm_squared())),
             omega: w1,
         }
+    }
+}
+
+/// 1/sqrt(n2), the factor that renormalizes a quaternion of squared norm n2. Within
+/// 1e-8 of 1 (an RK4 step of the plant leaves |q|^2 - 1 near 1e-15) one Newton step
+/// from 1, (3 - n2)/2, is exact to rounding (relative error 3/8 (n2 - 1)^2 < 4e-17)
+/// and keeps a square root and a division off the plant's dependency chain; farther
+/// from 1, the exact form.
+#[inline(always)]
+fn unit_scale(n2: f64) -> f64 {
+    let e = n2 - 1.0;
+    if e.abs() < 1e-8 {
+        1.0 - 0.5 * e
+    } else {
+        1.0 / n2.sqrt()
     }
 }
 
@@ -331,7 +362,7 @@ impl Plant for IdealPlant {
         self.state
     }
 
-    #[inline]
+    #[inline(always)]
     fn advance(&mut self, cmd: &Command, dt: f64) {
         if dt <= self.max_step {
             // ceil(dt / max_step) = 1: the usual case (plant step = controller step)
@@ -442,6 +473,23 @@ mod tests {
             }
         }
         assert!(inside > 1_000 && outside > 1_000, "{inside} {outside}");
+    }
+
+    #[test]
+    fn unit_scale_is_the_inverse_norm() {
+        for n2 in [
+            1.0,
+            1.0 + 1e-15,
+            1.0 - 3e-12,
+            1.0 + 9.9e-9,
+            1.0 - 9.9e-9,
+            1.5,
+            0.25,
+            4.0,
+        ] {
+            let exact = 1.0 / f64::sqrt(n2);
+            assert!((unit_scale(n2) - exact).abs() <= 2.0 * f64::EPSILON, "{n2}");
+        }
     }
 
     #[test]

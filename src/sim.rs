@@ -241,7 +241,54 @@ pub fn fly<P: Plant, G: Geometry>(
 /// The closed loop with any [`Navigator`]: the schedule's reference, the navigator's
 /// (T, tau) saturated onto the plant ([`saturate`]: a no-op, bit for bit, while the
 /// commands are inside the limits, as with the ERG on), the metrics of SPEC section 8.
+///
+/// On an x86-64 CPU with AVX2 the loop runs as code compiled for it (three-operand
+/// instructions: fewer register copies, a faster closed loop); the arithmetic is the
+/// same IEEE operations in the same order (Rust never fuses or reorders floating-point
+/// operations), so the flight is the same bit for bit (tested).
 pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
+    scenario: &Scenario,
+    design: &Design,
+    plant: &mut P,
+    geometry: &mut G,
+    nav: &mut N,
+    plant_name: &str,
+    on_sample: impl FnMut(&Sample),
+) -> Result<Summary, ParamError> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has the feature the function is compiled for.
+        return unsafe {
+            fly_with_avx2(
+                scenario, design, plant, geometry, nav, plant_name, on_sample,
+            )
+        };
+    }
+    fly_with_portable(
+        scenario, design, plant, geometry, nav, plant_name, on_sample,
+    )
+}
+
+/// [`fly_with`]'s loop compiled for AVX2. Safety: call only where AVX2 is present.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn fly_with_avx2<P: Plant, G: Geometry, N: Navigator>(
+    scenario: &Scenario,
+    design: &Design,
+    plant: &mut P,
+    geometry: &mut G,
+    nav: &mut N,
+    plant_name: &str,
+    on_sample: impl FnMut(&Sample),
+) -> Result<Summary, ParamError> {
+    fly_with_portable(
+        scenario, design, plant, geometry, nav, plant_name, on_sample,
+    )
+}
+
+/// [`fly_with`]'s loop for any CPU (inlined into the dispatch targets).
+#[inline(always)]
+fn fly_with_portable<P: Plant, G: Geometry, N: Navigator>(
     scenario: &Scenario,
     design: &Design,
     plant: &mut P,
@@ -336,4 +383,67 @@ pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
         wall_clock_s: 0.0,
         samples: n + 1,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::IdealPlant;
+
+    /// Every sample of a flight, as text: Debug prints each f64 so that it reads back to
+    /// the same bits (and tells -0 from 0).
+    fn flight(scenario: &Scenario, erg: bool, portable: bool) -> (Vec<String>, String) {
+        let design = Design::new(&scenario.params()).unwrap();
+        let mut plant = IdealPlant::new(
+            &design.params.vehicle,
+            scenario.initial_state(),
+            scenario.sim.plant_step_s,
+        );
+        let mut geo = BallGeometry::for_scenario(scenario);
+        let mut gov = Governor::new(&design, &plant.state(), None).unwrap();
+        let mut samples = Vec::new();
+        let rec = |s: &Sample| samples.push(format!("{s:?}"));
+        let sum = match (erg, portable) {
+            (true, false) => fly_with(scenario, &design, &mut plant, &mut geo, &mut gov, "", rec),
+            (true, true) => {
+                fly_with_portable(scenario, &design, &mut plant, &mut geo, &mut gov, "", rec)
+            }
+            (false, false) => fly_with(
+                scenario,
+                &design,
+                &mut plant,
+                &mut geo,
+                &mut Direct,
+                "",
+                rec,
+            ),
+            (false, true) => fly_with_portable(
+                scenario,
+                &design,
+                &mut plant,
+                &mut geo,
+                &mut Direct,
+                "",
+                rec,
+            ),
+        }
+        .unwrap();
+        (samples, format!("{sum:?}"))
+    }
+
+    #[test]
+    fn the_dispatched_loop_flies_the_portable_loop_bit_for_bit() {
+        // (on a CPU without AVX2 both run the portable loop and the test shows nothing)
+        let mut s = Scenario::paper();
+        s.duration_s = 25.0; // past the sphere, the yaw turn and the saturated ERG-off flight
+        for erg in [true, false] {
+            let (a, sa) = flight(&s, erg, false);
+            let (b, sb) = flight(&s, erg, true);
+            assert_eq!(a.len(), b.len());
+            for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+                assert_eq!(x, y, "erg {erg}: sample {k} differs");
+            }
+            assert_eq!(sa, sb);
+        }
+    }
 }
