@@ -94,7 +94,14 @@ pub fn attitude_error(q_c: &UnitQuaternion<f64>, q: &UnitQuaternion<f64>) -> Qua
 /// alpha~ = 2 acos(q~_R), for q~_R >= 0 in [0, pi].
 #[inline]
 pub fn error_angle(q_err: &Quaternion<f64>) -> f64 {
-    2.0 * acos(q_err.w.clamp(-1.0, 1.0))
+    error_angle_of(q_err.w)
+}
+
+/// alpha~ = 2 acos(q~_R) from q~_R alone: decreasing in q~_R, so the largest alpha~ of
+/// a flight is that of its smallest q~_R, and alpha~ > a <=> q~_R < cos(a/2).
+#[inline]
+pub fn error_angle_of(q_r: f64) -> f64 {
+    2.0 * acos(q_r.clamp(-1.0, 1.0))
 }
 
 /// acos(x) for x in [-1, 1] (NaN outside), the FreeBSD/fdlibm e_acos.c algorithm and

@@ -2,6 +2,7 @@
 //! [`Plant`], with the per-sample metrics of SPEC section 8. No I/O: samples go to a
 //! callback; the harness writes them out.
 
+use crate::control::error_angle_of;
 use crate::design::Design;
 use crate::erg::{Direct, Governor, Navigator, Reference, StepOutput};
 use crate::error::ParamError;
@@ -203,7 +204,9 @@ struct Metrics {
     min_obs: f64,
     max_t: f64,
     max_tau: f64,
-    max_alpha: f64,
+    /// Smallest q~_R: the largest attitude error is [`error_angle_of`] it (no acos per
+    /// sample; with the trajectory off, the per-sample alpha~ is then never computed).
+    min_q_r: f64,
     viol: Violations,
     last_outside: Option<f64>,
 }
@@ -306,12 +309,13 @@ fn fly_with_portable<P: Plant, G: Geometry, N: Navigator>(
     let tol = scenario.tolerance_m;
     let tol_yaw = scenario.tolerance_yaw_deg.to_radians();
     let yaw_band = YawBand::new(final_ref.phi, tol_yaw);
+    let cos_half_dalpha = (0.5 * lim.dalpha).cos();
     let mut m = Metrics {
         min_wall: f64::INFINITY,
         min_obs: f64::INFINITY,
         max_t: 0.0,
         max_tau: 0.0,
-        max_alpha: 0.0,
+        min_q_r: 1.0,
         viol: Violations::default(),
         last_outside: None,
     };
@@ -327,10 +331,11 @@ fn fly_with_portable<P: Plant, G: Geometry, N: Navigator>(
         let tau = out.torque.norm();
         m.max_t = m.max_t.max(out.thrust);
         m.max_tau = m.max_tau.max(tau);
-        m.max_alpha = m.max_alpha.max(out.alpha_err);
+        let q_r = out.cascade.q_err.w;
+        m.min_q_r = m.min_q_r.min(q_r);
         m.viol.thrust += u64::from(out.thrust > lim.t_max);
         m.viol.torque += u64::from(tau > lim.tau_max);
-        m.viol.attitude += u64::from(out.alpha_err > lim.dalpha);
+        m.viol.attitude += u64::from(q_r < cos_half_dalpha); // alpha~ > Delta-alpha
         m.viol.wall += u64::from(dw < 0.0);
         m.viol.obstacle += u64::from(ds < 0.0);
         // Reached: position at r*, at rest, yaw at the final phi (SPEC section 8, with the
@@ -377,7 +382,7 @@ fn fly_with_portable<P: Plant, G: Geometry, N: Navigator>(
         min_obstacle_distance_m: m.min_obs,
         max_thrust_n: m.max_t,
         max_torque_nm: m.max_tau,
-        max_attitude_error_deg: m.max_alpha.to_degrees(),
+        max_attitude_error_deg: error_angle_of(m.min_q_r).to_degrees(),
         violations: m.viol,
         first_contact_s: geometry.first_contact(),
         wall_clock_s: 0.0,

@@ -279,9 +279,10 @@ impl Drop for Instance<'_> {
 
 /// The cdylib `lib<name>.so` of the package `package` that cargo built next to the
 /// running test binary (`target/<profile>/deps/<test>` -> `target/<profile>/lib<name>.so`).
-/// `cargo test` does not build cdylibs, so if it is missing it is built here once per
-/// process with `cargo build --lib -p <package>` for the same profile and target
-/// directory.
+/// `cargo test` does not build cdylibs (and leaves an old one in place when the code
+/// changed), so it is brought up to date here once per process with
+/// `cargo build --lib -p <package>` for the same profile and target directory (a no-op
+/// when it is current).
 pub fn cdylib_beside_test(name: &str, package: &str) -> std::path::PathBuf {
     static BUILT: std::sync::Mutex<bool> = std::sync::Mutex::new(false);
     let exe = std::env::current_exe().unwrap_or_default();
@@ -292,7 +293,7 @@ pub fn cdylib_beside_test(name: &str, package: &str) -> std::path::PathBuf {
         .unwrap_or_default();
     let path = profile_dir.join(format!("lib{name}.so"));
     let mut built = BUILT.lock().unwrap_or_else(|e| e.into_inner());
-    if !path.exists() && !*built {
+    if !*built {
         *built = true;
         let profile = profile_dir
             .file_name()
