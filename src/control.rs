@@ -2,7 +2,7 @@
 //! App. A), body-frame quaternion PD inner loop (eq. 12-14, E8), and the Lyapunov
 //! functions V_Out (eq. 11) and V_In (eq. 15).
 
-use crate::model::{yaw_quaternion, State, E3};
+use crate::model::{yaw_quaternion, State};
 use crate::params::{Gains, Vehicle};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
@@ -24,7 +24,8 @@ pub struct CascadeOutput {
 /// u = m (kp (p - w) + kd p' + g e3), the thrust vector T R(q_C) e3 (eq. 10).
 #[inline]
 pub fn thrust_vector(veh: &Vehicle, gains: &Gains, x: &State, w: &Vector3<f64>) -> Vector3<f64> {
-    veh.m * (gains.kp * (x.p - w) + gains.kd * x.v + veh.g * E3)
+    let a = gains.kp * (x.p - w) + gains.kd * x.v;
+    veh.m * Vector3::new(a.x, a.y, a.z + veh.g) // + g e3, without the products by e3's zeros
 }
 
 /// Thrust vectoring (App. A): T = |u|, q_C = q_beta (x) q_theta, q_beta the minimal
@@ -42,20 +43,35 @@ pub fn thrust_vectoring_yaw(
     u: &Vector3<f64>,
     q_theta: &UnitQuaternion<f64>,
 ) -> (f64, UnitQuaternion<f64>) {
+    let (t, q_c, s) = thrust_vectoring_parts(u, q_theta);
+    (t, UnitQuaternion::new_unchecked(q_c * s))
+}
+
+/// Thrust vectoring with q_C returned as (q, s), q_C = s q: the normalizing factor s
+/// (a square root and a division) apart, so that a caller can apply it after its own
+/// products with q instead of before them (see [`cascade_yaw`]).
+#[inline(always)]
+fn thrust_vectoring_parts(
+    u: &Vector3<f64>,
+    q_theta: &UnitQuaternion<f64>,
+) -> (f64, Quaternion<f64>, f64) {
     let t = u.norm();
     if t == 0.0 {
-        return (0.0, *q_theta);
+        return (0.0, *q_theta.quaternion(), 1.0);
     }
-    let q_beta = if u.z > -0.9 * t {
+    let (q_beta, scale) = if u.z > -0.9 * t {
         // b_z > -0.9. The same rotation without trigonometry: the half-way quaternion
         // (1 + e3.b, e3 x b) / sqrt(2 (1 + b_z)) has cos(beta/2) and sin(beta/2) axis;
         // with b = u / t it is (t + u_z, -u_y, u_x, 0) / sqrt(2 t (t + u_z)), no 1/t.
         let tz = t + u.z;
-        Quaternion::new(tz, -u.y, u.x, 0.0) * (1.0 / (2.0 * t * tz).sqrt())
+        (
+            Quaternion::new(tz, -u.y, u.x, 0.0),
+            1.0 / (2.0 * t * tz).sqrt(),
+        )
     } else {
         let b = u * (1.0 / t);
         let bxy = (b.x * b.x + b.y * b.y).sqrt();
-        if bxy == 0.0 {
+        let q = if bxy == 0.0 {
             if b.z >= 0.0 {
                 Quaternion::identity()
             } else {
@@ -67,7 +83,8 @@ pub fn thrust_vectoring_yaw(
             let (s, c) = (0.5 * beta).sin_cos();
             // axis e3 x b / |e3 x b| = (-b_y, b_x, 0) / |b_xy|
             Quaternion::new(c, -s * b.y / bxy, s * b.x / bxy, 0.0)
-        }
+        };
+        (q, 1.0)
     };
     // q_beta (x) q_theta with q_theta = (c, 0, 0, s): the Hamilton product written out
     let (c, s) = (q_theta.w, q_theta.k);
@@ -77,13 +94,23 @@ pub fn thrust_vectoring_yaw(
         q_beta.j * c - q_beta.i * s,
         q_beta.w * s + q_beta.k * c,
     );
-    (t, UnitQuaternion::new_unchecked(q_c))
+    (t, q_c, scale)
 }
 
 /// q~ = q_C^* (x) q, sign chosen so that q~_R >= 0 (eq. 12 with E8: body frame).
 #[inline]
 pub fn attitude_error(q_c: &UnitQuaternion<f64>, q: &UnitQuaternion<f64>) -> Quaternion<f64> {
-    let e = q_c.quaternion().conjugate() * q.quaternion();
+    attitude_error_scaled(q_c.quaternion(), 1.0, q)
+}
+
+/// [`attitude_error`] of q_C = s q_c: s (q_c^* (x) q), the product first.
+#[inline(always)]
+fn attitude_error_scaled(
+    q_c: &Quaternion<f64>,
+    s: f64,
+    q: &UnitQuaternion<f64>,
+) -> Quaternion<f64> {
+    let e = (q_c.conjugate() * q.quaternion()) * s;
     if e.w < 0.0 {
         -e
     } else {
@@ -188,8 +215,10 @@ pub fn cascade_yaw(
     q_theta: &UnitQuaternion<f64>,
 ) -> CascadeOutput {
     let u = thrust_vector(veh, gains, x, w);
-    let (thrust, q_c) = thrust_vectoring_yaw(&u, q_theta);
-    let q_err = attitude_error(&q_c, &x.q);
+    let (thrust, q_c, s) = thrust_vectoring_parts(&u, q_theta);
+    // q~ with q_C's normalization applied after the products (a shorter dependency chain)
+    let q_err = attitude_error_scaled(&q_c, s, &x.q);
+    let q_c = UnitQuaternion::new_unchecked(q_c * s);
     CascadeOutput {
         thrust,
         torque: attitude_pd(gains, &q_err, &x.omega),
@@ -226,7 +255,7 @@ pub fn v_in(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::rotation;
+    use crate::model::{rotation, E3};
 
     #[test]
     fn thrust_vectoring_aligns_b3_with_u_and_keeps_yaw() {

@@ -7,7 +7,7 @@
 use crate::control::{cascade_yaw, v_in, v_out, CascadeOutput};
 use crate::design::{inner::phi_in, Design};
 use crate::error::ParamError;
-use crate::model::{wrap_angle, yaw_of, yaw_quaternion, State, E3};
+use crate::model::{wrap_angle, yaw_of, yaw_quaternion, State};
 use crate::params::{Sphere, Wall};
 use nalgebra::{Matrix2, UnitQuaternion, Vector3};
 
@@ -109,7 +109,7 @@ pub fn gamma_obs(design: &Design, s: &Sphere, w: &Vector3<f64>) -> f64 {
 /// vertical, where Ker_1 = e1; Ker_2 = n x Ker_1.
 #[inline]
 pub fn kernel_basis(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let h = E3.cross(n);
+    let h = Vector3::new(-n.y, n.x, 0.0); // e3 x n, without the products by e3's zeros
     let n_h = h.norm();
     let k1 = if n_h > 1e-9 {
         h * (1.0 / n_h)
@@ -390,7 +390,12 @@ impl Governor {
         let rw = rho_w(design, &self.w, &reference.r);
         let rt = rho_theta(design, self.theta, reference.phi);
         // (a zero step leaves w as it is; |rw|^2 > 0 is |rw| > 0 without the sqrt)
-        if delta_w * h > 0.0 && rw.norm_squared() > 0.0 && rw.iter().all(|v| v.is_finite()) {
+        if delta_w * h > 0.0
+            && rw.norm_squared() > 0.0
+            && rw.x.is_finite()
+            && rw.y.is_finite()
+            && rw.z.is_finite()
+        {
             self.w += (h * delta_w) * rw;
         }
         if rt.is_finite() {

@@ -165,15 +165,20 @@ pub fn rotation(q: &Quaternion<f64>) -> Matrix3<f64> {
     Matrix3::identity() + 2.0 * q.w * s + 2.0 * s * s
 }
 
-/// b3 = R(q) e3, the third column of eq. 1 written out.
+/// b3 = R(q) e3, the third column of eq. 1: (2 h_x, 2 h_y, 1 - 2 h_z) with
+/// h = [`third_column_parts`](q).
 #[inline]
 pub fn third_column(q: &Quaternion<f64>) -> Vector3<f64> {
+    let h = third_column_parts(q);
+    Vector3::new(2.0 * h.x, 2.0 * h.y, 1.0 - 2.0 * h.z)
+}
+
+/// (x z + w y, y z - w x, x^2 + y^2): the products [`third_column`] is made of (for a
+/// caller that folds its factor 2 into its own constants).
+#[inline(always)]
+pub fn third_column_parts(q: &Quaternion<f64>) -> Vector3<f64> {
     let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-    Vector3::new(
-        2.0 * (x * z + w * y),
-        2.0 * (y * z - w * x),
-        1.0 - 2.0 * (x * x + y * y),
-    )
+    Vector3::new(x * z + w * y, y * z - w * x, x * x + y * y)
 }
 
 /// Wrap an angle to (-pi, pi].
@@ -256,21 +261,29 @@ impl Dynamics {
             Some((jid, e)) => {
                 // Euler's equations: J_1 omega_1' = (J_2 - J_3) omega_2 omega_3 + tau_1, ...
                 let tj = cmd.torque.component_mul(jid);
-                self.rk4_with(x, cmd, dt, |w: &Vector3<f64>| {
-                    Vector3::new(
-                        tj.x + e.x * (w.y * w.z),
-                        tj.y + e.y * (w.z * w.x),
-                        tj.z + e.z * (w.x * w.y),
-                    )
-                })
+                let prod = |w: &Vector3<f64>| Vector3::new(w.y * w.z, w.z * w.x, w.x * w.y);
+                self.rk4_with(
+                    x,
+                    cmd,
+                    dt,
+                    |w| tj + e.component_mul(&prod(w)),
+                    // omega0 + c omega'(w) as (omega0 + c tj) + (c e) o prod(w): the sum
+                    // in brackets waits for nothing, two products and one sum for w
+                    |w0, c, w, _| (w0 + c * tj) + (c * e).component_mul(&prod(w)),
+                )
             }
-            None => self.rk4_with(x, cmd, dt, |w: &Vector3<f64>| {
-                self.j_inv * (cmd.torque - w.cross(&(self.j * w)))
-            }),
+            None => self.rk4_with(
+                x,
+                cmd,
+                dt,
+                |w| self.j_inv * (cmd.torque - w.cross(&(self.j * w))),
+                |w0, c, _, wd| w0 + c * wd,
+            ),
         }
     }
 
-    /// RK4 with omega' = `omega_dot(omega)` (J omega' = -omega x J omega + tau, eq. 2).
+    /// RK4 with omega' = `omega_dot(omega)` (J omega' = -omega x J omega + tau, eq. 2);
+    /// `omega_stage(omega0, c, w, omega_dot(w))` is a stage's omega0 + c omega_dot(w).
     #[inline(always)]
     fn rk4_with(
         &self,
@@ -278,12 +291,15 @@ impl Dynamics {
         cmd: &Command,
         dt: f64,
         omega_dot: impl Fn(&Vector3<f64>) -> Vector3<f64>,
+        omega_stage: impl Fn(&Vector3<f64>, f64, &Vector3<f64>, &Vector3<f64>) -> Vector3<f64>,
     ) -> State {
         let t_m = cmd.thrust / self.m;
+        let (t2, g_t) = (2.0 * t_m, self.g - t_m);
         let deriv = |q: &Quaternion<f64>, w: &Vector3<f64>| {
-            // eq. 2: m p'' = m g e3 - T R(q) e3; R(q) e3 is the third column of eq. 1.
-            let b3 = third_column(q);
-            let a = Vector3::new(-t_m * b3.x, -t_m * b3.y, self.g - t_m * b3.z);
+            // eq. 2: m p'' = m g e3 - T R(q) e3, R(q) e3 the third column of eq. 1, with
+            // its factor 2 in 2 T/m and g - T/m, both taken once per step
+            let h = third_column_parts(q);
+            let a = Vector3::new(-t2 * h.x, -t2 * h.y, g_t + t2 * h.z);
             // eq. 3: [q_R'; q_I'] = 1/2 E(q) omega = 1/2 q (x) (0, omega); qd2 is
             // q (x) (0, omega) = 2 q', written out (the 1/2 goes into the step lengths)
             let (h, x, y, z) = (q.w, q.i, q.j, q.k);
@@ -302,9 +318,11 @@ impl Dynamics {
         let (p, v, q, w) = (x.p, x.v, *x.q.quaternion(), x.omega);
         let (h2, h4) = (0.5 * dt, 0.25 * dt);
         let k1 = deriv(&q, &w);
-        let k2 = deriv(&(q + k1.qd2 * h4), &(w + h2 * k1.wd));
-        let k3 = deriv(&(q + k2.qd2 * h4), &(w + h2 * k2.wd));
-        let k4 = deriv(&(q + k3.qd2 * h2), &(w + dt * k3.wd));
+        let w2 = omega_stage(&w, h2, &w, &k1.wd);
+        let k2 = deriv(&(q + k1.qd2 * h4), &w2);
+        let w3 = omega_stage(&w, h2, &w2, &k2.wd);
+        let k3 = deriv(&(q + k2.qd2 * h4), &w3);
+        let k4 = deriv(&(q + k3.qd2 * h2), &omega_stage(&w, dt, &w3, &k3.wd));
         let s = dt / 6.0;
         // p' = v is linear: with k1.v = v, k2.v = v + dt/2 k1.a, k3.v = v + dt/2 k2.a,
         // k4.v = v + dt k3.a, RK4's dt/6 (k1.v + 2 k2.v + 2 k3.v + k4.v) is exactly

@@ -45,8 +45,9 @@ pub const RECORD_EVERY: u64 = 30;
 pub const RECORD_EVERY_QUICK: u64 = 120;
 pub const ERG_BATCH: usize = 64;
 pub const ERG_PASSES: usize = 8;
-/// Runs of each real-time-factor measurement (`--quick`: 1).
-pub const RTF_RUNS: usize = 3;
+/// Runs of each real-time-factor measurement (`--quick`: 1); the median is reported
+/// (on a shared machine single runs of the 10-20 ms ideal flight scatter by +-20 %).
+pub const RTF_RUNS: usize = 7;
 pub const DESIGN_RUNS: usize = 7;
 
 /// What to run.
