@@ -134,9 +134,11 @@ pub fn error_angle_of(q_r: f64) -> f64 {
 /// acos(x) for x in [-1, 1] (NaN outside), the FreeBSD/fdlibm e_acos.c algorithm and
 /// coefficients (given by their bits)
 /// (error below 1 ulp): a rational approximation on |x| < 1/2 and the half-angle
-/// form 2 asin(sqrt((1 - |x|)/2)) beyond. The per-sample path calls it twice; the
-/// platform's acos spends about four times as many instructions (it rounds correctly).
-/// Same function, results equal to the last bit or one ulp apart.
+/// form 2 asin(sqrt((1 - |x|)/2)) beyond; its two polynomials are evaluated in
+/// Estrin's form (a dependency chain of three products instead of Horner's six: phi_In
+/// is on the governor's per-sample chain). The per-sample path calls it once or twice;
+/// the platform's acos spends about four times as many instructions (it rounds
+/// correctly). Same function, results equal to the last bit or one ulp apart (tested).
 #[inline(always)]
 pub fn acos(x: f64) -> f64 {
     const PIO2_HI: f64 = std::f64::consts::FRAC_PI_2;
@@ -153,8 +155,9 @@ pub fn acos(x: f64) -> f64 {
         const QS2: f64 = f64::from_bits(0x4000_2ae5_9c59_8ac8); // 2.02094576023350569e+00
         const QS3: f64 = f64::from_bits(0xbfe6_066c_1b8d_0159); // -6.88283971605453293e-01
         const QS4: f64 = f64::from_bits(0x3fb3_b8c5_b12e_9282); // 7.70381505559019353e-02
-        let p = z * (PS0 + z * (PS1 + z * (PS2 + z * (PS3 + z * (PS4 + z * PS5)))));
-        let q = 1.0 + z * (QS1 + z * (QS2 + z * (QS3 + z * QS4)));
+        let (z2, z4) = (z * z, (z * z) * (z * z));
+        let p = z * ((PS0 + z * PS1) + z2 * (PS2 + z * PS3) + z4 * (PS4 + z * PS5));
+        let q = (1.0 + z * QS1) + z2 * (QS2 + z * QS3) + z4 * QS4;
         p / q
     }
     let ax = x.abs();

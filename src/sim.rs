@@ -245,10 +245,11 @@ pub fn fly<P: Plant, G: Geometry>(
 /// (T, tau) saturated onto the plant ([`saturate`]: a no-op, bit for bit, while the
 /// commands are inside the limits, as with the ERG on), the metrics of SPEC section 8.
 ///
-/// On an x86-64 CPU with AVX2 the loop runs as code compiled for it (three-operand
-/// instructions: fewer register copies, a faster closed loop); the arithmetic is the
-/// same IEEE operations in the same order (Rust never fuses or reorders floating-point
-/// operations), so the flight is the same bit for bit (tested).
+/// On an x86-64 CPU with AVX-512 (else AVX2) the loop runs as code compiled for it
+/// (three-operand instructions and, with AVX-512, 32 registers: fewer copies and
+/// spills, a faster closed loop); the arithmetic is the same IEEE operations in the
+/// same order (Rust never fuses or reorders floating-point operations), so the flight
+/// is the same bit for bit on every path (tested).
 pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
     scenario: &Scenario,
     design: &Design,
@@ -259,14 +260,43 @@ pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
     on_sample: impl FnMut(&Sample),
 ) -> Result<Summary, ParamError> {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has the feature the function is compiled for.
-        return unsafe {
-            fly_with_avx2(
-                scenario, design, plant, geometry, nav, plant_name, on_sample,
-            )
-        };
+    {
+        use std::arch::is_x86_feature_detected as has;
+        if has!("avx512f") && has!("avx512vl") && has!("avx2") {
+            // SAFETY: the CPU has the features the function is compiled for.
+            return unsafe {
+                fly_with_avx512(
+                    scenario, design, plant, geometry, nav, plant_name, on_sample,
+                )
+            };
+        }
+        if has!("avx2") {
+            // SAFETY: as above.
+            return unsafe {
+                fly_with_avx2(
+                    scenario, design, plant, geometry, nav, plant_name, on_sample,
+                )
+            };
+        }
     }
+    fly_with_portable(
+        scenario, design, plant, geometry, nav, plant_name, on_sample,
+    )
+}
+
+/// [`fly_with`]'s loop compiled for AVX-512. Safety: call only where AVX-512 F and VL
+/// and AVX2 are present.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,avx512f,avx512vl")]
+unsafe fn fly_with_avx512<P: Plant, G: Geometry, N: Navigator>(
+    scenario: &Scenario,
+    design: &Design,
+    plant: &mut P,
+    geometry: &mut G,
+    nav: &mut N,
+    plant_name: &str,
+    on_sample: impl FnMut(&Sample),
+) -> Result<Summary, ParamError> {
     fly_with_portable(
         scenario, design, plant, geometry, nav, plant_name, on_sample,
     )
@@ -395,9 +425,55 @@ mod tests {
     use super::*;
     use crate::model::IdealPlant;
 
+    /// Which compiled loop a test flight runs.
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    enum Path {
+        Portable,
+        Avx2,
+        Avx512,
+    }
+
+    /// The loops this CPU can run.
+    fn paths() -> Vec<Path> {
+        let mut v = vec![Path::Portable];
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            if has!("avx2") {
+                v.push(Path::Avx2);
+            }
+            if has!("avx512f") && has!("avx512vl") && has!("avx2") {
+                v.push(Path::Avx512);
+            }
+        }
+        v
+    }
+
+    fn run<N: Navigator>(
+        path: Path,
+        s: &Scenario,
+        d: &Design,
+        plant: &mut IdealPlant,
+        geo: &mut BallGeometry,
+        nav: &mut N,
+        rec: impl FnMut(&Sample),
+    ) -> Summary {
+        match path {
+            Path::Portable => fly_with_portable(s, d, plant, geo, nav, "", rec),
+            // SAFETY: `paths` lists only the loops this CPU has the features for.
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx2 => unsafe { fly_with_avx2(s, d, plant, geo, nav, "", rec) },
+            #[cfg(target_arch = "x86_64")]
+            Path::Avx512 => unsafe { fly_with_avx512(s, d, plant, geo, nav, "", rec) },
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => unreachable!(),
+        }
+        .unwrap()
+    }
+
     /// Every sample of a flight, as text: Debug prints each f64 so that it reads back to
     /// the same bits (and tells -0 from 0).
-    fn flight(scenario: &Scenario, erg: bool, portable: bool) -> (Vec<String>, String) {
+    fn flight(scenario: &Scenario, erg: bool, path: Path) -> (Vec<String>, String) {
         let design = Design::new(&scenario.params()).unwrap();
         let mut plant = IdealPlant::new(
             &design.params.vehicle,
@@ -408,47 +484,32 @@ mod tests {
         let mut gov = Governor::new(&design, &plant.state(), None).unwrap();
         let mut samples = Vec::new();
         let rec = |s: &Sample| samples.push(format!("{s:?}"));
-        let sum = match (erg, portable) {
-            (true, false) => fly_with(scenario, &design, &mut plant, &mut geo, &mut gov, "", rec),
-            (true, true) => {
-                fly_with_portable(scenario, &design, &mut plant, &mut geo, &mut gov, "", rec)
-            }
-            (false, false) => fly_with(
-                scenario,
-                &design,
-                &mut plant,
-                &mut geo,
-                &mut Direct,
-                "",
-                rec,
-            ),
-            (false, true) => fly_with_portable(
-                scenario,
-                &design,
-                &mut plant,
-                &mut geo,
-                &mut Direct,
-                "",
-                rec,
-            ),
-        }
-        .unwrap();
+        let (s, d, p, g) = (scenario, &design, &mut plant, &mut geo);
+        let sum = if erg {
+            run(path, s, d, p, g, &mut gov, rec)
+        } else {
+            run(path, s, d, p, g, &mut Direct, rec)
+        };
         (samples, format!("{sum:?}"))
     }
 
     #[test]
-    fn the_dispatched_loop_flies_the_portable_loop_bit_for_bit() {
-        // (on a CPU without AVX2 both run the portable loop and the test shows nothing)
+    fn every_compiled_loop_flies_the_portable_loop_bit_for_bit() {
+        // (the loops this CPU cannot run are not compared: `paths` says which ran)
         let mut s = Scenario::paper();
         s.duration_s = 25.0; // past the sphere, the yaw turn and the saturated ERG-off flight
+        let paths = paths();
+        eprintln!("compared: {paths:?}");
         for erg in [true, false] {
-            let (a, sa) = flight(&s, erg, false);
-            let (b, sb) = flight(&s, erg, true);
-            assert_eq!(a.len(), b.len());
-            for (k, (x, y)) in a.iter().zip(&b).enumerate() {
-                assert_eq!(x, y, "erg {erg}: sample {k} differs");
+            let (a, sa) = flight(&s, erg, Path::Portable);
+            for &path in &paths[1..] {
+                let (b, sb) = flight(&s, erg, path);
+                assert_eq!(a.len(), b.len());
+                for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+                    assert_eq!(x, y, "erg {erg}, {path:?}: sample {k} differs");
+                }
+                assert_eq!(sa, sb);
             }
-            assert_eq!(sa, sb);
         }
     }
 }
