@@ -259,36 +259,48 @@ pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
     plant_name: &str,
     on_sample: impl FnMut(&Sample),
 ) -> Result<Summary, ParamError> {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::is_x86_feature_detected as has;
-        if has!("avx512f") && has!("avx512vl") && has!("avx2") {
-            // SAFETY: the CPU has the features the function is compiled for.
-            return unsafe {
-                fly_with_avx512(
-                    scenario, design, plant, geometry, nav, plant_name, on_sample,
-                )
-            };
+    let build = [LoopBuild::Avx512, LoopBuild::Avx2]
+        .into_iter()
+        .find(|b| b.available())
+        .unwrap_or(LoopBuild::Portable);
+    fly_with_build(
+        build, scenario, design, plant, geometry, nav, plant_name, on_sample,
+    )
+}
+
+/// The builds of [`fly_with`]'s loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum LoopBuild {
+    /// AVX-512 F and VL (with AVX2).
+    Avx512,
+    Avx2,
+    Portable,
+}
+
+impl LoopBuild {
+    /// Whether this CPU can run the build.
+    fn available(self) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::is_x86_feature_detected as has;
+            match self {
+                LoopBuild::Avx512 => has!("avx512f") && has!("avx512vl") && has!("avx2"),
+                LoopBuild::Avx2 => has!("avx2"),
+                LoopBuild::Portable => true,
+            }
         }
-        if has!("avx2") {
-            // SAFETY: as above.
-            return unsafe {
-                fly_with_avx2(
-                    scenario, design, plant, geometry, nav, plant_name, on_sample,
-                )
-            };
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            self == LoopBuild::Portable
         }
     }
-    fly_with_portable(
-        scenario, design, plant, geometry, nav, plant_name, on_sample,
-    )
 }
 
-/// [`fly_with`]'s loop compiled for AVX-512. Safety: call only where AVX-512 F and VL
-/// and AVX2 are present.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,avx512f,avx512vl")]
-unsafe fn fly_with_avx512<P: Plant, G: Geometry, N: Navigator>(
+/// [`fly_with`] with the loop's build chosen (the portable one where the CPU cannot
+/// run the one asked for).
+#[allow(clippy::too_many_arguments)]
+fn fly_with_build<P: Plant, G: Geometry, N: Navigator>(
+    build: LoopBuild,
     scenario: &Scenario,
     design: &Design,
     plant: &mut P,
@@ -297,27 +309,53 @@ unsafe fn fly_with_avx512<P: Plant, G: Geometry, N: Navigator>(
     plant_name: &str,
     on_sample: impl FnMut(&Sample),
 ) -> Result<Summary, ParamError> {
+    #[cfg(target_arch = "x86_64")]
+    if build.available() {
+        match build {
+            // SAFETY: the CPU has the features each function is compiled for.
+            LoopBuild::Avx512 => unsafe {
+                return fly_with_avx512(
+                    scenario, design, plant, geometry, nav, plant_name, on_sample,
+                );
+            },
+            // SAFETY: as above.
+            LoopBuild::Avx2 => unsafe {
+                return fly_with_avx2(
+                    scenario, design, plant, geometry, nav, plant_name, on_sample,
+                );
+            },
+            LoopBuild::Portable => {}
+        }
+    }
+    let _ = build;
     fly_with_portable(
         scenario, design, plant, geometry, nav, plant_name, on_sample,
     )
 }
 
-/// [`fly_with`]'s loop compiled for AVX2. Safety: call only where AVX2 is present.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn fly_with_avx2<P: Plant, G: Geometry, N: Navigator>(
-    scenario: &Scenario,
-    design: &Design,
-    plant: &mut P,
-    geometry: &mut G,
-    nav: &mut N,
-    plant_name: &str,
-    on_sample: impl FnMut(&Sample),
-) -> Result<Summary, ParamError> {
-    fly_with_portable(
-        scenario, design, plant, geometry, nav, plant_name, on_sample,
-    )
+/// `$name`: [`fly_with`]'s loop compiled with the target features `$features`.
+/// Safety: call only where the CPU has them.
+macro_rules! fly_with_compiled_for {
+    ($name:ident, $features:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        unsafe fn $name<P: Plant, G: Geometry, N: Navigator>(
+            scenario: &Scenario,
+            design: &Design,
+            plant: &mut P,
+            geometry: &mut G,
+            nav: &mut N,
+            plant_name: &str,
+            on_sample: impl FnMut(&Sample),
+        ) -> Result<Summary, ParamError> {
+            fly_with_portable(
+                scenario, design, plant, geometry, nav, plant_name, on_sample,
+            )
+        }
+    };
 }
+fly_with_compiled_for!(fly_with_avx512, "avx2,avx512f,avx512vl");
+fly_with_compiled_for!(fly_with_avx2, "avx2");
 
 /// [`fly_with`]'s loop for any CPU (inlined into the dispatch targets).
 #[inline(always)]
@@ -425,55 +463,9 @@ mod tests {
     use super::*;
     use crate::model::IdealPlant;
 
-    /// Which compiled loop a test flight runs.
-    #[derive(Debug, Clone, Copy, PartialEq)]
-    enum Path {
-        Portable,
-        Avx2,
-        Avx512,
-    }
-
-    /// The loops this CPU can run.
-    fn paths() -> Vec<Path> {
-        let mut v = vec![Path::Portable];
-        #[cfg(target_arch = "x86_64")]
-        {
-            use std::arch::is_x86_feature_detected as has;
-            if has!("avx2") {
-                v.push(Path::Avx2);
-            }
-            if has!("avx512f") && has!("avx512vl") && has!("avx2") {
-                v.push(Path::Avx512);
-            }
-        }
-        v
-    }
-
-    fn run<N: Navigator>(
-        path: Path,
-        s: &Scenario,
-        d: &Design,
-        plant: &mut IdealPlant,
-        geo: &mut BallGeometry,
-        nav: &mut N,
-        rec: impl FnMut(&Sample),
-    ) -> Summary {
-        match path {
-            Path::Portable => fly_with_portable(s, d, plant, geo, nav, "", rec),
-            // SAFETY: `paths` lists only the loops this CPU has the features for.
-            #[cfg(target_arch = "x86_64")]
-            Path::Avx2 => unsafe { fly_with_avx2(s, d, plant, geo, nav, "", rec) },
-            #[cfg(target_arch = "x86_64")]
-            Path::Avx512 => unsafe { fly_with_avx512(s, d, plant, geo, nav, "", rec) },
-            #[cfg(not(target_arch = "x86_64"))]
-            _ => unreachable!(),
-        }
-        .unwrap()
-    }
-
     /// Every sample of a flight, as text: Debug prints each f64 so that it reads back to
     /// the same bits (and tells -0 from 0).
-    fn flight(scenario: &Scenario, erg: bool, path: Path) -> (Vec<String>, String) {
+    fn flight(scenario: &Scenario, erg: bool, build: LoopBuild) -> (Vec<String>, String) {
         let design = Design::new(&scenario.params()).unwrap();
         let mut plant = IdealPlant::new(
             &design.params.vehicle,
@@ -486,10 +478,11 @@ mod tests {
         let rec = |s: &Sample| samples.push(format!("{s:?}"));
         let (s, d, p, g) = (scenario, &design, &mut plant, &mut geo);
         let sum = if erg {
-            run(path, s, d, p, g, &mut gov, rec)
+            fly_with_build(build, s, d, p, g, &mut gov, "", rec)
         } else {
-            run(path, s, d, p, g, &mut Direct, rec)
-        };
+            fly_with_build(build, s, d, p, g, &mut Direct, "", rec)
+        }
+        .unwrap();
         (samples, format!("{sum:?}"))
     }
 
@@ -498,15 +491,18 @@ mod tests {
         // (the loops this CPU cannot run are not compared: `paths` says which ran)
         let mut s = Scenario::paper();
         s.duration_s = 25.0; // past the sphere, the yaw turn and the saturated ERG-off flight
-        let paths = paths();
-        eprintln!("compared: {paths:?}");
+        let builds: Vec<LoopBuild> = [LoopBuild::Avx2, LoopBuild::Avx512]
+            .into_iter()
+            .filter(|b| b.available())
+            .collect();
+        eprintln!("compared with the portable loop: {builds:?}");
         for erg in [true, false] {
-            let (a, sa) = flight(&s, erg, Path::Portable);
-            for &path in &paths[1..] {
-                let (b, sb) = flight(&s, erg, path);
+            let (a, sa) = flight(&s, erg, LoopBuild::Portable);
+            for &build in &builds {
+                let (b, sb) = flight(&s, erg, build);
                 assert_eq!(a.len(), b.len());
                 for (k, (x, y)) in a.iter().zip(&b).enumerate() {
-                    assert_eq!(x, y, "erg {erg}, {path:?}: sample {k} differs");
+                    assert_eq!(x, y, "erg {erg}, {build:?}: sample {k} differs");
                 }
                 assert_eq!(sa, sb);
             }
