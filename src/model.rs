@@ -114,11 +114,15 @@ fn k_cos(x: f64, y: f64) -> f64 {
 
 /// Yaw of q: the rotation about e3 of the body x axis projected on the horizontal plane.
 pub fn yaw_of(q: &UnitQuaternion<f64>) -> f64 {
-    // b_x = R(q) e1, first column of eq. 1: only its x and y components are needed
-    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-    let bx_x = 1.0 - 2.0 * (y * y + z * z);
-    let bx_y = 2.0 * (x * y + w * z);
+    let (bx_x, bx_y) = heading(q);
     bx_y.atan2(bx_x)
+}
+
+/// The horizontal components (x, y) of b_x = R(q) e1, the first column of eq. 1.
+#[inline]
+fn heading(q: &UnitQuaternion<f64>) -> (f64, f64) {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z))
 }
 
 /// The attitudes whose yaw ([`yaw_of`]) is within `tol` of `phi`, tested without the
@@ -145,9 +149,7 @@ impl YawBand {
     /// is undefined).
     #[inline]
     pub fn contains(&self, q: &UnitQuaternion<f64>) -> bool {
-        let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-        let hx = 1.0 - 2.0 * (y * y + z * z); // as in yaw_of
-        let hy = 2.0 * (x * y + w * z);
+        let (hx, hy) = heading(q);
         hx * self.cos_phi + hy * self.sin_phi > self.cos_tol * (hx * hx + hy * hy).sqrt()
     }
 }

@@ -259,7 +259,7 @@ pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
     plant_name: &str,
     on_sample: impl FnMut(&Sample),
 ) -> Result<Summary, ParamError> {
-    let build = [LoopBuild::Avx512, LoopBuild::Avx2]
+    let build = LoopBuild::COMPILED
         .into_iter()
         .find(|b| b.available())
         .unwrap_or(LoopBuild::Portable);
@@ -278,6 +278,9 @@ enum LoopBuild {
 }
 
 impl LoopBuild {
+    /// The CPU-specific builds, fastest first.
+    const COMPILED: [LoopBuild; 2] = [LoopBuild::Avx512, LoopBuild::Avx2];
+
     /// Whether this CPU can run the build.
     fn available(self) -> bool {
         #[cfg(target_arch = "x86_64")]
@@ -491,7 +494,7 @@ mod tests {
         // (the loops this CPU cannot run are not compared: `paths` says which ran)
         let mut s = Scenario::paper();
         s.duration_s = 25.0; // past the sphere, the yaw turn and the saturated ERG-off flight
-        let builds: Vec<LoopBuild> = [LoopBuild::Avx2, LoopBuild::Avx512]
+        let builds: Vec<LoopBuild> = LoopBuild::COMPILED
             .into_iter()
             .filter(|b| b.available())
             .collect();
