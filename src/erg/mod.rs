@@ -4,12 +4,17 @@
 //! explicit Euler at the controller's sample period. Every margin factor is clamped
 //! at zero before it is used (E4), and thresholds use the clamped signed distance (E9).
 
-use crate::control::{cascade_yaw, v_in, v_out, CascadeOutput};
-use crate::design::{inner::phi_in, Design};
+//! The margins are computed in their own modules: [`lyapunov`] (the paper's, section 5).
+
+pub mod lyapunov;
+
+pub use lyapunov::{gamma_obs, gamma_wall, Lyapunov};
+
+use crate::control::CascadeOutput;
+use crate::design::Design;
 use crate::error::ParamError;
 use crate::model::{wrap_angle, yaw_of, yaw_quaternion, State};
-use crate::params::{Sphere, Wall};
-use nalgebra::{Matrix2, UnitQuaternion, Vector3};
+use nalgebra::{UnitQuaternion, Vector3};
 
 /// The guidance reference (r, phi).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,15 +61,13 @@ impl Active {
     }
 }
 
-/// Raw (unclamped) Lyapunov quantities of one sample.
+/// Delta_w, Delta_theta (eq. 30) of one sample (>= 0) and the margin that is the
+/// minimum in Delta_w: what a margin kind returns.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Lyapunov {
-    pub v_out: f64,
-    pub v_in: f64,
-    /// phi_In(V_In) [rad] (eq. 20).
-    pub phi_in: f64,
-    pub v_t: f64,
-    pub v_w: f64,
+pub struct Margins {
+    pub delta_w: f64,
+    pub delta_theta: f64,
+    pub active: Active,
 }
 
 /// Everything one step produces.
@@ -84,24 +87,6 @@ pub struct StepOutput {
     pub active: Active,
     pub lyapunov: Lyapunov,
     pub cascade: CascadeOutput,
-}
-
-#[inline]
-fn quad(p: &Matrix2<f64>, e: &Vector3<f64>, v: &Vector3<f64>) -> f64 {
-    // [e; v]^T (P (x) I3) [e; v]
-    p[(0, 0)] * e.norm_squared() + 2.0 * p[(0, 1)] * e.dot(v) + p[(1, 1)] * v.norm_squared()
-}
-
-/// Gamma_W(w) = max(c^T w + d, 0)^2 / (c_W^T P_W^-1 c_W) (eq. 48 with E9).
-#[inline]
-pub fn gamma_wall(design: &Design, wall: &Wall, w: &Vector3<f64>) -> f64 {
-    wall.distance(w).max(0.0).powi(2) * (1.0 / design.cw_pinv_cw)
-}
-
-/// Gamma_obs(w) = max(|w - p0| - R, 0)^2 / (c_W^T P_W^-1 c_W) (eq. 51-52 with E5, E9).
-#[inline]
-pub fn gamma_obs(design: &Design, s: &Sphere, w: &Vector3<f64>) -> f64 {
-    s.distance(w).max(0.0).powi(2) * (1.0 / design.cw_pinv_cw)
 }
 
 /// The deterministic orthonormal basis (Ker_1, Ker_2) of the plane orthogonal to n
@@ -159,15 +144,6 @@ pub fn rho_w(design: &Design, w: &Vector3<f64>, r: &Vector3<f64>) -> Vector3<f64
 pub fn rho_theta(design: &Design, theta: f64, phi: f64) -> f64 {
     let d = wrap_angle(phi - theta);
     d / d.abs().max(design.params.erg.eta_theta)
-}
-
-/// The raw margins of one sample, before clamping, in the order of `Active`.
-#[derive(Debug, Clone, Copy)]
-struct Raw {
-    out: f64,    // Gamma_dalpha - V_Out
-    inn: f64,    // Delta-alpha - phi_In(V_In)
-    tau: f64,    // tau_max - |tau|
-    thrust: f64, // Gamma_T - V_T
 }
 
 /// The governor's state: the applied reference (w, theta).
@@ -232,93 +208,8 @@ impl Governor {
 
     /// Eq. 56 with the margins unclamped and geometric distances signed.
     pub fn check_initial(&self, design: &Design, x: &State) -> Result<(), ParamError> {
-        let (c, lyap) = self.evaluate(design, x);
-        let raw = self.raw(design, &c, &lyap);
-        let fail = |margin: String, value: f64, rule| {
-            Err(ParamError::InitialCondition {
-                margin,
-                value,
-                rule,
-            })
-        };
-        if raw.out < 0.0 {
-            return fail(
-                "Delta_alpha^w (Gamma_dalpha - V_Out)".into(),
-                raw.out,
-                "V_Out must not exceed Gamma_dalpha (eq. 33)",
-            );
-        }
-        if raw.inn < 0.0 {
-            return fail(
-                "Delta_alpha^theta (Delta-alpha - phi_In)".into(),
-                raw.inn,
-                "phi_In(V_In) must not exceed Delta-alpha (eq. 34)",
-            );
-        }
-        if raw.tau < 0.0 {
-            return fail(
-                "Delta_tau (tau_max - |tau|)".into(),
-                raw.tau,
-                "|tau| must not exceed tau_max (eq. 38)",
-            );
-        }
-        if raw.thrust < 0.0 {
-            return fail(
-                "Delta_T (Gamma_T - V_T)".into(),
-                raw.thrust,
-                "V_T must not exceed Gamma_T (eq. 45)",
-            );
-        }
-        for (i, wall) in design.params.walls.iter().enumerate() {
-            let dist = wall.distance(&self.w);
-            let m = dist.signum() * dist * dist / design.cw_pinv_cw - lyap.v_w;
-            if m < 0.0 {
-                return fail(
-                    format!("Delta_wall{} (Gamma_W - V_W)", i + 1),
-                    m,
-                    "w must be on the admissible side with V_W <= Gamma_W (eq. 49)",
-                );
-            }
-        }
-        for (j, s) in design.params.spheres.iter().enumerate() {
-            let dist = s.distance(&self.w);
-            let m = dist.signum() * dist * dist / design.cw_pinv_cw - lyap.v_w;
-            if m < 0.0 {
-                return fail(
-                    format!("Delta_obs{} (Gamma_obs - V_W)", j + 1),
-                    m,
-                    "w must be outside the sphere with V_W <= Gamma_obs (eq. 52)",
-                );
-            }
-        }
-        Ok(())
-    }
-
-    #[inline(always)]
-    fn evaluate(&self, design: &Design, x: &State) -> (CascadeOutput, Lyapunov) {
-        let p = &design.params;
-        let c = cascade_yaw(&p.vehicle, &p.gains, x, &self.w, &self.q_theta());
-        let e = x.p - self.w;
-        let vi = v_in(&p.gains, design.eta, &p.vehicle.j, &c.q_err, &x.omega);
-        let lyap = Lyapunov {
-            v_out: v_out(&p.gains, design.epsilon, &e, &x.v),
-            v_in: vi,
-            phi_in: phi_in(vi, design.phi_in_gain),
-            v_t: quad(&design.p_t, &e, &x.v),
-            v_w: quad(&design.p_w, &e, &x.v),
-        };
-        (c, lyap)
-    }
-
-    #[inline]
-    fn raw(&self, design: &Design, c: &CascadeOutput, l: &Lyapunov) -> Raw {
-        let lim = &design.params.limits;
-        Raw {
-            out: design.gamma_dalpha - l.v_out,
-            inn: lim.dalpha - l.phi_in,
-            tau: lim.tau_max - c.torque.norm(),
-            thrust: design.gamma_t - l.v_t,
-        }
+        let (c, lyap) = lyapunov::evaluate(design, x, &self.w, &self.q_theta());
+        lyapunov::check_initial(design, &self.w, &c, &lyap)
     }
 
     /// One sample: the cascade's (T, tau) for the current (w, theta), the margins, and
@@ -334,40 +225,12 @@ impl Governor {
     /// without moving them (for monitoring, or for navigators other than the ERG).
     #[inline(always)]
     pub fn output(&self, design: &Design, x: &State) -> StepOutput {
-        let p = &design.params;
-        let e = &p.erg;
-        let (c, lyap) = self.evaluate(design, x);
-        let raw = self.raw(design, &c, &lyap);
-        let (out, inn) = (raw.out.max(0.0), raw.inn.max(0.0));
-        // eq. 33, 34 with E4
-        let d_alpha_w = e.kappa_w * out * (inn * (1.0 / e.dgamma_in)).min(1.0);
-        let d_alpha_theta = e.kappa_theta * inn * (out * (1.0 / e.dgamma_out)).min(1.0);
-        let d_tau = e.kappa_tau * raw.tau.max(0.0); // eq. 38
-        let d_thrust = e.kappa_t * raw.thrust.max(0.0); // eq. 45
-                                                        // eq. 30: Delta_w = min over all margins (one place)
-        let mut delta_w = d_alpha_w;
-        let mut active = Active::Attitude;
-        for (m, a) in [(d_tau, Active::Torque), (d_thrust, Active::Thrust)] {
-            if m < delta_w {
-                delta_w = m;
-                active = a;
-            }
-        }
-        for (i, wall) in p.walls.iter().enumerate() {
-            let m = e.kappa_wall * (gamma_wall(design, wall, &self.w) - lyap.v_w).max(0.0); // eq. 49
-            if m < delta_w {
-                delta_w = m;
-                active = Active::Wall(i);
-            }
-        }
-        for (j, s) in p.spheres.iter().enumerate() {
-            let m = e.kappa_obs * (gamma_obs(design, s, &self.w) - lyap.v_w).max(0.0); // eq. 52
-            if m < delta_w {
-                delta_w = m;
-                active = Active::Sphere(j);
-            }
-        }
-        let delta_theta = d_alpha_theta.min(d_tau);
+        let (c, lyap) = lyapunov::evaluate(design, x, &self.w, &self.q_theta());
+        let Margins {
+            delta_w,
+            delta_theta,
+            active,
+        } = lyapunov::margins(design, &self.w, &c, &lyap);
         StepOutput {
             thrust: c.thrust,
             torque: c.torque,
