@@ -100,7 +100,64 @@ pub struct ErgTuning {
     pub circulation_a: f64,
     /// Sample period of the controller and the ERG integration [s].
     pub erg_step: f64,
+    /// Which dynamic safety margins the ERG uses (`crate::erg::lyapunov` or
+    /// `crate::erg::trajectory`); the paper's Lyapunov margins by default.
+    #[serde(default)]
+    pub dsm: Dsm,
+    /// Horizon of the trajectory margins' prediction [s] (unused by the Lyapunov ones).
+    #[serde(default = "default_horizon_s")]
+    pub horizon_s: f64,
+    /// kappa of the trajectory margins' terminal condition [m/s per unit of the
+    /// normalized Lyapunov margin at the horizon's end] (unused by the Lyapunov ones).
+    #[serde(default = "default_kappa_terminal")]
+    pub kappa_terminal: f64,
 }
+
+/// The kind of dynamic safety margin (scenario `erg.dsm`, FMU `dsm` 0/1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Dsm {
+    /// The paper's Lyapunov level-set margins (section 5): code 0.
+    #[default]
+    Lyapunov,
+    /// Margins along the predicted closed loop with (w, theta) held, with the Lyapunov
+    /// set as terminal condition (`crate::erg::trajectory`): code 1.
+    Trajectory,
+}
+
+impl Dsm {
+    /// The FMU's integer code: 0 Lyapunov, 1 trajectory.
+    pub fn code(self) -> i32 {
+        match self {
+            Dsm::Lyapunov => 0,
+            Dsm::Trajectory => 1,
+        }
+    }
+
+    /// The kind of an integer code; an error names the value and the rule.
+    pub fn from_code(code: i32) -> Result<Dsm, ParamError> {
+        match code {
+            0 => Ok(Dsm::Lyapunov),
+            1 => Ok(Dsm::Trajectory),
+            _ => Err(ParamError::invalid(
+                "dsm",
+                code,
+                "dsm must be 0 (lyapunov) or 1 (trajectory)",
+            )),
+        }
+    }
+}
+
+fn default_horizon_s() -> f64 {
+    3.0
+}
+
+fn default_kappa_terminal() -> f64 {
+    10.0
+}
+
+/// Largest accepted `horizon_s` [s] (the prediction's cost grows with it).
+pub const HORIZON_MAX_S: f64 = 20.0;
 
 /// Optional overrides of the offline design's automatic choices.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -185,6 +242,9 @@ impl ErgTuning {
             delta: 0.5,
             circulation_a: 1.0,
             erg_step: 1e-3,
+            dsm: Dsm::Lyapunov,
+            horizon_s: default_horizon_s(),
+            kappa_terminal: default_kappa_terminal(),
         }
     }
 }
@@ -301,6 +361,8 @@ impl Params {
             ("zeta", e.zeta),
             ("delta", e.delta),
             ("erg_step", e.erg_step),
+            ("horizon_s", e.horizon_s),
+            ("kappa_terminal", e.kappa_terminal),
         ] {
             positive(name, x)?;
         }
@@ -323,6 +385,13 @@ impl Params {
                 "erg_step",
                 e.erg_step,
                 "the controller period must be at most 0.1 s",
+            ));
+        }
+        if e.horizon_s > HORIZON_MAX_S {
+            return Err(ParamError::invalid(
+                "horizon_s",
+                e.horizon_s,
+                "the prediction horizon must be at most 20 s",
             ));
         }
         for (i, w) in p.walls.iter_mut().enumerate() {

@@ -193,6 +193,13 @@ impl Scenario {
         Scenario::from_toml(&text)
     }
 
+    /// The paper's section 6 flown with the trajectory margins (same as
+    /// `scenarios/paper_trajectory.toml`).
+    pub fn paper_trajectory() -> Scenario {
+        Scenario::from_toml(include_str!("../scenarios/paper_trajectory.toml"))
+            .expect("scenarios/paper_trajectory.toml is valid")
+    }
+
     /// The paper's section 6 as a scenario (same as `scenarios/paper.toml`).
     pub fn paper() -> Scenario {
         Scenario::from_toml(include_str!("../scenarios/paper.toml"))

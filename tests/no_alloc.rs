@@ -1,5 +1,6 @@
 //! The per-sample path allocates nothing: a counting global allocator around
-//! `Governor::step` and `IdealPlant::advance` over a stretch of the paper flight.
+//! `Governor::step` and `IdealPlant::advance` over a stretch of the paper flight, with
+//! the Lyapunov margins and with the trajectory margins.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -24,16 +25,25 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static A: Counting = Counting;
 
+/// One test: the allocation counter is global, a second test thread would count too.
 #[test]
 fn step_and_plant_do_not_allocate() {
-    let s = Scenario::paper();
+    count_allocations(Scenario::paper(), 20_000);
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let s = Scenario::from_file(&dir.join("paper_trajectory.toml")).unwrap();
+    assert_eq!(s.erg.dsm, uav_erg::params::Dsm::Trajectory);
+    count_allocations(s, 3_000);
+}
+
+/// Fly `steps` samples of `s`; no allocation between the first and the last.
+fn count_allocations(s: Scenario, steps: usize) {
     let d = Design::new(&s.params()).unwrap();
     let mut plant = IdealPlant::new(&d.params.vehicle, s.initial_state(), s.sim.plant_step_s);
     let mut gov = Governor::new(&d, &plant.state(), None).unwrap();
     let r = s.reference_at(0.0);
     let before = ALLOCS.load(Ordering::SeqCst);
     let mut thrust = 0.0;
-    for _ in 0..20_000 {
+    for _ in 0..steps {
         let out = gov.step(&d, &plant.state(), &r);
         thrust += out.thrust;
         plant.advance(
@@ -48,5 +58,5 @@ fn step_and_plant_do_not_allocate() {
     assert!(thrust > 0.0);
     assert_eq!(after - before, 0, "the per-sample path allocated");
     // and the vehicle did move (the loop is real)
-    assert!(plant.state().p.y > 1.0);
+    assert!(plant.state().p.y > 0.1);
 }

@@ -1,7 +1,8 @@
 //! Property tests (proptest): random starts, piecewise-constant random references
 //! (switching every few seconds, also inside spheres and behind walls), random walls
 //! and spheres meeting Theorem 2's assumptions. On the ideal plant: zero violations of
-//! thrust, walls, spheres and attitude error, and convergence to the projected reference.
+//! thrust, walls, spheres and attitude error, and convergence to the projected reference;
+//! with the Lyapunov margins and with the trajectory margins (`erg.dsm = "trajectory"`).
 
 use proptest::prelude::*;
 use uav_erg::design::Design;
@@ -46,6 +47,14 @@ fn case() -> impl Strategy<Value = Case> {
             spheres,
             refs,
         })
+}
+
+/// The trajectory margins with `scenarios/paper_trajectory.toml`'s tuning.
+fn trajectory_tuning() -> uav_erg::params::ErgTuning {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    Scenario::from_file(&dir.join("paper_trajectory.toml"))
+        .unwrap()
+        .erg
 }
 
 fn scenario(c: &Case) -> Scenario {
@@ -110,31 +119,86 @@ fn scenario(c: &Case) -> Scenario {
     s
 }
 
+/// The property for one case with the given ERG tuning (`hold_s`: how long the last
+/// reference is held).
+fn check(
+    c: &Case,
+    erg: Option<uav_erg::params::ErgTuning>,
+    hold_s: f64,
+) -> Result<(), TestCaseError> {
+    let mut s = scenario(c);
+    s.duration_s += hold_s - 60.0;
+    if let Some(t) = erg {
+        // keep the case's geometry parameters (zeta, delta): only the margins change
+        s.erg = uav_erg::params::ErgTuning {
+            zeta: s.erg.zeta,
+            delta: s.erg.delta,
+            eta_w: s.erg.eta_w,
+            ..t
+        };
+    }
+    let design = Design::new(&s.params());
+    prop_assume!(design.is_ok()); // Theorem 2's non-overlap (checked by the design)
+    let d = design.unwrap();
+    prop_assume!(Governor::new(&d, &s.initial_state(), None).is_ok()); // eq. 56
+    let mut plant = IdealPlant::new(&d.params.vehicle, s.initial_state(), s.sim.plant_step_s);
+    let mut geo = BallGeometry::for_scenario(&s);
+    let mut last = None;
+    let sum = fly(&s, &d, &mut plant, &mut geo, true, "ideal", |x| {
+        last = Some((x.x, x.out.w))
+    })
+    .unwrap();
+    let v = sum.violations;
+    prop_assert_eq!(
+        (v.thrust, v.wall, v.obstacle, v.attitude),
+        (0, 0, 0, 0),
+        "{:#?}",
+        sum
+    );
+    // Convergence needs the field's equilibrium inside the set: for two walls whose
+    // normals are more than 120 deg apart (a wedge under 60 deg) the linear ramps of
+    // eq. 50 cannot balance a unit attraction within delta, and the margins stop w
+    // at the boundary instead (safe, not convergent). See README "Findings".
+    let wedge_ok = d.params.walls.iter().enumerate().all(|(i, a)| {
+        d.params
+            .walls
+            .iter()
+            .skip(i + 1)
+            .all(|b| a.c.dot(&b.c) >= -0.4)
+    });
+    prop_assume!(wedge_ok);
+    let (x, w) = last.unwrap();
+    let target = r_star(&d, &nalgebra::Vector3::from(s.references.last().unwrap().r));
+    prop_assert!(
+        (w - target).norm() < 0.3,
+        "w = {:?} does not converge to r* = {:?}",
+        w.as_slice(),
+        target.as_slice()
+    );
+    prop_assert!(
+        (x.p - w).norm() < 0.1 && x.v.norm() < 0.1,
+        "p = {:?} does not settle on w = {:?}",
+        x.p.as_slice(),
+        w.as_slice()
+    );
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 300, max_global_rejects: 100_000, ..ProptestConfig::default() })]
 
     #[test]
     fn erg_keeps_every_constraint_and_converges(c in case()) {
-        let s = scenario(&c);
-        let design = Design::new(&s.params());
-        prop_assume!(design.is_ok()); // Theorem 2's non-overlap (checked by the design)
-        let d = design.unwrap();
-        prop_assume!(Governor::new(&d, &s.initial_state(), None).is_ok()); // eq. 56
-        let mut plant = IdealPlant::new(&d.params.vehicle, s.initial_state(), s.sim.plant_step_s);
-        let mut geo = BallGeometry::for_scenario(&s);
-        let mut last = None;
-        let sum = fly(&s, &d, &mut plant, &mut geo, true, "ideal", |x| last = Some((x.x, x.out.w))).unwrap();
-        let v = sum.violations;
-        prop_assert_eq!((v.thrust, v.wall, v.obstacle, v.attitude), (0, 0, 0, 0), "{:#?}", sum);
-        // Convergence needs the field's equilibrium inside the set: for two walls whose
-        // normals are more than 120 deg apart (a wedge under 60 deg) the linear ramps of
-        // eq. 50 cannot balance a unit attraction within delta, and the margins stop w
-        // at the boundary instead (safe, not convergent). See README "Findings".
-        let wedge_ok = d.params.walls.iter().enumerate().all(|(i, a)| d.params.walls.iter().skip(i + 1).all(|b| a.c.dot(&b.c) >= -0.4));
-        prop_assume!(wedge_ok);
-        let (x, w) = last.unwrap();
-        let target = r_star(&d, &nalgebra::Vector3::from(s.references.last().unwrap().r));
-        prop_assert!((w - target).norm() < 0.3, "w = {:?} does not converge to r* = {:?}", w.as_slice(), target.as_slice());
-        prop_assert!((x.p - w).norm() < 0.1 && x.v.norm() < 0.1, "p = {:?} does not settle on w = {:?}", x.p.as_slice(), w.as_slice());
+        check(&c, None, 60.0)?;
+    }
+}
+
+proptest! {
+    // the prediction costs ~20 us a sample: fewer and shorter cases
+    #![proptest_config(ProptestConfig { cases: 24, max_global_rejects: 100_000, ..ProptestConfig::default() })]
+
+    #[test]
+    fn trajectory_erg_keeps_every_constraint_and_converges(c in case()) {
+        check(&c, Some(trajectory_tuning()), 30.0)?;
     }
 }

@@ -154,3 +154,100 @@ fn eq52_sphere_threshold_keeps_every_sampled_trajectory_outside() {
         "a 1.5x threshold must let some trajectory cross"
     );
 }
+
+/// The trajectory margins' counterpart (`erg.dsm = "trajectory"`): every sampled state
+/// whose prediction is verified (every slack, the terminal condition included,
+/// non-negative) keeps every constraint along the nominal closed loop with (w, theta)
+/// held (ideal plant, cascade at 1 ms), for 4 horizons. With the terminal condition
+/// dropped and a short horizon, some verified states do cross: the condition is what
+/// makes the finite horizon safe for all time.
+mod trajectory_margins {
+    use super::*;
+    use uav_erg::control::{cascade_yaw, thrust_vector, thrust_vectoring_yaw};
+    use uav_erg::erg::trajectory::{slacks, Slacks};
+    use uav_erg::model::{yaw_quaternion, IdealPlant, Plant, State};
+    use uav_erg::params::Dsm;
+    use uav_erg::sim::saturate;
+
+    fn verified(s: &Slacks, terminal: bool) -> bool {
+        s.thrust >= 0.0
+            && s.torque >= 0.0
+            && s.alpha >= 0.0
+            && s.wall.0 >= 0.0
+            && s.sphere.0 >= 0.0
+            && (!terminal || s.terminal >= 0.0)
+    }
+
+    /// (verified states, of which crossed a constraint)
+    fn campaign(horizon_s: f64, terminal: bool, seed: u64) -> (usize, usize) {
+        let mut rng = SplitMix64::new(seed);
+        let (mut n_ok, mut n_crossed) = (0, 0);
+        let base = Design::new(&Params::paper()).unwrap();
+        for i in 0..1200 {
+            let mut p = Params::paper();
+            p.erg.dsm = Dsm::Trajectory;
+            p.erg.horizon_s = horizon_s;
+            let w = Vector3::new(rng.range(-10.0, 10.0), rng.range(-10.0, 10.0), 0.0);
+            let dir = Vector3::from(rng.unit3());
+            if i % 2 == 0 {
+                let c = Vector3::from(rng.unit3());
+                p.walls = vec![Wall {
+                    c,
+                    d: rng.range(0.5, 20.0) - c.dot(&w),
+                }];
+                p.spheres = vec![];
+            } else {
+                let radius = rng.range(0.5, 10.0);
+                let center = w + dir * (radius + rng.range(0.5, 20.0));
+                p.walls = vec![];
+                p.spheres = vec![Sphere { center, radius }];
+            }
+            let d = base.with_constraints(&p).unwrap(); // the same design, bit for bit
+            let p = &d.params;
+            // a state moving towards the constraint, the attitude on q_C
+            let e = -dir * rng.range(0.0, 15.0) + Vector3::from(rng.unit3()) * rng.range(0.0, 3.0);
+            let v = dir * rng.range(0.0, 8.0) + Vector3::from(rng.unit3()) * rng.range(0.0, 2.0);
+            let q_theta = yaw_quaternion(rng.range(-3.0, 3.0));
+            let mut x = State::at_rest(w + e, 0.0);
+            x.v = v;
+            x.q = thrust_vectoring_yaw(&thrust_vector(&p.vehicle, &p.gains, &x, &w), &q_theta).1;
+            let c0 = cascade_yaw(&p.vehicle, &p.gains, &x, &w, &q_theta);
+            if !verified(&slacks(&d, &x, &w, &q_theta, &c0), terminal) {
+                continue;
+            }
+            n_ok += 1;
+            let dt = p.erg.erg_step;
+            let mut plant = IdealPlant::new(&p.vehicle, x, dt);
+            let mut bad = false;
+            for _ in 0..(4.0 * 3.0f64.max(horizon_s) / dt) as usize {
+                let xs = plant.state();
+                let c = cascade_yaw(&p.vehicle, &p.gains, &xs, &w, &q_theta);
+                bad |= c.thrust > p.limits.t_max
+                    || c.torque.norm() > p.limits.tau_max
+                    || c.alpha_err > p.limits.dalpha
+                    || p.walls.iter().any(|wl| wl.distance(&xs.p) < 0.0)
+                    || p.spheres.iter().any(|s| s.distance(&xs.p) < 0.0);
+                let cmd = saturate(c.thrust, c.torque, p.limits.t_max, p.limits.tau_max);
+                plant.advance(&cmd, dt);
+            }
+            n_crossed += usize::from(bad);
+        }
+        (n_ok, n_crossed)
+    }
+
+    #[test]
+    fn verified_predictions_keep_every_constraint_for_all_time() {
+        let (ok, crossed) = campaign(3.0, true, 11);
+        println!("trajectory margins, 3 s horizon: {ok} verified states, {crossed} crossed");
+        assert!(ok > 200, "too few verified samples: {ok}");
+        assert_eq!(crossed, 0);
+        let (ok_short, crossed_short) = campaign(0.5, false, 11);
+        println!(
+            "0.5 s horizon without the terminal condition: {ok_short} verified, {crossed_short} crossed"
+        );
+        assert!(
+            crossed_short > 0,
+            "without the terminal condition a short horizon must let some state cross"
+        );
+    }
+}

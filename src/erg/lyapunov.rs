@@ -51,7 +51,7 @@ pub(crate) struct Raw {
 /// The cascade's output and the Lyapunov functions of state `x` for the applied
 /// reference (w, q_theta).
 #[inline(always)]
-pub(crate) fn evaluate(
+pub fn evaluate(
     design: &Design,
     x: &State,
     w: &Vector3<f64>,

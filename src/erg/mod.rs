@@ -4,9 +4,12 @@
 //! explicit Euler at the controller's sample period. Every margin factor is clamped
 //! at zero before it is used (E4), and thresholds use the clamped signed distance (E9).
 
-//! The margins are computed in their own modules: [`lyapunov`] (the paper's, section 5).
+//! The margins are computed in their own modules: [`lyapunov`] (the paper's, section 5)
+//! and [`trajectory`] (along the predicted closed loop, with the Lyapunov set as
+//! terminal condition), selected by `erg.dsm` ([`Dsm`]).
 
 pub mod lyapunov;
+pub mod trajectory;
 
 pub use lyapunov::{gamma_obs, gamma_wall, Lyapunov};
 
@@ -14,6 +17,7 @@ use crate::control::CascadeOutput;
 use crate::design::Design;
 use crate::error::ParamError;
 use crate::model::{wrap_angle, yaw_of, yaw_quaternion, State};
+pub use crate::params::Dsm;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// The guidance reference (r, phi).
@@ -42,6 +46,9 @@ pub enum Active {
     Torque,
     /// Delta_T (eq. 45): code 3.
     Thrust,
+    /// The trajectory margins' terminal condition (the predicted end state's
+    /// normalized Lyapunov margin, [`trajectory::terminal_fraction`]): code 4.
+    Terminal,
     /// Delta_wall of wall i (0-based) (eq. 49): code 11 + i.
     Wall(usize),
     /// Delta_obs of sphere j (0-based) (eq. 52): code 21 + j.
@@ -49,12 +56,14 @@ pub enum Active {
 }
 
 impl Active {
-    /// Integer code: 1 attitude, 2 torque, 3 thrust, 11.. walls, 21.. spheres.
+    /// Integer code: 1 attitude, 2 torque, 3 thrust, 4 terminal condition (trajectory
+    /// margins only), 11.. walls, 21.. spheres.
     pub fn code(self) -> i32 {
         match self {
             Active::Attitude => 1,
             Active::Torque => 2,
             Active::Thrust => 3,
+            Active::Terminal => 4,
             Active::Wall(i) => 11 + i as i32,
             Active::Sphere(j) => 21 + j as i32,
         }
@@ -152,13 +161,19 @@ pub fn rho_theta(design: &Design, theta: f64, phi: f64) -> f64 {
 /// is constant most of a flight: its sine and cosine are then not recomputed each
 /// sample); the cache is keyed on theta's bits, so writing `theta` directly is safe.
 #[derive(Debug, Clone, Copy)]
+///
+/// With the trajectory margins it also keeps the last (w, theta) whose prediction was
+/// verified (every slack non-negative): a moved reference whose prediction fails is
+/// not applied, the verified one is held instead (see [`Governor::step`]).
 pub struct Governor {
     pub w: Vector3<f64>,
     pub theta: f64,
     yaw: (f64, UnitQuaternion<f64>),
+    verified: (Vector3<f64>, f64),
 }
 
-/// Equal applied references (the yaw cache is not part of the state).
+/// Equal applied references (the yaw cache and the verified reference are not part of
+/// the state).
 impl PartialEq for Governor {
     fn eq(&self, other: &Self) -> bool {
         self.w == other.w && self.theta == other.theta
@@ -173,6 +188,7 @@ impl Governor {
             w,
             theta,
             yaw: (theta, yaw_quaternion(theta)),
+            verified: (w, theta),
         }
     }
 
@@ -206,31 +222,95 @@ impl Governor {
         Ok(gov)
     }
 
-    /// Eq. 56 with the margins unclamped and geometric distances signed.
+    /// Eq. 56 with the margins unclamped and geometric distances signed (Lyapunov
+    /// margins), or the prediction's slacks all non-negative (trajectory margins).
     pub fn check_initial(&self, design: &Design, x: &State) -> Result<(), ParamError> {
-        let (c, lyap) = lyapunov::evaluate(design, x, &self.w, &self.q_theta());
-        lyapunov::check_initial(design, &self.w, &c, &lyap)
+        match design.params.erg.dsm {
+            Dsm::Lyapunov => {
+                let (c, lyap) = lyapunov::evaluate(design, x, &self.w, &self.q_theta());
+                lyapunov::check_initial(design, &self.w, &c, &lyap)
+            }
+            Dsm::Trajectory => trajectory::check_initial(design, x, &self.w, &self.q_theta()),
+        }
     }
 
     /// One sample: the cascade's (T, tau) for the current (w, theta), the margins, and
     /// the Euler update of (w, theta) for the next sample. Allocation-free.
+    ///
+    /// Trajectory margins: if the prediction of the current (w, theta) fails (a slack
+    /// is negative) and it is not the last verified one, the governor goes back to the
+    /// last verified (w, theta) for this sample, with zero margins: on the nominal
+    /// model x lies on that reference's verified prediction, whose tail is safe.
     #[inline(always)]
     pub fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
-        let out = self.output(design, x);
+        let out = match design.params.erg.dsm {
+            Dsm::Lyapunov => self.output(design, x),
+            Dsm::Trajectory => self.output_verified(design, x),
+        };
         self.integrate(design, &out, reference);
         out
+    }
+
+    /// The trajectory margins' sample: [`Governor::output`], or the last verified
+    /// reference held with zero margins (see [`Governor::step`]).
+    #[inline]
+    fn output_verified(&mut self, design: &Design, x: &State) -> StepOutput {
+        let q_theta = self.q_theta();
+        let (c, lyap) = lyapunov::evaluate(design, x, &self.w, &q_theta);
+        let s = trajectory::slacks(design, x, &self.w, &q_theta, &c);
+        let (m, verified) = trajectory::margins(design, &s);
+        if verified {
+            self.verified = (self.w, self.theta);
+            return self.assemble(c, lyap, m);
+        }
+        let (w, theta) = self.verified;
+        if w == self.w && theta.to_bits() == self.theta.to_bits() {
+            return self.assemble(c, lyap, m); // nothing safer is known: hold it
+        }
+        self.w = w;
+        self.theta = theta;
+        let (c, lyap) = lyapunov::evaluate(design, x, &self.w, &self.q_theta());
+        let held = Margins {
+            delta_w: 0.0,
+            delta_theta: 0.0,
+            active: m.active,
+        };
+        self.assemble(c, lyap, held)
+    }
+
+    #[inline(always)]
+    fn assemble(&self, c: CascadeOutput, lyap: Lyapunov, m: Margins) -> StepOutput {
+        StepOutput {
+            thrust: c.thrust,
+            torque: c.torque,
+            w: self.w,
+            theta: self.theta,
+            delta_w: m.delta_w,
+            delta_theta: m.delta_theta,
+            alpha_err: c.alpha_err,
+            active: m.active,
+            lyapunov: lyap,
+            cascade: c,
+        }
     }
 
     /// The cascade's (T, tau) and all dynamic safety margins for the current (w, theta),
     /// without moving them (for monitoring, or for navigators other than the ERG).
     #[inline(always)]
     pub fn output(&self, design: &Design, x: &State) -> StepOutput {
-        let (c, lyap) = lyapunov::evaluate(design, x, &self.w, &self.q_theta());
+        let q_theta = self.q_theta();
+        let (c, lyap) = lyapunov::evaluate(design, x, &self.w, &q_theta);
         let Margins {
             delta_w,
             delta_theta,
             active,
-        } = lyapunov::margins(design, &self.w, &c, &lyap);
+        } = match design.params.erg.dsm {
+            Dsm::Lyapunov => lyapunov::margins(design, &self.w, &c, &lyap),
+            Dsm::Trajectory => {
+                let s = trajectory::slacks(design, x, &self.w, &q_theta, &c);
+                trajectory::margins(design, &s).0
+            }
+        };
         StepOutput {
             thrust: c.thrust,
             torque: c.torque,
