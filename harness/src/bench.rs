@@ -8,6 +8,12 @@
 //!   batches of `ERG_BATCH` steps timed by one `Instant` pair (the step is ~100 ns,
 //!   below a single timer read's resolution); per-step time = batch time / batch;
 //!   `ERG_PASSES` passes over all states. Median and p99 over the batches.
+//! - Trajectory ERG step: `Governor::step` with the trajectory margins
+//!   (`scenarios/paper_trajectory.toml`), on the states of its own paper flight while
+//!   it manoeuvres (until its time to goal; at rest at r* the prediction stops at its
+//!   first grid point and costs little), every `RECORD_EVERY_TRAJ`-th sample, in batches
+//!   of `ERG_TRAJ_BATCH`; `erg_trajectory_over_mpc_speedup` = mpc_step_ns_median /
+//!   erg_trajectory_step_ns_median, both of this run.
 //! - MPC step: one QP solve (`MpcGovernor::solve`: data update + clarabel) on the same
 //!   state, with the MPC's memory set to the ERG's applied reference at rest
 //!   (`MpcGovernor::reset_at` with zero slope: the ERG's w moves at up to 4 m/s, a slope
@@ -44,6 +50,12 @@ use uav_erg::ParamError;
 pub const RECORD_EVERY: u64 = 30;
 pub const RECORD_EVERY_QUICK: u64 = 120;
 pub const ERG_BATCH: usize = 64;
+/// The trajectory ERG's states: every 20th sample of its manoeuvre (~900 states;
+/// `--quick`: every 80th).
+pub const RECORD_EVERY_TRAJ: u64 = 20;
+pub const RECORD_EVERY_TRAJ_QUICK: u64 = 80;
+pub const ERG_TRAJ_BATCH: usize = 4;
+pub const ERG_TRAJ_PASSES: usize = 2;
 pub const ERG_PASSES: usize = 8;
 /// Runs of each real-time-factor measurement (`--quick`: 1); the median is reported
 /// (on a shared machine single runs of the 10-20 ms ideal flight scatter by +-20 %).
@@ -92,6 +104,12 @@ pub struct Report {
     pub mpc_step_ns_p99: f64,
     /// mpc_step_ns_median / erg_step_ns_median.
     pub erg_over_mpc_speedup: f64,
+    /// The ERG step with the trajectory margins (states of its paper flight's manoeuvre).
+    pub erg_trajectory_step_ns_median: f64,
+    pub erg_trajectory_step_ns_p99: f64,
+    /// mpc_step_ns_median / erg_trajectory_step_ns_median.
+    pub erg_trajectory_over_mpc_speedup: f64,
+    pub erg_trajectory_states: usize,
     pub ideal_rtf: f64,
     /// null when the rapier plant could not be built (the reason is in `rapier_note`).
     pub rapier_rtf: Option<f64>,
@@ -137,6 +155,16 @@ fn sorted(mut v: Vec<f64>) -> Vec<f64> {
 }
 
 fn record(s: &Scenario, design: &Design, every: u64) -> Result<Vec<Recorded>, ParamError> {
+    record_until(s, design, every, f64::INFINITY)
+}
+
+/// [`record`] of the samples at t <= `until` [s].
+fn record_until(
+    s: &Scenario,
+    design: &Design,
+    every: u64,
+    until: f64,
+) -> Result<Vec<Recorded>, ParamError> {
     let mut plant = IdealPlant::new(
         &design.params.vehicle,
         s.initial_state(),
@@ -146,7 +174,7 @@ fn record(s: &Scenario, design: &Design, every: u64) -> Result<Vec<Recorded>, Pa
     let mut out = Vec::new();
     let mut k = 0u64;
     sim::fly(s, design, &mut plant, &mut geo, true, "ideal", |smp| {
-        if k % every == 0 {
+        if k % every == 0 && smp.t <= until {
             out.push(Recorded {
                 x: smp.x,
                 reference: smp.reference,
@@ -159,15 +187,19 @@ fn record(s: &Scenario, design: &Design, every: u64) -> Result<Vec<Recorded>, Pa
 }
 
 fn time_erg(design: &Design, states: &[Recorded]) -> Vec<f64> {
-    let mut per_step = Vec::with_capacity(states.len() * ERG_PASSES);
-    for _ in 0..ERG_PASSES {
+    time_erg_batches(design, states, ERG_PASSES, ERG_BATCH)
+}
+
+fn time_erg_batches(design: &Design, states: &[Recorded], passes: usize, batch: usize) -> Vec<f64> {
+    let mut per_step = Vec::with_capacity(states.len() * passes);
+    for _ in 0..passes {
         for r in states {
             let t0 = Instant::now();
-            for _ in 0..ERG_BATCH {
+            for _ in 0..batch {
                 let mut g = black_box(r.gov);
                 black_box(g.step(design, black_box(&r.x), black_box(&r.reference)));
             }
-            per_step.push(t0.elapsed().as_nanos() as f64 / ERG_BATCH as f64);
+            per_step.push(t0.elapsed().as_nanos() as f64 / batch as f64);
         }
     }
     per_step
@@ -278,6 +310,33 @@ pub fn run(out: &Path, opts: BenchOptions) -> Result<Report, BenchError> {
     let states = record(&s, &design, every)?;
 
     let erg = sorted(time_erg(&design, &states));
+
+    // the trajectory margins on their own flight's manoeuvre
+    let st = Scenario::paper_trajectory();
+    let dt_design = Design::new(&st.params())?;
+    let ttg = {
+        let mut plant = IdealPlant::new(
+            &dt_design.params.vehicle,
+            st.initial_state(),
+            st.sim.plant_step_s,
+        );
+        let mut geo = BallGeometry::for_scenario(&st);
+        sim::fly(&st, &dt_design, &mut plant, &mut geo, true, "ideal", |_| {})?
+            .time_to_goal_s
+            .unwrap_or(st.duration_s)
+    };
+    let every_traj = if opts.quick {
+        RECORD_EVERY_TRAJ_QUICK
+    } else {
+        RECORD_EVERY_TRAJ
+    };
+    let traj_states = record_until(&st, &dt_design, every_traj, ttg)?;
+    let traj = sorted(time_erg_batches(
+        &dt_design,
+        &traj_states,
+        ERG_TRAJ_PASSES,
+        ERG_TRAJ_BATCH,
+    ));
     let cfg = MpcConfig::default();
     let (mpc, solved_fraction, iters) = time_mpc(&design, &states, cfg)?;
     let mpc = sorted(mpc);
@@ -318,6 +377,10 @@ pub fn run(out: &Path, opts: BenchOptions) -> Result<Report, BenchError> {
         mpc_step_ns_median: mpc_med,
         mpc_step_ns_p99: quantile(&mpc, 0.99),
         erg_over_mpc_speedup: mpc_med / erg_med,
+        erg_trajectory_step_ns_median: quantile(&traj, 0.5),
+        erg_trajectory_step_ns_p99: quantile(&traj, 0.99),
+        erg_trajectory_over_mpc_speedup: mpc_med / quantile(&traj, 0.5),
+        erg_trajectory_states: traj_states.len(),
         ideal_rtf,
         rapier_rtf,
         rapier_note,
@@ -377,9 +440,12 @@ impl Report {
     pub fn lines(&self) -> String {
         let r = |x: Option<f64>| x.map_or("null".to_string(), |v| format!("{v:.1}"));
         format!(
-            "erg_step_ns_median   = {:.1}\nerg_step_ns_p99      = {:.1}\nmpc_step_ns_median   = {:.0}\nmpc_step_ns_p99      = {:.0}\nerg_over_mpc_speedup = {:.0}\nideal_rtf            = {:.0}\nrapier_rtf           = {}\ndesign_ms            = {:.2}\n(MPC: {} knots x {} s = {} s horizon, {} QP variables, solved {:.1} % of the ERG states, {:.1} iterations; own flight: median {:.0} ns, p99 {:.0} ns over {} solves)\n",
+            "erg_step_ns_median   = {:.1}\nerg_step_ns_p99      = {:.1}\nerg_trajectory_step_ns_median = {:.0}\nerg_trajectory_step_ns_p99    = {:.0}\nerg_trajectory_over_mpc_speedup = {:.0}\nmpc_step_ns_median   = {:.0}\nmpc_step_ns_p99      = {:.0}\nerg_over_mpc_speedup = {:.0}\nideal_rtf            = {:.0}\nrapier_rtf           = {}\ndesign_ms            = {:.2}\n(MPC: {} knots x {} s = {} s horizon, {} QP variables, solved {:.1} % of the ERG states, {:.1} iterations; own flight: median {:.0} ns, p99 {:.0} ns over {} solves)\n",
             self.erg_step_ns_median,
             self.erg_step_ns_p99,
+            self.erg_trajectory_step_ns_median,
+            self.erg_trajectory_step_ns_p99,
+            self.erg_trajectory_over_mpc_speedup,
             self.mpc_step_ns_median,
             self.mpc_step_ns_p99,
             self.erg_over_mpc_speedup,

@@ -9,6 +9,11 @@
 //!   each either free (an offset of up to +-30 m, +-5 m), inside the first sphere or 4 m
 //!   behind the first wall, with random yaw;
 //! - duration: the last switch + `SETTLE_S` (at most 40 s simulated).
+//! - margins: `--dsm lyapunov` (default) flies the paper's tuning
+//!   (`scenarios/paper.toml`), `--dsm trajectory` the trajectory margins with
+//!   `scenarios/paper_trajectory.toml`'s tuning. The draws are the same; admissibility
+//!   is checked with the margins flown (eq. 56, or the prediction's initial check), so
+//!   a case whose start one kind refuses redraws for that kind only.
 //!
 //! This is the generator of the core's property test (tests/properties.rs) with the same
 //! ranges. A draw is kept only if it meets Theorem 2's assumptions as the core checks
@@ -35,6 +40,7 @@ use std::sync::OnceLock;
 use std::time::Instant;
 use uav_erg::design::Design;
 use uav_erg::erg::Governor;
+use uav_erg::params::Dsm;
 use uav_erg::rng::SplitMix64;
 use uav_erg::scenario::{ReferenceSpec, Scenario, SphereSpec, WallSpec};
 use uav_erg::sim::{fly, BallGeometry, Summary, Violations};
@@ -56,6 +62,8 @@ pub struct CampaignOptions {
     pub threads: usize,
     pub out: PathBuf,
     pub progress: bool,
+    /// The dynamic safety margins flown.
+    pub dsm: Dsm,
 }
 
 /// One case's summary line (`cases.jsonl`).
@@ -130,6 +138,8 @@ pub struct Percentiles {
 pub struct Aggregate {
     pub cases: u64,
     pub plant: &'static str,
+    /// "lyapunov" or "trajectory".
+    pub dsm: Dsm,
     pub seed: u64,
     pub threads: usize,
     /// Violating samples of each kind, over all cases.
@@ -173,7 +183,15 @@ fn count(rng: &mut SplitMix64, lo: u64, hi: u64) -> usize {
 
 /// One draw of the generator (not yet checked against Theorem 2).
 pub fn draw(rng: &mut SplitMix64) -> Scenario {
-    let mut s = Scenario::paper();
+    draw_with(rng, Dsm::Lyapunov)
+}
+
+/// [`draw`] with the ERG tuning of the margins `dsm` (the same random draws).
+pub fn draw_with(rng: &mut SplitMix64, dsm: Dsm) -> Scenario {
+    let mut s = match dsm {
+        Dsm::Lyapunov => Scenario::paper(),
+        Dsm::Trajectory => Scenario::paper_trajectory(),
+    };
     s.name = "campaign".into();
     let start = box3(rng, 10.0, 3.0);
     let p0 = Vector3::from(start);
@@ -249,10 +267,19 @@ pub fn admissible(s: &Scenario) -> Option<Design> {
 
 /// The scenario of case `case`: draws from the case's stream until one is admissible.
 pub fn generate(seed: u64, case: u64) -> Result<(Scenario, Design, u32), HarnessError> {
+    generate_with(seed, case, Dsm::Lyapunov)
+}
+
+/// [`generate`] for the margins `dsm`.
+pub fn generate_with(
+    seed: u64,
+    case: u64,
+    dsm: Dsm,
+) -> Result<(Scenario, Design, u32), HarnessError> {
     let cs = case_seed(seed, case);
     let mut rng = SplitMix64::new(cs);
     for attempt in 1..=MAX_ATTEMPTS {
-        let s = draw(&mut rng);
+        let s = draw_with(&mut rng, dsm);
         if let Some(d) = admissible(&s) {
             return Ok((s, d, attempt));
         }
@@ -270,7 +297,17 @@ fn finite(x: f64) -> Option<f64> {
 
 /// Generate and fly case `case`.
 pub fn run_case(seed: u64, case: u64, plant: PlantKind) -> Result<CaseLine, HarnessError> {
-    let (s, design, attempts) = generate(seed, case)?;
+    run_case_with(seed, case, plant, Dsm::Lyapunov)
+}
+
+/// [`run_case`] with the margins `dsm`.
+pub fn run_case_with(
+    seed: u64,
+    case: u64,
+    plant: PlantKind,
+    dsm: Dsm,
+) -> Result<CaseLine, HarnessError> {
+    let (s, design, attempts) = generate_with(seed, case, dsm)?;
     let mut p = AnyPlant::new(plant, &s)?;
     let mut geo = BallGeometry::for_scenario(&s);
     let sum: Summary = fly(&s, &design, &mut p, &mut geo, true, plant.name(), |_| {})?;
@@ -374,6 +411,7 @@ pub fn aggregate(
     Aggregate {
         cases: n,
         plant: opts.plant.name(),
+        dsm: opts.dsm,
         seed: opts.seed,
         threads,
         violations: v,
@@ -427,7 +465,7 @@ pub fn run(opts: &CampaignOptions) -> Result<(Vec<CaseLine>, Aggregate), Harness
         (0..opts.cases)
             .into_par_iter()
             .map(|case| {
-                let l = run_case(opts.seed, case, opts.plant);
+                let l = run_case_with(opts.seed, case, opts.plant, opts.dsm);
                 bar.inc(1);
                 l
             })

@@ -114,6 +114,26 @@ pub struct CampaignArgs {
     /// No progress bar.
     #[arg(long)]
     pub no_progress: bool,
+    /// The dynamic safety margins: the paper's Lyapunov ones or the trajectory ones
+    /// (with `scenarios/paper_trajectory.toml`'s tuning).
+    #[arg(long, value_enum, default_value_t = DsmArg::Lyapunov)]
+    pub dsm: DsmArg,
+}
+
+/// `--dsm`: the kind of dynamic safety margin.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DsmArg {
+    Lyapunov,
+    Trajectory,
+}
+
+impl From<DsmArg> for uav_erg::params::Dsm {
+    fn from(a: DsmArg) -> Self {
+        match a {
+            DsmArg::Lyapunov => uav_erg::params::Dsm::Lyapunov,
+            DsmArg::Trajectory => uav_erg::params::Dsm::Trajectory,
+        }
+    }
 }
 
 fn campaign(a: &CampaignArgs) -> Result<(), HarnessError> {
@@ -124,6 +144,7 @@ fn campaign(a: &CampaignArgs) -> Result<(), HarnessError> {
         threads: a.threads.map_or(0, |t| t as usize),
         out: a.out.clone(),
         progress: !a.no_progress,
+        dsm: a.dsm.into(),
     };
     let (lines, agg) = crate::campaign::run(&opts)?;
     crate::campaign::write(&a.out, &lines, &agg)?;

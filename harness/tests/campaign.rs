@@ -14,6 +14,7 @@ fn opts(cases: u64, threads: usize, seed: u64) -> CampaignOptions {
         threads,
         out: std::env::temp_dir().join("uav-erg-campaign-test"),
         progress: false,
+        dsm: uav_erg::params::Dsm::Lyapunov,
     }
 }
 

@@ -27,7 +27,9 @@ use std::sync::Arc;
 use uav_erg::design::Design;
 use uav_erg::erg::{Governor, Reference, StepOutput};
 use uav_erg::model::State;
-use uav_erg::params::{DesignChoices, ErgTuning, Gains, Limits, Params, Sphere, Vehicle, Wall};
+use uav_erg::params::{
+    DesignChoices, Dsm, ErgTuning, Gains, Limits, Params, Sphere, Vehicle, Wall,
+};
 use uav_erg_fmi2::bytes::{self, Reader};
 use uav_erg_fmi2::logger::{DESIGN, EVENTS};
 use uav_erg_fmi2::{variables, Experiment, Logger, Model, ModelInfo, Values, Variable as V};
@@ -130,15 +132,18 @@ variables! {
         SPHERE4_Y = V::param("sphere4_y", "m", 0.0, "Sphere 4 centre y"),
         SPHERE4_Z = V::param("sphere4_z", "m", 0.0, "Sphere 4 centre z"),
         SPHERE4_R = V::param("sphere4_R", "m", 0.0, "Sphere 4 radius R"),
+        HORIZON_S = V::param("horizon_s", "s", 3.0, "Prediction horizon of the trajectory margins (dsm = 1), at most 20 s"),
+        KAPPA_TERMINAL = V::param("kappa_terminal", "m/s", 10.0, "kappa of the trajectory margins' terminal condition (dsm = 1)"),
     }
 }
 
 variables! {
     /// The Integer variables of the controller.
     pub enum I: Integer {
-        ACTIVE = V::int_output("active_constraint", "Which margin is the minimum in Delta_w: 1 attitude (eq. 33), 2 torque (eq. 38), 3 thrust (eq. 45), 11..14 wall 1..4 (eq. 49), 21..24 sphere 1..4 (eq. 52)"),
+        ACTIVE = V::int_output("active_constraint", "Which margin is the minimum in Delta_w: 1 attitude (eq. 33), 2 torque (eq. 38), 3 thrust (eq. 45), 4 terminal condition (dsm = 1), 11..14 wall 1..4 (eq. 49), 21..24 sphere 1..4 (eq. 52)"),
         N_WALLS = V::int_param("n_walls", 1, "Number of walls used (wall1..wall4)").range(0.0, 4.0),
         N_SPHERES = V::int_param("n_spheres", 1, "Number of spheres used (sphere1..sphere4)").range(0.0, 4.0),
+        DSM = V::int_param("dsm", 0, "Dynamic safety margins: 0 Lyapunov (the paper's, section 5), 1 trajectory (predicted closed loop with (w, theta) held + Lyapunov terminal set)").range(0.0, 1.0),
     }
 }
 
@@ -208,6 +213,14 @@ pub fn params_from(v: &Values) -> Params {
             delta: v[R::DELTA],
             circulation_a: v[R::CIRCULATION_A],
             erg_step: v[R::ERG_STEP],
+            // an out-of-range code is refused by the variable's range when set
+            dsm: if v[I::DSM] == 1 {
+                Dsm::Trajectory
+            } else {
+                Dsm::Lyapunov
+            },
+            horizon_s: v[R::HORIZON_S],
+            kappa_terminal: v[R::KAPPA_TERMINAL],
         },
         walls: WALLS[..n_walls]
             .iter()

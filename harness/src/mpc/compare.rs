@@ -1,7 +1,13 @@
-//! `uav-erg compare`: the ERG against the MPC reference governor on the same scenarios
-//! (ideal plant, analytic ball geometry): time to goal, path length, constraint peaks,
-//! smallest distances and violations, as a markdown table, JSON, and a PNG top view
-//! of both paths per scenario.
+//! `uav-erg compare`: the ERG with the Lyapunov margins, the ERG with the trajectory
+//! margins and the MPC reference governor on the same scenarios (ideal plant, analytic
+//! ball geometry): time to goal, path length, constraint peaks, smallest distances,
+//! violations and the closed loop's time per sample, as a markdown table, JSON, and a
+//! PNG top view of the three paths per scenario.
+//!
+//! The two ERG kinds fly each scenario with its own geometry, field and limits; the
+//! margins' tuning is the scenario's for its own kind and, for the other kind, that of
+//! `scenarios/paper.toml` (Lyapunov) or `scenarios/paper_trajectory.toml` (trajectory)
+//! ([`with_dsm`]). The MPC flies the scenario as given.
 
 use super::{fly_mpc, MpcConfig, MpcError, MpcStats};
 use crate::HarnessError;
@@ -11,6 +17,7 @@ use std::path::Path;
 use std::time::Instant;
 use uav_erg::design::Design;
 use uav_erg::model::IdealPlant;
+use uav_erg::params::{Dsm, ErgTuning};
 use uav_erg::scenario::Scenario;
 use uav_erg::sim::{fly, BallGeometry, Sample, Summary};
 
@@ -70,8 +77,75 @@ impl PathAcc {
     }
 }
 
-/// Fly `s` with the ERG and with the MPC governor (`cfg`) on the ideal plant.
-pub fn compare(s: &Scenario, cfg: MpcConfig) -> Result<[Row; 2], HarnessError> {
+/// `s` flown with the margins `dsm`: its own tuning if it is of that kind, else the
+/// kappas (and horizon) of `scenarios/paper.toml` / `paper_trajectory.toml` with the
+/// scenario's field parameters (eta_w, eta_theta, zeta, delta, a, erg_step).
+pub fn with_dsm(s: &Scenario, dsm: Dsm) -> Scenario {
+    let mut out = s.clone();
+    if s.erg.dsm == dsm {
+        return out;
+    }
+    let t = match dsm {
+        Dsm::Lyapunov => Scenario::paper().erg,
+        Dsm::Trajectory => Scenario::paper_trajectory().erg,
+    };
+    let e = &s.erg;
+    out.erg = ErgTuning {
+        eta_w: e.eta_w,
+        eta_theta: e.eta_theta,
+        zeta: e.zeta,
+        delta: e.delta,
+        circulation_a: e.circulation_a,
+        erg_step: e.erg_step,
+        ..t
+    };
+    out
+}
+
+/// The name of a governor row.
+pub fn erg_name(dsm: Dsm) -> &'static str {
+    match dsm {
+        Dsm::Lyapunov => "ERG (Lyapunov)",
+        Dsm::Trajectory => "ERG (trajectory)",
+    }
+}
+
+/// Fly `s` with the ERG of margins `dsm` on the ideal plant.
+fn erg_row(s: &Scenario, dsm: Dsm) -> Result<Row, HarnessError> {
+    let sd = with_dsm(s, dsm);
+    let design = Design::new(&sd.params())?;
+    let mut plant = IdealPlant::new(
+        &design.params.vehicle,
+        sd.initial_state(),
+        sd.sim.plant_step_s,
+    );
+    let mut acc = PathAcc::new();
+    let t0 = Instant::now();
+    let erg = fly(
+        &sd,
+        &design,
+        &mut plant,
+        &mut BallGeometry::for_scenario(&sd),
+        true,
+        "ideal",
+        |x| acc.push(x),
+    )?;
+    Ok(Row {
+        scenario: s.name.clone(),
+        governor: erg_name(dsm),
+        summary: erg,
+        path_length_m: acc.length,
+        wall_clock_s: t0.elapsed().as_secs_f64(),
+        mpc: None,
+        path_xy: acc.xy,
+    })
+}
+
+/// Fly `s` with the ERG (Lyapunov and trajectory margins) and with the MPC governor
+/// (`cfg`) on the ideal plant.
+pub fn compare(s: &Scenario, cfg: MpcConfig) -> Result<[Row; 3], HarnessError> {
+    let lyapunov = erg_row(s, Dsm::Lyapunov)?;
+    let trajectory = erg_row(s, Dsm::Trajectory)?;
     let design = Design::new(&s.params())?;
     let plant = || {
         IdealPlant::new(
@@ -79,27 +153,6 @@ pub fn compare(s: &Scenario, cfg: MpcConfig) -> Result<[Row; 2], HarnessError> {
             s.initial_state(),
             s.sim.plant_step_s,
         )
-    };
-
-    let mut acc = PathAcc::new();
-    let t0 = Instant::now();
-    let erg = fly(
-        s,
-        &design,
-        &mut plant(),
-        &mut BallGeometry::for_scenario(s),
-        true,
-        "ideal",
-        |x| acc.push(x),
-    )?;
-    let erg_row = Row {
-        scenario: s.name.clone(),
-        governor: "ERG",
-        summary: erg,
-        path_length_m: acc.length,
-        wall_clock_s: t0.elapsed().as_secs_f64(),
-        mpc: None,
-        path_xy: acc.xy,
     };
 
     let mut acc = PathAcc::new();
@@ -122,7 +175,7 @@ pub fn compare(s: &Scenario, cfg: MpcConfig) -> Result<[Row; 2], HarnessError> {
         mpc: Some(stats),
         path_xy: acc.xy,
     };
-    Ok([erg_row, mpc_row])
+    Ok([lyapunov, trajectory, mpc_row])
 }
 
 fn dist(x: f64) -> String {
@@ -136,13 +189,13 @@ fn dist(x: f64) -> String {
 /// The markdown table of the rows.
 pub fn table(rows: &[Row]) -> String {
     let mut t = String::from(
-        "| scenario | governor | time to goal [s] | path [m] | max T [N] | max \\|tau\\| [N m] | max attitude err [deg] | min wall dist [m] | min sphere dist [m] | violations T/tau/wall/sphere/att | wall clock [s] |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| scenario | governor | time to goal [s] | path [m] | max T [N] | max \\|tau\\| [N m] | max attitude err [deg] | min wall dist [m] | min sphere dist [m] | violations T/tau/wall/sphere/att | wall clock [s] | per sample [us] |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let s = &r.summary;
         let v = &s.violations;
         t += &format!(
-            "| {} | {} | {} | {:.1} | {:.2} | {:.4} | {:.2} | {} | {} | {}/{}/{}/{}/{} | {:.3} |\n",
+            "| {} | {} | {} | {:.1} | {:.2} | {:.4} | {:.2} | {} | {} | {}/{}/{}/{}/{} | {:.3} | {:.2} |\n",
             r.scenario,
             r.governor,
             s.time_to_goal_s
@@ -158,13 +211,15 @@ pub fn table(rows: &[Row]) -> String {
             v.wall,
             v.obstacle,
             v.attitude,
-            r.wall_clock_s
+            r.wall_clock_s,
+            1e6 * r.wall_clock_s / (s.samples.max(1) as f64)
         );
     }
     t
 }
 
 const ERG_C: RGBColor = RGBColor(31, 119, 180);
+const TRAJ_C: RGBColor = RGBColor(44, 160, 44);
 const MPC_C: RGBColor = RGBColor(230, 110, 0);
 const OBST: RGBColor = RGBColor(200, 200, 200);
 
@@ -220,7 +275,7 @@ fn draw(
     root.fill(&WHITE)?;
     let (legend, body) = root.split_vertically(30);
     legend.draw(&Text::new(
-        "ERG (blue)  vs  MPC reference governor (orange): top view of p; walls and spheres (grey), start (o), r* (x)",
+        "ERG Lyapunov (blue), ERG trajectory (green), MPC-RG (orange): top view of p; walls, spheres (grey), start (o), r* (x)",
         (10, 6),
         ("sans-serif", 18),
     ))?;
@@ -280,7 +335,11 @@ fn draw(
             }
         }
         for row in &mine {
-            let c = if row.governor == "ERG" { ERG_C } else { MPC_C };
+            let c = match row.governor {
+                "ERG (Lyapunov)" => ERG_C,
+                "ERG (trajectory)" => TRAJ_C,
+                _ => MPC_C,
+            };
             chart.draw_series(LineSeries::new(row.path_xy.clone(), c.stroke_width(2)))?;
         }
         let start = (s.initial.p[0], s.initial.p[1]);
