@@ -33,6 +33,7 @@ pub mod error;
 pub mod model;
 pub mod params;
 pub mod rng;
+pub mod rotors;
 pub mod scenario;
 pub mod sim;
 

@@ -44,6 +44,9 @@ pub struct Scenario {
     pub references: Vec<ReferenceSpec>,
     #[serde(default)]
     pub sim: SimSpec,
+    /// Motor-level rotor data for the harness's quadrotor plant (SPEC section 12).
+    #[serde(default)]
+    pub rotors: Option<crate::rotors::RotorsSpec>,
 }
 
 fn default_tol() -> f64 {
@@ -266,6 +269,9 @@ impl Scenario {
                 self.sim.plant_step_s,
                 "erg.erg_step must be a whole multiple of the plant step",
             ));
+        }
+        if let Some(r) = &self.rotors {
+            r.check()?;
         }
         let ic = &self.initial;
         if !ic

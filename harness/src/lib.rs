@@ -7,6 +7,7 @@ pub mod error;
 pub mod figures;
 pub mod mpc;
 pub mod plant;
+pub mod quad;
 pub mod rapier_plant;
 pub mod record;
 pub mod report;

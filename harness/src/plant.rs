@@ -19,6 +19,8 @@ pub enum PlantKind {
     Ideal,
     /// A rapier3d-f64 rigid body.
     Rapier,
+    /// The rapier body driven by four rotors: mixer, motor lag, drag (SPEC section 12).
+    Quadrotor,
 }
 
 impl PlantKind {
@@ -26,6 +28,7 @@ impl PlantKind {
         match self {
             PlantKind::Ideal => "ideal",
             PlantKind::Rapier => "rapier",
+            PlantKind::Quadrotor => "quadrotor",
         }
     }
 }
@@ -34,6 +37,7 @@ impl PlantKind {
 pub enum AnyPlant {
     Ideal(Box<IdealPlant>),
     Rapier(Box<crate::rapier_plant::RapierPlant>),
+    Quadrotor(Box<crate::quad::QuadrotorPlant>),
 }
 
 impl AnyPlant {
@@ -51,6 +55,9 @@ impl AnyPlant {
             PlantKind::Rapier => Ok(AnyPlant::Rapier(Box::new(
                 crate::rapier_plant::RapierPlant::new(scenario)?,
             ))),
+            PlantKind::Quadrotor => Ok(AnyPlant::Quadrotor(Box::new(
+                crate::quad::QuadrotorPlant::new(scenario)?,
+            ))),
         }
     }
 }
@@ -60,6 +67,7 @@ impl Plant for AnyPlant {
         match self {
             AnyPlant::Ideal(p) => p.state(),
             AnyPlant::Rapier(p) => p.state(),
+            AnyPlant::Quadrotor(p) => p.state(),
         }
     }
 
@@ -67,6 +75,7 @@ impl Plant for AnyPlant {
         match self {
             AnyPlant::Ideal(p) => p.advance(cmd, dt),
             AnyPlant::Rapier(p) => p.advance(cmd, dt),
+            AnyPlant::Quadrotor(p) => p.advance(cmd, dt),
         }
     }
 }
@@ -124,6 +133,19 @@ pub struct Flight {
     /// Every controller sample if `record` was set, else empty.
     pub samples: Vec<Sample>,
     pub erg: bool,
+    /// The quadrotor plant's rotor figures and (if `record`) its rotor samples; None
+    /// for the other plants.
+    pub rotors: Option<RotorFlight>,
+}
+
+/// What a flight on the quadrotor plant adds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RotorFlight {
+    pub stats: crate::quad::plant::RotorStats,
+    /// One per controller sample that advanced the plant (all but the last).
+    pub samples: Vec<crate::quad::plant::RotorSample>,
+    pub w_min: f64,
+    pub w_max: f64,
 }
 
 impl Flight {
@@ -184,6 +206,9 @@ pub fn fly_scenario(scenario: &Scenario, opts: &FlyOptions) -> Result<Flight, Ha
     if opts.record {
         let n = (scenario.duration_s / design.params.erg.erg_step).round() as usize + 1;
         samples.reserve_exact(n);
+        if let AnyPlant::Quadrotor(q) = &mut plant {
+            q.record(n);
+        }
     }
     let mut progress = Progress::new(opts.progress, scenario.duration_s);
     let start = Instant::now();
@@ -202,10 +227,20 @@ pub fn fly_scenario(scenario: &Scenario, opts: &FlyOptions) -> Result<Flight, Ha
         },
     )?;
     summary.wall_clock_s = start.elapsed().as_secs_f64();
+    let rotors = match &mut plant {
+        AnyPlant::Quadrotor(q) => Some(RotorFlight {
+            stats: q.stats(),
+            samples: q.take_log(),
+            w_min: q.rotors().w_min,
+            w_max: q.rotors().w_max,
+        }),
+        _ => None,
+    };
     Ok(Flight {
         design,
         summary,
         samples,
         erg: opts.erg,
+        rotors,
     })
 }

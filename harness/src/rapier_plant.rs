@@ -38,8 +38,8 @@ use nalgebra::{Matrix3, Unit, UnitQuaternion, Vector3};
 use rapier3d_f64::math::{Matrix as DMat3, Pose, Real, Rotation as DQuat, Vector as DVec3};
 use rapier3d_f64::prelude::{
     ActiveEvents, ColliderBuilder, ColliderSet, CollisionEvent, ContactPair, EventHandler,
-    MassProperties, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, RigidBodySet, SharedShape,
-    SoftBodySet, SoftBodyTearEvent,
+    MassProperties, PhysicsWorld, RigidBody, RigidBodyBuilder, RigidBodyHandle, RigidBodySet,
+    SharedShape, SoftBodySet, SoftBodyTearEvent,
 };
 use std::sync::atomic::{AtomicU64, Ordering};
 use uav_erg::model::{Command, Plant, State, E3};
@@ -122,11 +122,11 @@ fn invalid(field: &str, value: impl std::fmt::Display, rule: &'static str) -> Ha
     })
 }
 
-fn to_glam(v: &Vector3<f64>) -> DVec3 {
+pub(crate) fn to_glam(v: &Vector3<f64>) -> DVec3 {
     (*v).into()
 }
 
-fn to_na(v: DVec3) -> Vector3<f64> {
+pub(crate) fn to_na(v: DVec3) -> Vector3<f64> {
     v.into()
 }
 
@@ -247,6 +247,13 @@ impl RapierPlant {
         })
     }
 
+    /// How `advance(_, dt)` splits dt: ceil(dt / step) equal steps (with a tolerance, so
+    /// that a whole multiple of the step is not split) and their length.
+    pub fn substeps_of(&self, dt: f64) -> (usize, f64) {
+        let n = ((dt / self.dt) - 1e-9).ceil().max(1.0) as usize;
+        (n, dt / n as f64)
+    }
+
     /// Physics step [s].
     pub fn dt(&self) -> f64 {
         self.dt
@@ -280,17 +287,30 @@ impl RapierPlant {
 
     /// One physics step of length `h` with `cmd` held (wrench rotated to the world frame).
     fn step(&mut self, cmd: &Command, h: f64) {
+        self.step_with(h, |body, q| {
+            let force = q * (-cmd.thrust * E3);
+            let torque = q * cmd.torque;
+            body.add_force(to_glam(&force), true);
+            body.add_torque(to_glam(&torque), true);
+        });
+    }
+
+    /// One physics step of length `h`: forces and torques reset, then `apply(body, q)`
+    /// adds this step's (world-frame) forces, with q the attitude half a step ahead
+    /// (see the module doc) to rotate body-fixed vectors with.
+    pub(crate) fn step_with(
+        &mut self,
+        h: f64,
+        apply: impl FnOnce(&mut RigidBody, &UnitQuaternion<f64>),
+    ) {
         let body = &mut self.world.bodies[self.body];
         let q0: UnitQuaternion<f64> = (*body.rotation()).into();
         // The attitude half a step ahead at the current rate (see the module doc).
         let omega_body = q0.inverse() * to_na(body.angvel());
         let q = q0 * UnitQuaternion::from_scaled_axis(omega_body * (0.5 * h));
-        let force = q * (-cmd.thrust * E3);
-        let torque = q * cmd.torque;
         body.reset_forces(false);
         body.reset_torques(false);
-        body.add_force(to_glam(&force), true);
-        body.add_torque(to_glam(&torque), true);
+        apply(body, &q);
         self.world.integration_parameters.dt = h;
         let before = self.events_started();
         self.world.step_with_events(&(), &self.events);
@@ -351,9 +371,7 @@ impl Plant for RapierPlant {
         if !(dt.is_finite() && dt > 0.0) {
             return;
         }
-        // ceil with a tolerance, so that a whole multiple of the step is not split.
-        let n = ((dt / self.dt) - 1e-9).ceil().max(1.0) as usize;
-        let h = dt / n as f64;
+        let (n, h) = self.substeps_of(dt);
         for _ in 0..n {
             self.step(cmd, h);
         }

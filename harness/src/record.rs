@@ -148,7 +148,8 @@ pub fn write_csv(path: &Path, samples: &[Sample]) -> Result<(), HarnessError> {
 
 /// `summary.json`: the core's `Summary` (SPEC section 8 keys, `wall_clock_s` set), plus
 /// `erg` (bool, false for `--no-erg`), `real_time_factor` and `controller_step_s`,
-/// `plant_step_s`. JSON has no infinity: a distance with nothing to measure is null.
+/// `plant_step_s`, and `rotor_saturated_samples`, `max_rotor_command_ratio` (the
+/// quadrotor plant's [`crate::quad::plant::RotorStats`]; null on the other plants). JSON has no infinity: a distance with nothing to measure is null.
 pub fn summary_json(flight: &Flight, plant_step_s: f64) -> Result<serde_json::Value, HarnessError> {
     let mut v = serde_json::to_value(&flight.summary)?;
     if let Some(m) = v.as_object_mut() {
@@ -159,6 +160,16 @@ pub fn summary_json(flight: &Flight, plant_step_s: f64) -> Result<serde_json::Va
             flight.design.params.erg.erg_step.into(),
         );
         m.insert("plant_step_s".into(), plant_step_s.into());
+        // the quadrotor plant's rotor figures; null on the other plants (no rotors)
+        let r = flight.rotors.as_ref().map(|r| r.stats);
+        m.insert(
+            "rotor_saturated_samples".into(),
+            r.map(|s| s.saturated_samples).into(),
+        );
+        m.insert(
+            "max_rotor_command_ratio".into(),
+            r.map(|s| s.max_command_ratio).into(),
+        );
     }
     Ok(v)
 }

@@ -1,0 +1,99 @@
+//! The scenario's `[rotors]` section (SPEC section 12): the motor-level data of a
+//! quadrotor in PX4's quad-X layout. Plain data, checked here; the physics that uses it
+//! (mixer, motors, aerodynamics, the rapier body) lives in the harness (`harness/src/quad/`).
+//!
+//! RotorPy's `Multirotor` parameter names are given beside each field.
+
+use crate::error::ParamError;
+use serde::{Deserialize, Serialize};
+
+/// How the mixer resolves a demand the rotors cannot produce.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum MixerPriority {
+    /// PX4's sequential desaturation with air-mode off: thrust and roll/pitch first
+    /// (thrust is only ever reduced to make room for roll/pitch), yaw last.
+    #[default]
+    YawLast,
+    /// Each rotor's command clipped on its own (no priority; for comparison).
+    Clip,
+}
+
+/// `[rotors]`: four rotors on an X frame (FRD body, PX4 numbering; the table of
+/// positions and spin senses is the harness's `quad::params::QUAD_X`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotorsSpec {
+    /// Distance from the centre of mass to each rotor hub [m] (RotorPy: |rotor_pos[i]|).
+    pub arm_m: f64,
+    /// Thrust coefficient k_f, f_i = k_f w_i^2 [N/(rad/s)^2] (RotorPy: k_eta).
+    pub k_f: f64,
+    /// Yaw-moment coefficient k_m, |reaction torque| = k_m w_i^2 [N m/(rad/s)^2] (RotorPy: k_m).
+    pub k_m: f64,
+    /// Lowest rotor speed [rad/s] (RotorPy: rotor_speed_min).
+    pub w_min: f64,
+    /// Highest rotor speed [rad/s] (RotorPy: rotor_speed_max).
+    pub w_max: f64,
+    /// Motor time constant [s], w' = (w_cmd - w) / tau_m; 0 = ideal motors (RotorPy: tau_m).
+    pub tau_m: f64,
+    /// Rotor drag (H-force) coefficient: -k_d w_i times the airspeed in the rotor plane
+    /// [N/(rad/s * m/s)] (RotorPy: k_d, with k_z = 0).
+    #[serde(default)]
+    pub k_d: f64,
+    /// Parasitic drag of the frame per body axis, -c_D |v| v [N/(m/s)^2] (RotorPy: c_Dx, c_Dy, c_Dz).
+    #[serde(default)]
+    pub c_d: [f64; 3],
+    /// Spin senses s_i (+1 counter-clockwise seen from above, -1 clockwise) of rotors
+    /// 1..4; default PX4 quad-X: [1, 1, -1, -1] (RotorPy: -rotor_directions, frames mapped).
+    #[serde(default)]
+    pub spin: Option<[i32; 4]>,
+    /// What gives way when a rotor would leave [w_min, w_max].
+    #[serde(default)]
+    pub priority: MixerPriority,
+}
+
+impl RotorsSpec {
+    /// Check every value (field, value and rule on failure).
+    pub fn check(&self) -> Result<(), ParamError> {
+        let pos = |f: &str, x: f64| {
+            if x.is_finite() && x > 0.0 {
+                Ok(())
+            } else {
+                Err(ParamError::invalid(f, x, "must be finite and > 0"))
+            }
+        };
+        let nonneg = |f: &str, x: f64| {
+            if x.is_finite() && x >= 0.0 {
+                Ok(())
+            } else {
+                Err(ParamError::invalid(f, x, "must be finite and >= 0"))
+            }
+        };
+        pos("rotors.arm_m", self.arm_m)?;
+        pos("rotors.k_f", self.k_f)?;
+        pos("rotors.k_m", self.k_m)?;
+        nonneg("rotors.w_min", self.w_min)?;
+        if !(self.w_max.is_finite() && self.w_max > self.w_min) {
+            return Err(ParamError::invalid(
+                "rotors.w_max",
+                format!("{} (w_min = {})", self.w_max, self.w_min),
+                "must be finite and > rotors.w_min",
+            ));
+        }
+        nonneg("rotors.tau_m", self.tau_m)?;
+        nonneg("rotors.k_d", self.k_d)?;
+        for (k, c) in self.c_d.iter().enumerate() {
+            nonneg(&format!("rotors.c_d[{k}]"), *c)?;
+        }
+        if let Some(s) = self.spin {
+            if s.iter().any(|x| x.abs() != 1) || s.iter().sum::<i32>() != 0 {
+                return Err(ParamError::invalid(
+                    "rotors.spin",
+                    format!("{s:?}"),
+                    "each must be +1 or -1, two of each",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
