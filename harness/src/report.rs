@@ -75,6 +75,10 @@ impl DesignReport {
                 "holds": ic_holds, "margin": ic_margin, "value": ic_value, "message": ic_message
             },
         });
+        v["quadrotor"] = match crate::quad::analysis::QuadAnalysis::new(&self.scenario) {
+            Ok(q) => serde_json::to_value(q).unwrap_or(Value::Null),
+            Err(e) => json!({"error": e.to_string()}),
+        };
         if !d.gamma_tau.is_finite() {
             v["gamma_tau_note"] = json!(
                 "no boundary point of |tau| = tau_max points outward with the true torque norm: Gamma_tau is infinite and Delta_tau never limits"
@@ -179,6 +183,12 @@ impl DesignReport {
             }
             Err(e) => {
                 let _ = writeln!(o, "  [FAILS] {e}");
+            }
+        }
+        match crate::quad::analysis::QuadAnalysis::new(s) {
+            Ok(q) => o += &q.text(),
+            Err(e) => {
+                let _ = writeln!(o, "\nquadrotor plant: {e}");
             }
         }
         o

@@ -58,7 +58,17 @@ impl Mixer {
             2 => rotors.r[i].x,
             _ => rotors.spin[i] * ratio,
         });
-        let a_inv = a.try_inverse().ok_or_else(|| {
+        // Rows of A mutually orthogonal (any symmetric X: A A^T diagonal, exactly in
+        // floating point): A^-1 = A^T (A A^T)^-1 entry by entry, so the rotors of a
+        // symmetric frame get bit-identical shares (hover trim is exact).
+        let aat = a * a.transpose();
+        let diagonal = (0..4).all(|i| (0..4).all(|k| i == k || aat[(i, k)] == 0.0));
+        let inverse = if diagonal && (0..4).all(|i| aat[(i, i)] > 0.0) {
+            Some(Matrix4::from_fn(|i, row| a[(row, i)] / aat[(row, row)]))
+        } else {
+            a.try_inverse()
+        };
+        let a_inv = inverse.ok_or_else(|| {
             HarnessError::Param(ParamError::Invalid {
                 field: "rotors.spin".into(),
                 value: format!("{:?}", rotors.spin),

@@ -16,6 +16,7 @@
 //! pi about x (x stays, y and z change sign), see `scripts/quad_rotorpy_check.py`.
 
 pub mod aero;
+pub mod analysis;
 
 pub mod mixer;
 pub mod motor;

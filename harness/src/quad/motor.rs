@@ -61,3 +61,49 @@ impl MotorStep {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_step_matches_a_fine_integration_and_its_means() {
+        let (h, tau, w0, wc) = (1e-3, 0.03, 400.0, 650.0);
+        let out = MotorStep::new(h, tau).advance(w0, wc);
+        // w' = (wc - w) / tau by RK4 at h / 1000, with the means by the trapezoid rule
+        let n = 1000;
+        let k = h / n as f64;
+        let f = |w: f64| (wc - w) / tau;
+        let (mut w, mut sum, mut sum2) = (w0, 0.0, 0.0);
+        for _ in 0..n {
+            let w_prev = w;
+            let (k1, k2) = (f(w), f(w + 0.5 * k * f(w)));
+            let k3 = f(w + 0.5 * k * k2);
+            let k4 = f(w + k * k3);
+            w += k / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            sum += 0.5 * k * (w_prev + w);
+            sum2 += 0.5 * k * (w_prev * w_prev + w * w);
+        }
+        assert!((out.w - w).abs() < 1e-9, "{} vs {w}", out.w);
+        assert!((out.w_mean - sum / h).abs() < 1e-6);
+        assert!(
+            (out.w_sq_mean - sum2 / h).abs() < 1e-3,
+            "{} vs {}",
+            out.w_sq_mean,
+            sum2 / h
+        );
+        // w += (w_cmd - w)(1 - e^{-h/tau}), the form of the brief
+        assert!((out.w - (w0 + (wc - w0) * (1.0 - (-h / tau).exp()))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn zero_time_constant_is_an_ideal_motor() {
+        let out = MotorStep::new(1e-3, 0.0).advance(400.0, 650.0);
+        assert_eq!(out.w, 650.0);
+        assert_eq!(out.w_mean, 650.0);
+        assert_eq!(out.w_sq_mean, 650.0 * 650.0);
+        // and the limit tau_m -> 0 is continuous (the mean square differs by ~ 2 w d tau_m / h)
+        let small = MotorStep::new(1e-3, 1e-9).advance(400.0, 650.0);
+        assert!((small.w - 650.0).abs() < 1e-9 && (small.w_sq_mean - 650.0 * 650.0).abs() < 1.0);
+    }
+}
