@@ -181,10 +181,24 @@ impl Default for SimSpec {
     }
 }
 
+/// A TOML error on one line: `line N: message` (toml's own text spans several lines
+/// with a source excerpt).
+fn toml_error(e: &toml::de::Error, text: &str) -> ParamError {
+    let at = e
+        .span()
+        .map(|r| {
+            let line = text[..r.start.min(text.len())].matches('\n').count() + 1;
+            format!("line {line}: ")
+        })
+        .unwrap_or_default();
+    let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
+    ParamError::Scenario(format!("{at}{msg}"))
+}
+
 impl Scenario {
     /// Parse TOML text.
     pub fn from_toml(text: &str) -> Result<Scenario, ParamError> {
-        let s: Scenario = toml::from_str(text).map_err(|e| ParamError::Scenario(e.to_string()))?;
+        let s: Scenario = toml::from_str(text).map_err(|e| toml_error(&e, text))?;
         s.check()?;
         Ok(s)
     }

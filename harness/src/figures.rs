@@ -9,6 +9,9 @@
 //! - `constraints.png`: thrust, torque norm, attitude error and the distance to each
 //!   wall and sphere over time, each against its limit (dashed red line).
 //! - `tracking.png`: p against w (and r) per axis, and yaw against theta (and phi).
+//! - `rotors.png` (quadrotor plant only): the four rotor speeds against [w_min, w_max],
+//!   the mixer's speed commands, and the wrench the rotors could not produce
+//!   (demanded - achieved: thrust and torque norm).
 //!
 //! Fonts: plotters' `ab_glyph` backend with DejaVu Sans embedded from the `dejavu`
 //! crate, registered once as "sans-serif". No system fonts, fontconfig or freetype are
@@ -81,7 +84,11 @@ pub fn draw_all(
         ("tracking.png", tracking),
     ];
     let mut out = Vec::new();
-    for (name, draw) in figs {
+    let quad: Option<(&str, DrawFn)> = flight
+        .rotors
+        .as_ref()
+        .map(|_| ("rotors.png", rotors as DrawFn));
+    for (name, draw) in figs.into_iter().chain(quad) {
         let path = dir.join(name);
         draw(&path, &data).map_err(|e| HarnessError::Figure {
             path: path.clone(),
@@ -506,6 +513,80 @@ fn tracking(path: &Path, d: &Data) -> DrawResult<()> {
         empty_note: None,
     });
     draw_panels(path, &d.title("Tracking"), &panels, d.duration())
+}
+
+fn rotors(path: &Path, d: &Data) -> DrawResult<()> {
+    let Some(r) = d.flight.rotors.as_ref() else {
+        return Ok(());
+    };
+    let t: Vec<f64> = r.samples.iter().map(|s| s.t).collect();
+    let line = |label: String, y: Vec<f64>, color, dash| Series {
+        label,
+        points: envelope(&t, &y),
+        color,
+        width: 2,
+        dash,
+    };
+    let names = crate::quad::params::QUAD_X;
+    let limits = vec![
+        (r.w_max, format!("w_max = {} rad/s", r.w_max)),
+        (r.w_min, format!("w_min = {} rad/s", r.w_min)),
+    ];
+    let speeds = |cmd: bool| {
+        (0..4)
+            .map(|i| {
+                line(
+                    format!("{} {}", if cmd { "w_cmd" } else { "w" }, names[i].number),
+                    r.samples
+                        .iter()
+                        .map(|s| if cmd { s.w_cmd[i] } else { s.w[i] })
+                        .collect(),
+                    PALETTE[i],
+                    Dash::Solid,
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let panels = [
+        Panel {
+            ylabel: "rotor speed w [rad/s]".into(),
+            series: speeds(false),
+            limits: limits.clone(),
+            empty_note: None,
+        },
+        Panel {
+            ylabel: "mixer command w_cmd [rad/s]".into(),
+            series: speeds(true),
+            limits,
+            empty_note: None,
+        },
+        Panel {
+            ylabel: "not produced (demand - achieved)".into(),
+            series: vec![
+                line(
+                    "thrust [N]".into(),
+                    r.samples
+                        .iter()
+                        .map(|s| s.demanded[0] - s.achieved[0])
+                        .collect(),
+                    BLUE_P,
+                    Dash::Solid,
+                ),
+                line(
+                    "|torque| [N m]".into(),
+                    r.samples
+                        .iter()
+                        .map(|s| (s.demanded - s.achieved).fixed_rows::<3>(1).norm())
+                        .collect(),
+                    ORANGE_W,
+                    Dash::Dashed,
+                ),
+            ],
+            limits: vec![],
+            empty_note: None,
+        },
+    ];
+    draw_panels(path, &d.title("Rotors"), &panels, d.duration())
 }
 
 /// Points of a circle in the x-y plane.

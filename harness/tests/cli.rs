@@ -385,7 +385,7 @@ fn a_missing_file_is_an_error() {
     assert!(stderr(&o).contains("no/such/scenario.toml"));
 }
 
-/// Every scenario in scenarios/, on both plants: zero thrust, wall, sphere and attitude
+/// Every scenario in scenarios/, on every plant (ideal, rapier, quadrotor): zero thrust, wall, sphere and attitude
 /// violations, no contact, r* reached within the duration, and the final yaw at the
 /// final yaw reference.
 #[test]
@@ -398,7 +398,7 @@ fn every_scenario_flies_safely_and_reaches_on_both_plants() {
     files.sort();
     assert!(files.len() >= 6, "the scenario set: {files:?}");
     for f in &files {
-        for plant in ["ideal", "rapier"] {
+        for plant in ["ideal", "rapier", "quadrotor"] {
             let name = format!("{}-{plant}", f.file_stem().unwrap().to_string_lossy());
             let out = out_dir(&format!("all-{name}"));
             let o = fly_on(plant, f, &out, &["--no-figures"]);
@@ -419,4 +419,100 @@ fn every_scenario_flies_safely_and_reaches_on_both_plants() {
             );
         }
     }
+}
+
+// ---------------------------------------------------------------- quadrotor plant (issue 9)
+
+#[test]
+fn fly_paper_on_the_quadrotor_reports_rotor_figures() {
+    let out = out_dir("paper-quadrotor");
+    let o = fly_on("quadrotor", &paper(), &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = read_json(&out.join("summary.json"));
+    assert_eq!(s["plant"], Value::String("quadrotor".into()));
+    assert_eq!(s["reached"], Value::Bool(true));
+    assert_eq!(safety_violations(&s), 0, "{}", s["violations"]);
+    let sat = s["rotor_saturated_samples"].as_u64().expect("a count");
+    let ratio = s["max_rotor_command_ratio"].as_f64().expect("a number");
+    // hover is sqrt(m g / (4 k_f)) / w_max = 0.707 of full speed; the flight asks a little more
+    assert!(sat == 0 && (0.7..1.0).contains(&ratio), "{sat} {ratio}");
+    assert!(out.join("rotors.png").exists(), "the rotor-speed figure");
+    // the other plants have no rotors: null
+    let out_i = out_dir("paper-ideal-rotor-keys");
+    assert!(fly(&paper(), &out_i, &["--no-figures"]).status.success());
+    let si = read_json(&out_i.join("summary.json"));
+    assert!(si["rotor_saturated_samples"].is_null() && si["max_rotor_command_ratio"].is_null());
+}
+
+#[test]
+fn design_warns_about_the_phase_margin_of_30_ms_motors_with_the_papers_gains() {
+    let p = bad_scenario("motors30_paper_gains.toml", |t| {
+        t.replace("tau_m = 0.001", "tau_m = 0.03")
+    });
+    let o = uav_erg(&["design", p.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("phase margin 10.4"), "{text}");
+    assert!(
+        text.contains("WARNING: phase margin below 45 deg"),
+        "{text}"
+    );
+    let o = uav_erg(&["design", p.to_str().unwrap(), "--json"]);
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let axes = v["quadrotor"]["inner_loop"]["axes"].as_array().unwrap();
+    assert!(axes.iter().all(|a| a["warning"] == Value::Bool(true)));
+}
+
+#[test]
+fn paper_motors30_keeps_45_degrees_and_reaches_on_the_quadrotor() {
+    let p = scenarios_dir().join("paper_motors30.toml");
+    let o = uav_erg(&["design", p.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let q = &v["quadrotor"];
+    assert_eq!(q["inner_loop"]["tau_m_s"].as_f64(), Some(0.03));
+    for a in q["inner_loop"]["axes"].as_array().unwrap() {
+        let pm = a["phase_margin_deg"].as_f64().unwrap();
+        assert!(pm >= 45.0, "{}: {pm} deg", a["axis"]);
+    }
+    let out = out_dir("paper-motors30-quadrotor");
+    let o = fly_on("quadrotor", &p, &out, &["--no-figures"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = read_json(&out.join("summary.json"));
+    assert_eq!(s["reached"], Value::Bool(true));
+    assert_eq!(safety_violations(&s), 0, "{}", s["violations"]);
+}
+
+/// Bad `[rotors]` input: exit 2, one line naming the field, the value and the rule.
+fn assert_one_line_error(path: &Path, needles: &[&str]) {
+    for cmd in ["design", "fly"] {
+        let out = out_dir(&format!("bad-rotors-{cmd}-{}", needles[0]));
+        let o = if cmd == "fly" {
+            fly_on("quadrotor", path, &out, &["--no-figures"])
+        } else {
+            uav_erg(&["design", path.to_str().unwrap()])
+        };
+        assert_eq!(o.status.code(), Some(2), "{cmd}: exit code 2");
+        let e = stderr(&o);
+        assert_eq!(e.trim_end().lines().count(), 1, "{cmd}: one line: {e}");
+        for n in needles {
+            assert!(e.contains(n), "{cmd}: the error names {n:?}: {e}");
+        }
+    }
+}
+
+#[test]
+fn bad_rotor_input_exits_2_naming_field_value_and_rule() {
+    let p = bad_scenario("rotors_negative_tau.toml", |t| {
+        t.replace("tau_m = 0.001", "tau_m = -0.01")
+    });
+    assert_one_line_error(&p, &["rotors.tau_m", "-0.01", ">= 0"]);
+    let p = bad_scenario("rotors_w_range.toml", |t| {
+        t.replace("w_max = 800.0", "w_max = 90.0")
+    });
+    assert_one_line_error(&p, &["rotors.w_max", "90", "> rotors.w_min"]);
+    let p = bad_scenario("rotors_unknown_key.toml", |t| {
+        t.replace("tau_m = 0.001", "tau_m = 0.001\ntau_motor = 0.002")
+    });
+    assert_one_line_error(&p, &["tau_motor", "unknown field"]);
 }
