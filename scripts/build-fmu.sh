@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
-# Build both FMI 2.0 co-simulation FMUs:
-#   <target dir>/fmu/uav_erg_controller.fmu and <target dir>/fmu/uav_plant.fmu
+# Build both co-simulation FMUs in FMI 2.0 and FMI 3.0:
+#   <target dir>/fmu/uav_erg_controller.fmu, <target dir>/fmu/uav_plant.fmu       (FMI 2.0)
+#   <target dir>/fmu/fmi3/uav_erg_controller.fmu, <target dir>/fmu/fmi3/uav_plant.fmu (FMI 3.0)
 # (<target dir> is cargo's: ./target, or $CARGO_TARGET_DIR / .cargo/config if set).
 # Each FMU holds modelDescription.xml and documentation/index.html generated from the
-# model's variable table (uav-erg-fmu package) and binaries/linux64/<modelIdentifier>.so.
+# model's variable table (uav-erg-fmu package) and the binary, which exports both
+# standards' functions: binaries/linux64/<id>.so (FMI 2.0), binaries/x86_64-linux/<id>.so
+# (FMI 3.0).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -23,12 +26,17 @@ rm -rf "$STAGE"
 mkdir -p "$OUT"
 "$TARGET_DIR/release/uav-erg-fmu" package "$STAGE"
 
-for id in uav_erg_controller uav_plant; do
-  mkdir -p "$STAGE/$id/binaries/linux64"
-  cp "$TARGET_DIR/release/lib$id.so" "$STAGE/$id/binaries/linux64/$id.so"
-  # release builds carry debug info (profile.release debug = 1): 14 MB -> ~1 MB
-  if command -v strip >/dev/null; then strip --strip-debug "$STAGE/$id/binaries/linux64/$id.so"; fi
-  rm -f "$OUT/$id.fmu"
-  (cd "$STAGE/$id" && python3 -m zipfile -c "$OUT/$id.fmu" modelDescription.xml binaries documentation)
-  echo "built $OUT/$id.fmu"
+mkdir -p "$OUT/fmi3"
+# stage dir : platform folder : output dir
+for variant in "$STAGE:linux64:$OUT" "$STAGE/fmi3:x86_64-linux:$OUT/fmi3"; do
+  IFS=: read -r stage platform out <<<"$variant"
+  for id in uav_erg_controller uav_plant; do
+    mkdir -p "$stage/$id/binaries/$platform"
+    cp "$TARGET_DIR/release/lib$id.so" "$stage/$id/binaries/$platform/$id.so"
+    # release builds carry debug info (profile.release debug = 1): 14 MB -> ~1 MB
+    if command -v strip >/dev/null; then strip --strip-debug "$stage/$id/binaries/$platform/$id.so"; fi
+    rm -f "$out/$id.fmu"
+    (cd "$stage/$id" && python3 -m zipfile -c "$out/$id.fmu" modelDescription.xml binaries documentation)
+    echo "built $out/$id.fmu"
+  done
 done

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi3 import FMU3Slave
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -82,6 +83,19 @@ class Log:
         self._keep.append(cb.logger)  # keep the ctypes callbacks alive
         return cb
 
+    def fmi3_logger(self, instance: str):
+        """The `logMessage` callback of fmpy's FMU3Slave.instantiate (FMI 3.0 passes
+        the plain message, no instance name: `instance` names it here)."""
+
+        def logger(env, status, category, message):
+            text = (message or b"").decode("utf-8", "replace")
+            entry = (instance, LEVELS[status], (category or b"").decode(), text)
+            self.messages.append(entry)
+            if self.echo:
+                print(f"[{entry[1]}] {entry[0]} {entry[2]}: {text}", file=sys.stderr)
+
+        return logger
+
     def errors(self) -> list[str]:
         return [m[3] for m in self.messages if m[1] in ("ERROR", "FATAL")]
 
@@ -102,7 +116,9 @@ _extracted: dict[tuple[str, float], str] = {}
 
 
 class Fmu:
-    """One instance of an FMU: fmpy's FMU2Slave plus value references by name."""
+    """One instance of an FMU: fmpy's FMU2Slave or FMU3Slave (by the FMU's
+    fmiVersion) plus value references by name, and the calls of both standards under
+    one name (`get`, `set`, `get_reals`, `set_reals`, `get_ints`, `do_step`)."""
 
     def __init__(self, path: str | Path, name: str, log: Log | None = None,
                  logging_on: bool = False):
@@ -114,41 +130,88 @@ class Fmu:
         self.md = read_model_description(path)
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.types = {v.name: v.type for v in self.md.modelVariables}
+        self.causality = {v.name: v.causality for v in self.md.modelVariables}
+        self.fmi3 = self.md.fmiVersion.startswith("3")
         self.log = log if log is not None else Log()
-        self.slave = FMU2Slave(
-            guid=self.md.guid,
-            unzipDirectory=_extracted[key],
-            modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
-        self.slave.instantiate(callbacks=self.log.callbacks(), loggingOn=logging_on)
+        if self.fmi3:
+            self.slave = FMU3Slave(
+                guid=self.md.guid,
+                unzipDirectory=_extracted[key],
+                modelIdentifier=self.md.coSimulation.modelIdentifier,
+                instanceName=name,
+            )
+            self.slave.instantiate(loggingOn=logging_on, logMessage=self.log.fmi3_logger(name))
+        else:
+            self.slave = FMU2Slave(
+                guid=self.md.guid,
+                unzipDirectory=_extracted[key],
+                modelIdentifier=self.md.coSimulation.modelIdentifier,
+                instanceName=name,
+            )
+            self.slave.instantiate(callbacks=self.log.callbacks(), loggingOn=logging_on)
 
     def refs(self, names):
         return [self.vr[n] for n in names]
 
     def set(self, values: dict):
-        """Set Real and Integer variables by name."""
-        reals = {k: v for k, v in values.items() if self.types[k] == "Real"}
-        ints = {k: v for k, v in values.items() if self.types[k] == "Integer"}
-        unknown = set(values) - set(reals) - set(ints)
+        """Set Real/Float64 (scalars or, FMI 3.0, arrays as flat sequences) and
+        Integer/Int32/UInt64 variables by name."""
+        reals = {k: v for k, v in values.items() if self.types[k] in ("Real", "Float64")}
+        ints = {k: v for k, v in values.items() if self.types[k] in ("Integer", "Int32")}
+        uints = {k: v for k, v in values.items() if self.types[k] == "UInt64"}
+        unknown = set(values) - set(reals) - set(ints) - set(uints)
         if unknown:
-            raise KeyError(f"not Real or Integer variables: {sorted(unknown)}")
+            raise KeyError(f"not Real, Integer or UInt64 variables: {sorted(unknown)}")
         if reals:
-            self.slave.setReal(self.refs(reals), [float(v) for v in reals.values()])
+            flat = [float(x) for v in reals.values() for x in np.ravel(v)]
+            self.set_reals(self.refs(reals), flat)
         if ints:
-            self.slave.setInteger(self.refs(ints), [int(v) for v in ints.values()])
+            if self.fmi3:
+                self.slave.setInt32(self.refs(ints), [int(v) for v in ints.values()])
+            else:
+                self.slave.setInteger(self.refs(ints), [int(v) for v in ints.values()])
+        if uints:
+            self.slave.setUInt64(self.refs(uints), [int(v) for v in uints.values()])
 
     def get(self, names) -> list:
-        return self.slave.getReal(self.refs(names))
+        return self.get_reals(self.refs(names))
+
+    def get_reals(self, vrs, n=None) -> list:
+        return self.slave.getFloat64(vrs, n) if self.fmi3 else self.slave.getReal(vrs)
+
+    def set_reals(self, vrs, values):
+        if self.fmi3:
+            self.slave.setFloat64(vrs, values)
+        else:
+            self.slave.setReal(vrs, values)
+
+    def get_ints(self, vrs) -> list:
+        return self.slave.getInt32(vrs) if self.fmi3 else self.slave.getInteger(vrs)
+
+    def do_step(self, t: float, h: float):
+        self.slave.doStep(t, h)
 
     def start(self, params: dict | None = None, inputs: dict | None = None,
               stop_time: float | None = None):
-        """setupExperiment(0), enter initialization, set, exit initialization."""
+        """setupExperiment(0), enter initialization, set, exit initialization.
+        FMI 3.0: the structural parameters in `params` (UInt64: n_walls, n_spheres) are
+        set first, in Configuration Mode (they size the arrays set afterwards)."""
         n = len(self.log.messages)
+        values = {**(params or {}), **(inputs or {})}
         try:
-            self.slave.setupExperiment(startTime=0.0, stopTime=stop_time)
-            self.slave.enterInitializationMode()
-            self.set({**(params or {}), **(inputs or {})})
+            if self.fmi3:
+                structural = {k: v for k, v in values.items()
+                              if self.causality.get(k) == "structuralParameter"}
+                if structural:
+                    self.slave.enterConfigurationMode()
+                    self.set(structural)
+                    self.slave.exitConfigurationMode()
+                values = {k: v for k, v in values.items() if k not in structural}
+                self.slave.enterInitializationMode(startTime=0.0, stopTime=stop_time)
+            else:
+                self.slave.setupExperiment(startTime=0.0, stopTime=stop_time)
+                self.slave.enterInitializationMode()
+            self.set(values)
             self.slave.exitInitializationMode()
         except Exception as e:
             errors = [m[3] for m in self.log.messages[n:] if m[1] in ("ERROR", "FATAL")]
@@ -209,15 +272,15 @@ class CoSimulation:
         reference and the controller's outputs for [t, t + h)); the plant advances to
         t + h."""
         t, h = self.t, self.step
-        c, p = self.controller.slave, self.plant.slave
-        c.setReal(self._x_vr, self.x)
-        c.doStep(t, h)
-        out = c.getReal(self._out_vr)
-        active = c.getInteger(self._active_vr)[0]
-        p.setReal(self._cmd_vr, out[:4])
-        p.doStep(t, h)
+        c, p = self.controller, self.plant
+        c.set_reals(self._x_vr, self.x)
+        c.do_step(t, h)
+        out = c.get_reals(self._out_vr)
+        active = c.get_ints(self._active_vr)[0]
+        p.set_reals(self._cmd_vr, out[:4])
+        p.do_step(t, h)
         row = [t, *self.x, *self.reference, *out, active]
-        self.x = p.getReal(self._state_vr)
+        self.x = p.get_reals(self._state_vr)
         self.k += 1
         return row
 
@@ -278,6 +341,13 @@ def geometry(params: dict | None = None, start: dict | None = None):
     (start values of the FMU's modelDescription, overridden by `params`)."""
     p = dict(start or {})
     p.update(params or {})
+    if "wall_c" in p:  # FMI 3.0: arrays (n_walls x 3, n_walls, ...)
+        c = np.reshape(np.asarray(p["wall_c"], dtype=float), (-1, 3))[: int(p["n_walls"])]
+        d = np.ravel(np.asarray(p["wall_d"], dtype=float))[: int(p["n_walls"])]
+        walls = [(ci / np.linalg.norm(ci), di / np.linalg.norm(ci)) for ci, di in zip(c, d)]
+        c0 = np.reshape(np.asarray(p["sphere_center"], dtype=float), (-1, 3))[: int(p["n_spheres"])]
+        r = np.ravel(np.asarray(p["sphere_R"], dtype=float))[: int(p["n_spheres"])]
+        return walls, list(zip(c0, r))
     walls = []
     for i in range(1, int(p["n_walls"]) + 1):
         c = np.array([p[f"wall{i}_c_{a}"] for a in "xyz"])
@@ -292,8 +362,14 @@ def geometry(params: dict | None = None, start: dict | None = None):
 
 def start_values(fmu_path) -> dict:
     md = read_model_description(str(fmu_path))
-    conv = {"Real": float, "Integer": int}
-    return {v.name: conv[v.type](v.start) for v in md.modelVariables
+    conv = {"Real": float, "Integer": int, "Float64": float, "Int32": int, "UInt64": int}
+
+    def value(v):
+        if v.dimensions:  # FMI 3.0 array: the start attribute lists the elements
+            return [float(x) for x in str(v.start).split()]
+        return conv[v.type](v.start)
+
+    return {v.name: value(v) for v in md.modelVariables
             if v.start is not None and v.type in conv}
 
 

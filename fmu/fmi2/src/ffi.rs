@@ -11,11 +11,11 @@
 //! so NULL callbacks are fine. `fmuResourceLocation` is not used either (NULL is fine).
 
 use crate::instance::{magic_of, Instance, Snapshot, INSTANCE_TAG, SNAPSHOT_TAG};
-use crate::logger::{Logger, EVENTS};
+use crate::logger::{printf_safe, Logger, Severity, Sink, EVENTS};
 use crate::model::Model;
 use crate::types::*;
 use crate::xml::guid;
-use std::ffi::{c_int, CStr};
+use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// The instance behind `c`, if it is one of model `M`.
@@ -95,6 +95,43 @@ unsafe fn string(s: FmiString) -> Option<String> {
     }
 }
 
+/// The FMI 2.0 log sink: the message as the printf format of `fmi2CallbackLogger`
+/// ('%' doubled), no variadic arguments.
+///
+/// # Safety
+/// `sink.callback` must be an `fmi2CallbackLogger`.
+unsafe fn emit_fmi2(
+    sink: &Sink,
+    instance: &CString,
+    severity: Severity,
+    category: &str,
+    message: &str,
+) {
+    // SAFETY: made from an fmi2CallbackLogger in `instantiate`.
+    let cb: unsafe extern "C" fn(
+        ComponentEnvironment,
+        FmiString,
+        Status,
+        FmiString,
+        FmiString,
+        ...
+    ) = std::mem::transmute(sink.callback);
+    let status = match severity {
+        Severity::Ok => Status::Ok,
+        Severity::Warning => Status::Warning,
+        Severity::Error => Status::Error,
+    };
+    let cat = CString::new(category).unwrap_or_default();
+    let msg = printf_safe(message);
+    cb(
+        sink.env,
+        instance.as_ptr(),
+        status,
+        cat.as_ptr(),
+        msg.as_ptr() as *const c_char,
+    );
+}
+
 pub extern "C" fn get_types_platform() -> FmiString {
     c"default".as_ptr()
 }
@@ -123,13 +160,16 @@ pub unsafe fn instantiate<M: Model>(
         } else {
             Some(*functions)
         };
-        let (callback, env) = cb.map_or((None, std::ptr::null_mut()), |f| {
-            (f.logger, f.component_environment)
+        let sink = cb.and_then(|f| {
+            f.logger.map(|l| Sink {
+                emit: emit_fmi2,
+                callback: l as *const c_void,
+                env: f.component_environment,
+            })
         });
         let inst_name = string(name);
         let log = Logger::new(
-            callback,
-            env,
+            sink,
             inst_name.as_deref().unwrap_or(""),
             logging_on != FALSE,
         );

@@ -23,7 +23,7 @@ use crate::bytes::{self, Reader};
 use crate::logger::{Logger, EVENTS};
 use crate::model::Model;
 use crate::types::Status;
-use crate::variable::{Causality, Kind, Values, Variable};
+use crate::variable::{Causality, Kind, Standard, Values, Variable};
 use crate::xml::guid;
 
 /// The FMI 2.0 CS phases this FMU can be in.
@@ -97,7 +97,7 @@ pub struct Instance<M> {
     pub core: Core<M>,
 }
 
-const SERIAL_MAGIC: &[u8; 8] = b"UAVFMI2S";
+const SERIAL_MAGIC: &[u8; 8] = b"UAVFMI2T";
 
 /// A per-model tag: FNV-1a of the identifier, xor a tag for the kind of object.
 pub fn magic_of<M: Model>(kind: u64) -> u64 {
@@ -132,7 +132,7 @@ impl<M: Model> Core<M> {
     fn start() -> Core<M> {
         Core {
             phase: Phase::Instantiated,
-            values: Values::start(M::REALS, M::INTEGERS),
+            values: Values::start(M::REALS, M::INTEGERS, Standard::Fmi2),
             model: None,
             time: 0.0,
             start_time: 0.0,
@@ -259,17 +259,27 @@ impl<M: Model> Instance<M> {
 
     fn table(kind: Kind) -> &'static [Variable] {
         match kind {
-            Kind::Real => M::REALS,
-            Kind::Integer => M::INTEGERS,
+            Kind::Float64 => M::REALS,
+            Kind::Int32 => M::INTEGERS,
         }
     }
 
     fn lookup(&mut self, function: &str, kind: Kind, vr: u32) -> Result<&'static Variable, Status> {
-        match Self::table(kind).get(vr as usize) {
+        match Self::table(kind)
+            .get(vr as usize)
+            .filter(|v| v.in_standard(Standard::Fmi2))
+        {
             Some(v) => Ok(v),
             None => Err(self.fail(&format!(
-                "{function}: unknown value reference {vr} (the FMU has {} {kind:?} variables)",
-                Self::table(kind).len()
+                "{function}: unknown value reference {vr} (the FMU has {} {} variables)",
+                Self::table(kind)
+                    .iter()
+                    .filter(|v| v.in_standard(Standard::Fmi2))
+                    .count(),
+                match kind {
+                    Kind::Float64 => "Real",
+                    Kind::Int32 => "Integer",
+                }
             ))),
         }
     }
@@ -310,14 +320,14 @@ impl<M: Model> Instance<M> {
             return s;
         }
         for vr in vrs {
-            if let Err(s) = self.lookup("fmi2GetReal", Kind::Real, *vr) {
+            if let Err(s) = self.lookup("fmi2GetReal", Kind::Float64, *vr) {
                 return s;
             }
         }
-        let (calc, status) = self.initial_outputs("fmi2GetReal", Kind::Real, vrs);
+        let (calc, status) = self.initial_outputs("fmi2GetReal", Kind::Float64, vrs);
         let values = calc.as_ref().unwrap_or(&self.core.values);
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
-            *o = values.real[*vr as usize];
+            *o = values.get_real(&M::REALS[*vr as usize]);
         }
         status
     }
@@ -327,11 +337,11 @@ impl<M: Model> Instance<M> {
             return s;
         }
         for vr in vrs {
-            if let Err(s) = self.lookup("fmi2GetInteger", Kind::Integer, *vr) {
+            if let Err(s) = self.lookup("fmi2GetInteger", Kind::Int32, *vr) {
                 return s;
             }
         }
-        let (calc, status) = self.initial_outputs("fmi2GetInteger", Kind::Integer, vrs);
+        let (calc, status) = self.initial_outputs("fmi2GetInteger", Kind::Int32, vrs);
         let values = calc.as_ref().unwrap_or(&self.core.values);
         for (vr, o) in vrs.iter().zip(out.iter_mut()) {
             *o = values.integer[*vr as usize];
@@ -375,7 +385,7 @@ impl<M: Model> Instance<M> {
                 phase_names(allowed)
             )));
         }
-        if let Some(why) = v.reject(value) {
+        if let Some(why) = v.reject(value, Standard::Fmi2) {
             return Err(self.fail(&format!("{function}: {why}")));
         }
         Ok(())
@@ -386,14 +396,14 @@ impl<M: Model> Instance<M> {
             return s;
         }
         for (vr, x) in vrs.iter().zip(vals) {
-            let v = match self.lookup("fmi2SetReal", Kind::Real, *vr) {
+            let v = match self.lookup("fmi2SetReal", Kind::Float64, *vr) {
                 Ok(v) => v,
                 Err(s) => return s,
             };
             if let Err(s) = self.check_set("fmi2SetReal", v, *x) {
                 return s;
             }
-            self.core.values.real[*vr as usize] = *x;
+            self.core.values.set_real(v, *x);
         }
         Status::Ok
     }
@@ -403,7 +413,7 @@ impl<M: Model> Instance<M> {
             return s;
         }
         for (vr, x) in vrs.iter().zip(vals) {
-            let v = match self.lookup("fmi2SetInteger", Kind::Integer, *vr) {
+            let v = match self.lookup("fmi2SetInteger", Kind::Int32, *vr) {
                 Ok(v) => v,
                 Err(s) => return s,
             };
@@ -473,14 +483,7 @@ impl<M: Model> Instance<M> {
         bytes::put_f64(&mut out, c.start_time);
         out.push(u8::from(c.stop_time.is_some()));
         bytes::put_f64(&mut out, c.stop_time.unwrap_or(0.0));
-        bytes::put_u32(&mut out, c.values.real.len() as u32);
-        for x in &c.values.real {
-            bytes::put_f64(&mut out, *x);
-        }
-        bytes::put_u32(&mut out, c.values.integer.len() as u32);
-        for x in &c.values.integer {
-            bytes::put_i32(&mut out, *x);
-        }
+        c.values.save(&mut out);
         match &c.model {
             Some(m) => {
                 out.push(1);
@@ -514,23 +517,7 @@ impl<M: Model> Instance<M> {
         let start_time = r.f64()?;
         let has_stop = r.u8()? != 0;
         let stop = r.f64()?;
-        let n = r.u32()? as usize;
-        if n != M::REALS.len() {
-            return Err(format!(
-                "serialized state has {n} Reals, the FMU {}",
-                M::REALS.len()
-            ));
-        }
-        let real = (0..n).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
-        let n = r.u32()? as usize;
-        if n != M::INTEGERS.len() {
-            return Err(format!(
-                "serialized state has {n} Integers, the FMU {}",
-                M::INTEGERS.len()
-            ));
-        }
-        let integer = (0..n).map(|_| r.i32()).collect::<Result<Vec<_>, _>>()?;
-        let values = Values { real, integer };
+        let values = Values::load(&mut r, M::REALS, M::INTEGERS)?;
         let model = match r.u8()? {
             0 => None,
             _ => {

@@ -6,20 +6,18 @@
 //! categories ([`logger`]), FMU state get/set/serialize ([`instance::Snapshot`]),
 //! error statuses, `catch_unwind` around every entry point ([`ffi`]) and the
 //! generator of `modelDescription.xml` ([`xml`]). A model implements the small
-//! [`Model`] trait; a cdylib exports it with [`export_fmi2!`].
+//! [`Model`] trait of `uav-erg-fmu-common` (re-exported here with the table, the
+//! bytes and the logger); a cdylib exports it with [`export_fmi2!`].
 
-pub mod bytes;
 pub mod ffi;
 #[cfg(feature = "host")]
 pub mod host;
 pub mod instance;
-pub mod logger;
-pub mod model;
 pub mod types;
-pub mod variable;
 pub mod xml;
 
-pub use logger::Logger;
-pub use model::{Experiment, Model, ModelInfo};
 pub use types::Status;
-pub use variable::{Causality, Kind, Values, Variability, Variable};
+pub use uav_erg_fmu_common::{bytes, logger, model, variable, variables};
+pub use uav_erg_fmu_common::{
+    Causality, Experiment, Kind, Logger, Model, ModelInfo, Standard, Values, Variability, Variable,
+};

@@ -13,191 +13,20 @@
 
 use crate::logger::CATEGORIES;
 use crate::model::Model;
-use crate::variable::{Causality, Kind, Variability, Variable};
+use crate::variable::{Causality, Kind, Standard, Variability, Variable};
 use std::fmt::Write;
+pub use uav_erg_fmu_common::xml::escape;
+use uav_erg_fmu_common::xml::{token, units_used};
 
-fn fnv(seed: u64, data: &[u8]) -> u64 {
-    let mut h = seed;
-    for b in data {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
-}
-
-fn describe(v: &Variable) -> String {
-    format!(
-        "{}|{}|{:?}|{:?}|{:?}|{}|{:?}|{:?}|{:?}|{}",
-        v.name,
-        v.vr,
-        v.kind,
-        v.causality,
-        v.variability,
-        v.unit,
-        v.start.map(f64::to_bits),
-        v.min.map(f64::to_bits),
-        v.max.map(f64::to_bits),
-        v.description
-    )
-}
-
-/// The model's GUID, `{8-4-4-4-12}` hex.
+/// The model's GUID, `{8-4-4-4-12}` hex: a hash of every row's attributes.
 pub fn guid<M: Model>() -> String {
-    let mut text = format!("{}|{}|", M::INFO.identifier, M::INFO.version);
-    for v in M::REALS.iter().chain(M::INTEGERS) {
-        text.push_str(&describe(v));
-        text.push('\n');
-    }
-    let a = fnv(0xcbf2_9ce4_8422_2325, text.as_bytes());
-    let b = fnv(0x8422_2325_cbf2_9ce4, text.as_bytes());
-    let x = format!("{a:016x}{b:016x}");
-    format!(
-        "{{{}-{}-{}-{}-{}}}",
-        &x[0..8],
-        &x[8..12],
-        &x[12..16],
-        &x[16..20],
-        &x[20..32]
-    )
-}
-
-/// A unit of UnitDefinitions: SI base exponents (kg, m, s, rad) and a factor.
-struct UnitDef {
-    name: &'static str,
-    kg: i32,
-    m: i32,
-    s: i32,
-    rad: i32,
-    factor: f64,
-}
-
-const UNITS: &[UnitDef] = &[
-    UnitDef {
-        name: "m",
-        kg: 0,
-        m: 1,
-        s: 0,
-        rad: 0,
-        factor: 1.0,
-    },
-    UnitDef {
-        name: "m/s",
-        kg: 0,
-        m: 1,
-        s: -1,
-        rad: 0,
-        factor: 1.0,
-    },
-    UnitDef {
-        name: "m/s2",
-        kg: 0,
-        m: 1,
-        s: -2,
-        rad: 0,
-        factor: 1.0,
-    },
-    UnitDef {
-        name: "kg",
-        kg: 1,
-        m: 0,
-        s: 0,
-        rad: 0,
-        factor: 1.0,
-    },
-    UnitDef {
-        name: "kg.m2",
-        kg: 1,
-        m: 2,
-        s: 0,
-        rad: 0,
-        factor: 1.0,
-    },
-    UnitDef {
-        name: "N",
-        kg: 1,
-        m: 1,
-        s: -2,
-        rad: 0,
-        factor: 1.0,
-    },
-    UnitDef {
-        name: "N.m",
-        kg: 1,
-        m: 2,
-        s: -2,
-        rad: 0,
-        factor: 1.0,
-    },
-    UnitDef {
-        name: "N.m.s",
-        kg: 1,
-        m: 2,
-        s: -1,
-        rad: 0,
-        factor: 1.0,
-    },
-    UnitDef {
-        name: "s",
-        kg: 0,
-        m: 0,
-        s: 1,
-        rad: 0,
-        factor: 1.0,
-    },
-    UnitDef {
-        name: "1/s",
-        kg: 0,
-        m: 0,
-        s: -1,
-        rad: 0,
-        factor: 1.0,
-    },
-    UnitDef {
-        name: "1/s2",
-        kg: 0,
-        m: 0,
-        s: -2,
-        rad: 0,
-        factor: 1.0,
-    },
-    UnitDef {
-        name: "rad",
-        kg: 0,
-        m: 0,
-        s: 0,
-        rad: 1,
-        factor: 1.0,
-    },
-    UnitDef {
-        name: "rad/s",
-        kg: 0,
-        m: 0,
-        s: -1,
-        rad: 1,
-        factor: 1.0,
-    },
-    UnitDef {
-        name: "deg",
-        kg: 0,
-        m: 0,
-        s: 0,
-        rad: 1,
-        factor: std::f64::consts::PI / 180.0,
-    },
-];
-
-/// Escape text for an XML attribute.
-pub fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+    token::<M>("")
 }
 
 fn num(x: f64, kind: Kind) -> String {
     match kind {
-        Kind::Real => format!("{x}"),
-        Kind::Integer => format!("{}", x as i64),
+        Kind::Float64 => format!("{x}"),
+        Kind::Int32 => format!("{}", x as i64),
     }
 }
 
@@ -208,7 +37,11 @@ pub fn model_description<M: Model>(
     output_dependencies: impl Fn(&Variable) -> Vec<&'static str>,
 ) -> Result<String, String> {
     let info = M::INFO;
-    let vars: Vec<&Variable> = M::REALS.iter().chain(M::INTEGERS).collect();
+    let vars: Vec<&Variable> = M::REALS
+        .iter()
+        .chain(M::INTEGERS)
+        .filter(|v| v.in_standard(Standard::Fmi2))
+        .collect();
     let mut x = String::new();
     let w = &mut x;
     let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
@@ -225,24 +58,9 @@ pub fn model_description<M: Model>(
         r#"  <CoSimulation modelIdentifier="{}" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>"#,
         info.identifier
     );
-    // units actually used, in the order of UNITS
-    let mut used = Vec::new();
-    for v in &vars {
-        if v.unit.is_empty() {
-            continue;
-        }
-        if !UNITS.iter().any(|u| u.name == v.unit) {
-            return Err(format!(
-                "variable `{}`: unit `{}` is not defined",
-                v.name, v.unit
-            ));
-        }
-        if !used.contains(&v.unit) {
-            used.push(v.unit);
-        }
-    }
+    let used = units_used(&vars)?;
     let _ = writeln!(w, "  <UnitDefinitions>");
-    for u in UNITS.iter().filter(|u| used.contains(&u.name)) {
+    for u in used {
         let mut base = String::new();
         for (name, e) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
             if e != 0 {
@@ -296,8 +114,8 @@ pub fn model_description<M: Model>(
             escape(v.description)
         );
         let tag = match v.kind {
-            Kind::Real => "Real",
-            Kind::Integer => "Integer",
+            Kind::Float64 => "Real",
+            Kind::Int32 => "Integer",
         };
         let mut attrs = String::new();
         if !v.unit.is_empty() {

@@ -1,7 +1,7 @@
 //! Helpers shared by the two models.
 
 use nalgebra::{Matrix3, SymmetricEigen};
-use uav_erg_fmi2::{Causality, Values, Variable};
+use uav_erg_fmu_common::{Causality, Values, Variable};
 
 /// J from (J_xx, J_yy, J_zz, J_xy, J_xz, J_yz), symmetric by construction.
 pub fn inertia(j: [f64; 6]) -> Matrix3<f64> {
@@ -32,5 +32,12 @@ pub fn params_key(v: &Values, reals: &[Variable], integers: &[Variable]) -> Vec<
         .iter()
         .filter(|x| x.causality == Causality::Parameter)
         .map(|x| v.integer[x.vr as usize] as u64);
-    r.chain(i).collect()
+    let a = reals
+        .iter()
+        .filter(|x| x.causality == Causality::Parameter && x.array.is_some())
+        .flat_map(|x| {
+            let arr = v.array(x.vr as usize);
+            std::iter::once(arr.len() as u64).chain(arr.iter().map(|y| y.to_bits()))
+        });
+    r.chain(i).chain(a).collect()
 }

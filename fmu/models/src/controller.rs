@@ -1,12 +1,15 @@
-//! `uav_erg_controller`: the cascade controller + ERG of the core as an FMI 2.0
-//! co-simulation model (SPEC section 9).
+//! `uav_erg_controller`: the cascade controller + ERG of the core as an FMI 2.0 and
+//! FMI 3.0 co-simulation model (SPEC section 9).
 //!
 //! Decisions:
 //! - Parameters describe a *point* vehicle: walls and spheres are used as given (no
 //!   inflation by a collision shape; inflate them yourself if the vehicle has a size).
 //! - `epsilon = 0` and `eta = 0` mean "let the offline design choose".
-//! - Walls/spheres: 4 slots each; only the first `n_walls` / `n_spheres` are used,
-//!   the values of unused slots are ignored.
+//! - Walls/spheres: the arrays `wall_c`, `wall_d`, `sphere_center`, `sphere_R`. FMI
+//!   3.0 shows them as array variables sized by the structural parameters `n_walls`,
+//!   `n_spheres` (at most [`MAX_CONSTRAINTS`]); FMI 2.0 shows their first four rows
+//!   as the scalars `wall1_c_x` .. `sphere4_R` and uses the first `n_walls` /
+//!   `n_spheres` (<= 4) of them, the values of unused slots are ignored.
 //! - The offline design ([`Design::new`]) and the eq. 56 check at the initial inputs
 //!   ([`Governor::new`]) run in `fmi2ExitInitializationMode`: set the measured state
 //!   inputs before it (w(0) = p(0), theta(0) = yaw(q(0))).
@@ -28,13 +31,13 @@ use uav_erg::design::Design;
 use uav_erg::erg::{Governor, Reference, StepOutput};
 use uav_erg::model::State;
 use uav_erg::params::{DesignChoices, ErgTuning, Gains, Limits, Params, Sphere, Vehicle, Wall};
-use uav_erg_fmi2::bytes::{self, Reader};
-use uav_erg_fmi2::logger::{DESIGN, EVENTS};
-use uav_erg_fmi2::{variables, Experiment, Logger, Model, ModelInfo, Values, Variable as V};
+use uav_erg_fmu_common::bytes::{self, Reader};
+use uav_erg_fmu_common::logger::{DESIGN, EVENTS};
+use uav_erg_fmu_common::{variables, Experiment, Logger, Model, ModelInfo, Values, Variable as V};
 
 variables! {
     /// The Real variables of the controller (value reference = discriminant).
-    pub enum R: Real {
+    pub enum R: Float64 {
         P_X = V::input("p_x", "m", 0.0, "Measured position x, world frame (z down)"),
         P_Y = V::input("p_y", "m", 0.0, "Measured position y, world frame"),
         P_Z = V::input("p_z", "m", 0.0, "Measured position z, world frame (down)"),
@@ -97,64 +100,65 @@ variables! {
         CIRCULATION_A = V::param("circulation_a", "", 1.0, "a of eq. 55: mix of the two circulation directions").range(0.0, 1.0),
         ERG_STEP = V::param("erg_step", "s", 0.001, "Controller sample period and ERG integration step (<= 0.1 s)"),
 
-        WALL1_C_X = V::param("wall1_c_x", "", FRAC_1_SQRT_2, "Wall 1 normal c, x: constraint c^T p + d >= 0 (normalized on use)"),
-        WALL1_C_Y = V::param("wall1_c_y", "", FRAC_1_SQRT_2, "Wall 1 normal c, y"),
-        WALL1_C_Z = V::param("wall1_c_z", "", 0.0, "Wall 1 normal c, z"),
-        WALL1_D = V::param("wall1_d", "m", 42.42640687119285, "Wall 1 offset d (60/sqrt(2))"),
-        WALL2_C_X = V::param("wall2_c_x", "", 0.0, "Wall 2 normal c, x (used if n_walls >= 2)"),
-        WALL2_C_Y = V::param("wall2_c_y", "", 0.0, "Wall 2 normal c, y"),
-        WALL2_C_Z = V::param("wall2_c_z", "", 0.0, "Wall 2 normal c, z"),
-        WALL2_D = V::param("wall2_d", "m", 0.0, "Wall 2 offset d"),
-        WALL3_C_X = V::param("wall3_c_x", "", 0.0, "Wall 3 normal c, x (used if n_walls >= 3)"),
-        WALL3_C_Y = V::param("wall3_c_y", "", 0.0, "Wall 3 normal c, y"),
-        WALL3_C_Z = V::param("wall3_c_z", "", 0.0, "Wall 3 normal c, z"),
-        WALL3_D = V::param("wall3_d", "m", 0.0, "Wall 3 offset d"),
-        WALL4_C_X = V::param("wall4_c_x", "", 0.0, "Wall 4 normal c, x (used if n_walls = 4)"),
-        WALL4_C_Y = V::param("wall4_c_y", "", 0.0, "Wall 4 normal c, y"),
-        WALL4_C_Z = V::param("wall4_c_z", "", 0.0, "Wall 4 normal c, z"),
-        WALL4_D = V::param("wall4_d", "m", 0.0, "Wall 4 offset d"),
+        WALL1_C_X = V::param("wall1_c_x", "", FRAC_1_SQRT_2, "Wall 1 normal c, x: constraint c^T p + d >= 0 (normalized on use)").element_of(R::WALL_C as u32, 0),
+        WALL1_C_Y = V::param("wall1_c_y", "", FRAC_1_SQRT_2, "Wall 1 normal c, y").element_of(R::WALL_C as u32, 1),
+        WALL1_C_Z = V::param("wall1_c_z", "", 0.0, "Wall 1 normal c, z").element_of(R::WALL_C as u32, 2),
+        WALL1_D = V::param("wall1_d", "m", 42.42640687119285, "Wall 1 offset d (60/sqrt(2))").element_of(R::WALL_D as u32, 0),
+        WALL2_C_X = V::param("wall2_c_x", "", 0.0, "Wall 2 normal c, x (used if n_walls >= 2)").element_of(R::WALL_C as u32, 3),
+        WALL2_C_Y = V::param("wall2_c_y", "", 0.0, "Wall 2 normal c, y").element_of(R::WALL_C as u32, 4),
+        WALL2_C_Z = V::param("wall2_c_z", "", 0.0, "Wall 2 normal c, z").element_of(R::WALL_C as u32, 5),
+        WALL2_D = V::param("wall2_d", "m", 0.0, "Wall 2 offset d").element_of(R::WALL_D as u32, 1),
+        WALL3_C_X = V::param("wall3_c_x", "", 0.0, "Wall 3 normal c, x (used if n_walls >= 3)").element_of(R::WALL_C as u32, 6),
+        WALL3_C_Y = V::param("wall3_c_y", "", 0.0, "Wall 3 normal c, y").element_of(R::WALL_C as u32, 7),
+        WALL3_C_Z = V::param("wall3_c_z", "", 0.0, "Wall 3 normal c, z").element_of(R::WALL_C as u32, 8),
+        WALL3_D = V::param("wall3_d", "m", 0.0, "Wall 3 offset d").element_of(R::WALL_D as u32, 2),
+        WALL4_C_X = V::param("wall4_c_x", "", 0.0, "Wall 4 normal c, x (used if n_walls = 4)").element_of(R::WALL_C as u32, 9),
+        WALL4_C_Y = V::param("wall4_c_y", "", 0.0, "Wall 4 normal c, y").element_of(R::WALL_C as u32, 10),
+        WALL4_C_Z = V::param("wall4_c_z", "", 0.0, "Wall 4 normal c, z").element_of(R::WALL_C as u32, 11),
+        WALL4_D = V::param("wall4_d", "m", 0.0, "Wall 4 offset d").element_of(R::WALL_D as u32, 3),
 
-        SPHERE1_X = V::param("sphere1_x", "m", 0.0, "Sphere 1 centre x: constraint |p - p0| >= R"),
-        SPHERE1_Y = V::param("sphere1_y", "m", 23.0, "Sphere 1 centre y"),
-        SPHERE1_Z = V::param("sphere1_z", "m", 0.0, "Sphere 1 centre z"),
-        SPHERE1_R = V::param("sphere1_R", "m", 8.0, "Sphere 1 radius R"),
-        SPHERE2_X = V::param("sphere2_x", "m", 0.0, "Sphere 2 centre x (used if n_spheres >= 2)"),
-        SPHERE2_Y = V::param("sphere2_y", "m", 0.0, "Sphere 2 centre y"),
-        SPHERE2_Z = V::param("sphere2_z", "m", 0.0, "Sphere 2 centre z"),
-        SPHERE2_R = V::param("sphere2_R", "m", 0.0, "Sphere 2 radius R"),
-        SPHERE3_X = V::param("sphere3_x", "m", 0.0, "Sphere 3 centre x (used if n_spheres >= 3)"),
-        SPHERE3_Y = V::param("sphere3_y", "m", 0.0, "Sphere 3 centre y"),
-        SPHERE3_Z = V::param("sphere3_z", "m", 0.0, "Sphere 3 centre z"),
-        SPHERE3_R = V::param("sphere3_R", "m", 0.0, "Sphere 3 radius R"),
-        SPHERE4_X = V::param("sphere4_x", "m", 0.0, "Sphere 4 centre x (used if n_spheres = 4)"),
-        SPHERE4_Y = V::param("sphere4_y", "m", 0.0, "Sphere 4 centre y"),
-        SPHERE4_Z = V::param("sphere4_z", "m", 0.0, "Sphere 4 centre z"),
-        SPHERE4_R = V::param("sphere4_R", "m", 0.0, "Sphere 4 radius R"),
+        SPHERE1_X = V::param("sphere1_x", "m", 0.0, "Sphere 1 centre x: constraint |p - p0| >= R").element_of(R::SPHERE_CENTER as u32, 0),
+        SPHERE1_Y = V::param("sphere1_y", "m", 23.0, "Sphere 1 centre y").element_of(R::SPHERE_CENTER as u32, 1),
+        SPHERE1_Z = V::param("sphere1_z", "m", 0.0, "Sphere 1 centre z").element_of(R::SPHERE_CENTER as u32, 2),
+        SPHERE1_R = V::param("sphere1_R", "m", 8.0, "Sphere 1 radius R").element_of(R::SPHERE_R as u32, 0),
+        SPHERE2_X = V::param("sphere2_x", "m", 0.0, "Sphere 2 centre x (used if n_spheres >= 2)").element_of(R::SPHERE_CENTER as u32, 3),
+        SPHERE2_Y = V::param("sphere2_y", "m", 0.0, "Sphere 2 centre y").element_of(R::SPHERE_CENTER as u32, 4),
+        SPHERE2_Z = V::param("sphere2_z", "m", 0.0, "Sphere 2 centre z").element_of(R::SPHERE_CENTER as u32, 5),
+        SPHERE2_R = V::param("sphere2_R", "m", 0.0, "Sphere 2 radius R").element_of(R::SPHERE_R as u32, 1),
+        SPHERE3_X = V::param("sphere3_x", "m", 0.0, "Sphere 3 centre x (used if n_spheres >= 3)").element_of(R::SPHERE_CENTER as u32, 6),
+        SPHERE3_Y = V::param("sphere3_y", "m", 0.0, "Sphere 3 centre y").element_of(R::SPHERE_CENTER as u32, 7),
+        SPHERE3_Z = V::param("sphere3_z", "m", 0.0, "Sphere 3 centre z").element_of(R::SPHERE_CENTER as u32, 8),
+        SPHERE3_R = V::param("sphere3_R", "m", 0.0, "Sphere 3 radius R").element_of(R::SPHERE_R as u32, 2),
+        SPHERE4_X = V::param("sphere4_x", "m", 0.0, "Sphere 4 centre x (used if n_spheres = 4)").element_of(R::SPHERE_CENTER as u32, 9),
+        SPHERE4_Y = V::param("sphere4_y", "m", 0.0, "Sphere 4 centre y").element_of(R::SPHERE_CENTER as u32, 10),
+        SPHERE4_Z = V::param("sphere4_z", "m", 0.0, "Sphere 4 centre z").element_of(R::SPHERE_CENTER as u32, 11),
+        SPHERE4_R = V::param("sphere4_R", "m", 0.0, "Sphere 4 radius R").element_of(R::SPHERE_R as u32, 3),
+
+        WALL_C = V::param_array("wall_c", "", &[FRAC_1_SQRT_2, FRAC_1_SQRT_2, 0.0], I::N_WALLS as u32, 3, "Wall normals c (n_walls x 3, row k = wall k+1): constraint c^T p + d >= 0 (normalized on use)"),
+        WALL_D = V::param_array("wall_d", "m", &[42.42640687119285], I::N_WALLS as u32, 1, "Wall offsets d (n_walls)"),
+        SPHERE_CENTER = V::param_array("sphere_center", "m", &[0.0, 23.0, 0.0], I::N_SPHERES as u32, 3, "Sphere centres p0 (n_spheres x 3): constraint |p - p0| >= R"),
+        SPHERE_R = V::param_array("sphere_R", "m", &[8.0], I::N_SPHERES as u32, 1, "Sphere radii R (n_spheres)"),
     }
 }
 
 variables! {
     /// The Integer variables of the controller.
-    pub enum I: Integer {
+    pub enum I: Int32 {
         ACTIVE = V::int_output("active_constraint", "Which margin is the minimum in Delta_w: 1 attitude (eq. 33), 2 torque (eq. 38), 3 thrust (eq. 45), 11..14 wall 1..4 (eq. 49), 21..24 sphere 1..4 (eq. 52)"),
-        N_WALLS = V::int_param("n_walls", 1, "Number of walls used (wall1..wall4)").range(0.0, 4.0),
-        N_SPHERES = V::int_param("n_spheres", 1, "Number of spheres used (sphere1..sphere4)").range(0.0, 4.0),
+        N_WALLS = V::int_param("n_walls", 1, "Number of walls (FMI 2.0: wall1..wall4 used; FMI 3.0: the length of wall_c, wall_d)").range(0.0, 4.0).structural(MAX_CONSTRAINTS),
+        N_SPHERES = V::int_param("n_spheres", 1, "Number of spheres (FMI 2.0: sphere1..sphere4 used; FMI 3.0: the length of sphere_center, sphere_R)").range(0.0, 4.0).structural(MAX_CONSTRAINTS),
     }
 }
 
-const WALLS: [[R; 4]; 4] = [
-    [R::WALL1_C_X, R::WALL1_C_Y, R::WALL1_C_Z, R::WALL1_D],
-    [R::WALL2_C_X, R::WALL2_C_Y, R::WALL2_C_Z, R::WALL2_D],
-    [R::WALL3_C_X, R::WALL3_C_Y, R::WALL3_C_Z, R::WALL3_D],
-    [R::WALL4_C_X, R::WALL4_C_Y, R::WALL4_C_Z, R::WALL4_D],
-];
+/// The largest `n_walls` / `n_spheres` of the FMI 3.0 controller (the arrays are
+/// allocated in Configuration Mode; each constraint costs one margin per sample).
+pub const MAX_CONSTRAINTS: f64 = 256.0;
 
-const SPHERES: [[R; 4]; 4] = [
-    [R::SPHERE1_X, R::SPHERE1_Y, R::SPHERE1_Z, R::SPHERE1_R],
-    [R::SPHERE2_X, R::SPHERE2_Y, R::SPHERE2_Z, R::SPHERE2_R],
-    [R::SPHERE3_X, R::SPHERE3_Y, R::SPHERE3_Z, R::SPHERE3_R],
-    [R::SPHERE4_X, R::SPHERE4_Y, R::SPHERE4_Z, R::SPHERE4_R],
-];
+/// Row `k` of a row-major array of `W` columns; NaN beyond its end (the glue sizes
+/// the arrays, so that is never read; if it were, the design rejects the NaN).
+fn row<const W: usize>(a: &[f64], k: usize) -> [f64; W] {
+    std::array::from_fn(|j| a.get(k * W + j).copied().unwrap_or(f64::NAN))
+}
 
 fn auto(x: f64) -> Option<f64> {
     (x != 0.0).then_some(x)
@@ -163,8 +167,8 @@ fn auto(x: f64) -> Option<f64> {
 /// The core parameters given by the FMU parameters (point vehicle, `n_walls` walls,
 /// `n_spheres` spheres). Not yet validated: [`Design::new`] does that.
 pub fn params_from(v: &Values) -> Params {
-    let n_walls = v[I::N_WALLS].clamp(0, 4) as usize;
-    let n_spheres = v[I::N_SPHERES].clamp(0, 4) as usize;
+    let n_walls = v[I::N_WALLS].max(0) as usize;
+    let n_spheres = v[I::N_SPHERES].max(0) as usize;
     Params {
         vehicle: Vehicle {
             m: v[R::M],
@@ -209,18 +213,16 @@ pub fn params_from(v: &Values) -> Params {
             circulation_a: v[R::CIRCULATION_A],
             erg_step: v[R::ERG_STEP],
         },
-        walls: WALLS[..n_walls]
-            .iter()
-            .map(|w| Wall {
-                c: Vector3::new(v[w[0]], v[w[1]], v[w[2]]),
-                d: v[w[3]],
+        walls: (0..n_walls)
+            .map(|k| Wall {
+                c: Vector3::from(row::<3>(v.array(R::WALL_C), k)),
+                d: row::<1>(v.array(R::WALL_D), k)[0],
             })
             .collect(),
-        spheres: SPHERES[..n_spheres]
-            .iter()
-            .map(|s| Sphere {
-                center: Vector3::new(v[s[0]], v[s[1]], v[s[2]]),
-                radius: v[s[3]],
+        spheres: (0..n_spheres)
+            .map(|k| Sphere {
+                center: Vector3::from(row::<3>(v.array(R::SPHERE_CENTER), k)),
+                radius: row::<1>(v.array(R::SPHERE_R), k)[0],
             })
             .collect(),
     }

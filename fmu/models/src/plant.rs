@@ -12,12 +12,12 @@ use crate::common::{inertia, reject_inertia};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use uav_erg::model::{Command, IdealPlant, Plant as _, State};
 use uav_erg::params::Vehicle;
-use uav_erg_fmi2::bytes::{self, Reader};
-use uav_erg_fmi2::{variables, Experiment, Logger, Model, ModelInfo, Values, Variable as V};
+use uav_erg_fmu_common::bytes::{self, Reader};
+use uav_erg_fmu_common::{variables, Experiment, Logger, Model, ModelInfo, Values, Variable as V};
 
 variables! {
     /// The Real variables of the plant (value reference = discriminant).
-    pub enum R: Real {
+    pub enum R: Float64 {
         T = V::input("T", "N", 19.62, "Thrust along -b3 (start: hover for the default m g)"),
         TAU_X = V::input("tau_x", "N.m", 0.0, "Body torque x"),
         TAU_Y = V::input("tau_y", "N.m", 0.0, "Body torque y"),

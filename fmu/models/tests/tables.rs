@@ -1,22 +1,55 @@
 //! The variable tables: defaults, names of SPEC section 9, generated XML.
 
 use uav_erg_fmi2::xml::guid;
-use uav_erg_fmi2::{Causality, Model, Values};
-use uav_erg_fmu_models::controller::{params_from, Controller};
-use uav_erg_fmu_models::package::{documentation_of, model_description_of};
+use uav_erg_fmu_common::{Causality, Model, Standard, Values};
+use uav_erg_fmu_models::controller::{params_from, Controller, I};
+use uav_erg_fmu_models::package::{documentation_of, model_description3_of, model_description_of};
 use uav_erg_fmu_models::plant::Plant;
 use uav_erg_fmu_models::reference::paper_point_scenario;
 
 #[test]
 fn controller_defaults_are_the_paper_scenario_with_a_point_vehicle() {
-    let v = Values::start(Controller::REALS, Controller::INTEGERS);
-    assert_eq!(params_from(&v), paper_point_scenario().params());
+    for std in [Standard::Fmi2, Standard::Fmi3] {
+        let v = Values::start(Controller::REALS, Controller::INTEGERS, std);
+        assert_eq!(params_from(&v), paper_point_scenario().params(), "{std:?}");
+    }
+}
+
+#[test]
+fn fmi2_scalar_views_start_at_their_array_elements() {
+    // wall1_c_x .. sphere4_R start where the FMI 3.0 arrays do (0 beyond them)
+    let mut seen = 0;
+    for v in Controller::REALS {
+        if let Some((a, i)) = v.element_of {
+            let arr = &Controller::REALS[a as usize];
+            assert!(arr.array.is_some(), "{} views a scalar row", v.name);
+            let want = arr.array_start.get(i as usize).copied().unwrap_or(0.0);
+            assert_eq!(v.start, Some(want), "{}", v.name);
+            assert_eq!(v.unit, arr.unit, "{}", v.name);
+            seen += 1;
+        }
+    }
+    assert_eq!(seen, 32);
+}
+
+#[test]
+fn setting_a_scalar_view_writes_the_array_the_model_reads() {
+    let mut v = Values::start(Controller::REALS, Controller::INTEGERS, Standard::Fmi2);
+    let by = |n: &str| Controller::REALS.iter().find(|x| x.name == n).unwrap();
+    v.set_real(by("sphere1_R"), 9.5);
+    v.set_real(by("wall2_d"), 7.0);
+    assert_eq!(v.get_real(by("sphere1_R")), 9.5);
+    assert_eq!(params_from(&v).spheres[0].radius, 9.5);
+    v[I::N_WALLS] = 2;
+    let p = params_from(&v);
+    assert_eq!(p.walls.len(), 2);
+    assert_eq!(p.walls[1].d, 7.0);
 }
 
 #[test]
 fn plant_defaults_are_the_paper_vehicle_at_rest() {
     let s = paper_point_scenario();
-    let v = Values::start(Plant::REALS, Plant::INTEGERS);
+    let v = Values::start(Plant::REALS, Plant::INTEGERS, Standard::Fmi2);
     let by_name = |n: &str| {
         let var = Plant::REALS.iter().find(|x| x.name == n).unwrap();
         v.real[var.vr as usize]
@@ -30,10 +63,14 @@ fn plant_defaults_are_the_paper_vehicle_at_rest() {
 }
 
 fn names<M: Model>(c: Causality) -> Vec<&'static str> {
+    names_in::<M>(c, Standard::Fmi2)
+}
+
+fn names_in<M: Model>(c: Causality, std: Standard) -> Vec<&'static str> {
     M::REALS
         .iter()
         .chain(M::INTEGERS)
-        .filter(|v| v.causality == c)
+        .filter(|v| v.causality == c && v.in_standard(std))
         .map(|v| v.name)
         .collect()
 }
@@ -56,6 +93,13 @@ fn controller_names_are_those_of_spec_section_9() {
     }
     params += " n_walls n_spheres";
     assert_eq!(names::<Controller>(Causality::Parameter).join(" "), params);
+    // FMI 3.0: the same, with arrays for the walls and spheres
+    let fmi3 = names_in::<Controller>(Causality::Parameter, Standard::Fmi3).join(" ");
+    let (head, _) = params.split_once(" wall1_c_x").unwrap();
+    assert_eq!(
+        fmi3,
+        format!("{head} wall_c wall_d sphere_center sphere_R n_walls n_spheres")
+    );
     assert_eq!(names::<Plant>(Causality::Output).join(" "), state);
     assert_eq!(
         names::<Plant>(Causality::Input).join(" "),
@@ -86,9 +130,30 @@ fn model_descriptions_list_every_output_without_direct_feedthrough() {
 }
 
 #[test]
+fn fmi3_model_descriptions_have_arrays_sized_by_structural_parameters() {
+    let xml = model_description3_of::<Controller>().unwrap();
+    assert!(xml.contains(r#"fmiVersion="3.0""#));
+    assert_eq!(xml.matches("<Output ").count(), 12);
+    assert_eq!(xml.matches("<InitialUnknown ").count(), 12);
+    assert_eq!(xml.matches(r#"causality="structuralParameter""#).count(), 2);
+    assert_eq!(xml.matches("<Dimension valueReference=").count(), 4);
+    assert_eq!(xml.matches(r#"<Dimension start="3"/>"#).count(), 2);
+    assert!(xml.contains(r#"<UInt64 name="n_walls""#));
+    assert!(xml.contains(r#"<DisplayUnit name="deg""#));
+    assert!(xml.contains(r#"unit="rad" displayUnit="deg""#));
+    assert!(!xml.contains("wall1_c_x"));
+    let plant = model_description3_of::<Plant>().unwrap();
+    assert_eq!(plant.matches("<Output ").count(), 13);
+    assert_ne!(
+        uav_erg_fmi3::xml::token::<Controller>(),
+        guid::<Controller>()
+    );
+}
+
+#[test]
 fn guids_differ_between_models_and_documentation_names_them() {
     assert_ne!(guid::<Controller>(), guid::<Plant>());
     assert_eq!(guid::<Controller>().len(), 38);
-    let doc = documentation_of::<Controller>();
+    let doc = documentation_of::<Controller>(Standard::Fmi2);
     assert!(doc.contains(&guid::<Controller>()) && doc.contains("active_constraint"));
 }

@@ -1,8 +1,8 @@
 //! `uav-erg-fmu`: packaging and reference tool for the two FMUs.
 //!
 //! - `uav-erg-fmu package DIR`: write `DIR/<modelIdentifier>/modelDescription.xml`
-//!   and `documentation/index.html` for both models (scripts/build-fmu.sh adds the
-//!   binaries and zips them).
+//!   and `documentation/index.html` for both models, FMI 2.0, and the same under
+//!   `DIR/fmi3/` for FMI 3.0 (scripts/build-fmu.sh adds the binaries and zips them).
 //! - `uav-erg-fmu reference OUT.csv [DURATION_S]`: fly the point-vehicle paper
 //!   scenario with `uav_erg::sim::fly` on the ideal plant (1 ms) and write every
 //!   controller sample; prints the summary as JSON-like key=value lines.
@@ -10,14 +10,20 @@
 use std::io::Write;
 use std::path::Path;
 use std::process::ExitCode;
+use uav_erg_fmu_common::Standard;
 use uav_erg_fmu_models::{controller::Controller, package, plant::Plant, reference};
 
 fn run(args: &[String]) -> Result<(), String> {
     match args {
         [cmd, dir] if cmd == "package" => {
             let dir = Path::new(dir);
-            package::write_dir::<Controller>(&dir.join("uav_erg_controller"))?;
-            package::write_dir::<Plant>(&dir.join("uav_plant"))?;
+            for (d, std) in [
+                (dir.to_path_buf(), Standard::Fmi2),
+                (dir.join("fmi3"), Standard::Fmi3),
+            ] {
+                package::write_dir::<Controller>(&d.join("uav_erg_controller"), std)?;
+                package::write_dir::<Plant>(&d.join("uav_plant"), std)?;
+            }
             Ok(())
         }
         [cmd, out, rest @ ..] if cmd == "reference" && rest.len() <= 1 => {

@@ -81,6 +81,11 @@ impl<'a> Reader<'a> {
         self.take(n)
     }
 
+    /// Bytes not read yet.
+    pub fn remaining(&self) -> usize {
+        self.data.len() - self.pos
+    }
+
     /// Fail unless everything was read.
     pub fn finish(&self) -> Result<(), String> {
         if self.pos == self.data.len() {

@@ -6,12 +6,34 @@
 //!   they explain a status the importer sees or a risk the user must know.
 //!   `logEvents` (state changes, summaries) and `logDesign` (every value of the
 //!   offline design) are debug categories: only while debug logging is on for them.
-//! - The message is formatted here and passed as the printf format with every '%'
-//!   doubled and no variadic arguments, so both C importers (which format it) and
-//!   ctypes importers (which cannot expand variadic arguments) show it whole.
+//! - The message is formatted here; how it reaches the importer is the FMI layer's
+//!   [`Sink`]: FMI 2.0 passes it as the printf format of the variadic
+//!   `fmi2CallbackLogger` with every '%' doubled, FMI 3.0 as the plain message of
+//!   `fmi3LogMessageCallback`.
 
-use crate::types::{CallbackLogger, ComponentEnvironment, Status};
-use std::ffi::{c_char, CString};
+use std::ffi::{c_void, CString};
+
+/// The status a message is logged with (`fmi2Status`/`fmi3Status` share these values).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Severity {
+    Ok = 0,
+    Warning = 1,
+    Error = 3,
+}
+
+/// Delivers one message to the importer: `emit(sink, instance, severity, category,
+/// message)`. Each FMI layer writes one (it knows its callback's C signature).
+pub type Emit = unsafe fn(&Sink, &CString, Severity, &str, &str);
+
+/// The importer's logger callback, type-erased, and its environment pointer.
+#[derive(Debug, Clone, Copy)]
+pub struct Sink {
+    pub emit: Emit,
+    /// The importer's callback (a C function pointer), for `emit` to call.
+    pub callback: *const c_void,
+    /// `componentEnvironment` / `instanceEnvironment`, handed back to the callback.
+    pub env: *mut c_void,
+}
 
 /// A log category declared in `modelDescription.xml`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -32,7 +54,7 @@ pub const CATEGORIES: [Category; 4] = [
     },
     Category {
         name: "logStatusError",
-        description: "Errors (always on): why a function returned fmi2Error",
+        description: "Errors (always on): why a function returned fmi2Error / fmi3Error",
     },
     Category {
         name: "logDesign",
@@ -48,8 +70,7 @@ pub const DESIGN: usize = 3;
 /// The importer's logger, the instance name and the debug settings.
 #[derive(Debug, Clone)]
 pub struct Logger {
-    callback: CallbackLogger,
-    env: ComponentEnvironment,
+    sink: Option<Sink>,
     instance: CString,
     debug_on: bool,
     mask: u32,
@@ -58,26 +79,21 @@ pub struct Logger {
 // SAFETY: the environment pointer is only handed back to the importer's own callback.
 unsafe impl Send for Logger {}
 
-/// Escape '%' for use as a printf format; drop interior NUL bytes.
+/// Escape '%' for use as a printf format (FMI 2.0); drop interior NUL bytes.
 pub fn printf_safe(message: &str) -> CString {
-    let s: String = message
-        .replace('%', "%%")
-        .chars()
-        .filter(|&c| c != '\0')
-        .collect();
+    c_string(&message.replace('%', "%%"))
+}
+
+/// `message` as a C string, interior NUL bytes dropped.
+pub fn c_string(message: &str) -> CString {
+    let s: String = message.chars().filter(|&c| c != '\0').collect();
     CString::new(s).unwrap_or_default()
 }
 
 impl Logger {
-    pub fn new(
-        callback: CallbackLogger,
-        env: ComponentEnvironment,
-        instance: &str,
-        debug_on: bool,
-    ) -> Logger {
+    pub fn new(sink: Option<Sink>, instance: &str, debug_on: bool) -> Logger {
         Logger {
-            callback,
-            env,
+            sink,
             instance: CString::new(instance.replace('\0', "")).unwrap_or_default(),
             debug_on,
             mask: u32::MAX,
@@ -86,7 +102,7 @@ impl Logger {
 
     /// A logger that drops everything (no callback given).
     pub fn silent(instance: &str) -> Logger {
-        Logger::new(None, std::ptr::null_mut(), instance, false)
+        Logger::new(None, instance, false)
     }
 
     pub fn instance_name(&self) -> &str {
@@ -122,43 +138,41 @@ impl Logger {
 
     /// Would a message of this category reach the importer?
     pub fn enabled(&self, category: usize) -> bool {
-        self.callback.is_some()
+        self.sink.is_some()
             && (category == ERROR
                 || category == WARNING
                 || (self.debug_on && self.mask & (1 << category) != 0))
     }
 
-    fn emit(&self, status: Status, category: usize, message: &str) {
+    fn emit(&self, severity: Severity, category: usize, message: &str) {
         if !self.enabled(category) {
             return;
         }
-        if let Some(cb) = self.callback {
-            let cat = CString::new(CATEGORIES[category].name).unwrap_or_default();
-            let msg = printf_safe(message);
-            // SAFETY: the importer gave this callback for this instance; all strings are
-            // NUL-terminated and live across the call.
+        if let Some(sink) = &self.sink {
+            // SAFETY: the importer gave this callback for this instance; the FMI layer's
+            // `emit` matches its C signature.
             unsafe {
-                cb(
-                    self.env,
-                    self.instance.as_ptr(),
-                    status,
-                    cat.as_ptr(),
-                    msg.as_ptr() as *const c_char,
+                (sink.emit)(
+                    sink,
+                    &self.instance,
+                    severity,
+                    CATEGORIES[category].name,
+                    message,
                 )
             };
         }
     }
 
     pub fn error(&self, message: &str) {
-        self.emit(Status::Error, ERROR, message);
+        self.emit(Severity::Error, ERROR, message);
     }
 
     pub fn warning(&self, message: &str) {
-        self.emit(Status::Warning, WARNING, message);
+        self.emit(Severity::Warning, WARNING, message);
     }
 
     /// A debug message of `category` ([`EVENTS`] or [`DESIGN`]).
     pub fn debug(&self, category: usize, message: &str) {
-        self.emit(Status::Ok, category, message);
+        self.emit(Severity::Ok, category, message);
     }
 }
