@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The FMU tests: build both FMUs, `fmpy validate` them, run the fmpy tests (pytest
+# The FMU tests: build both FMUs (FMI 2.0 and FMI 3.0), `fmpy validate` all four, run the fmpy tests (pytest
 # fmu/tests). Works on a fresh machine: creates the repo-root .venv if missing and
 # installs the pinned fmu/requirements-test.txt into it.
 # Usage: bash scripts/test-fmu.sh      (scripts/test.sh calls it; honours CARGO_TARGET_DIR)
@@ -24,8 +24,7 @@ TARGET_DIR="$(cargo metadata --format-version 1 --no-deps --locked |
 export CARGO_TARGET_DIR="$TARGET_DIR"
 export UAV_ERG_FMU_DIR="$TARGET_DIR/fmu"
 
-for id in uav_erg_controller uav_plant; do
-  fmu="$UAV_ERG_FMU_DIR/$id.fmu"
+for fmu in "$UAV_ERG_FMU_DIR"/{,fmi3/}{uav_erg_controller,uav_plant}.fmu; do
   echo "== fmpy validate $fmu"
   out="$("$VENV/bin/fmpy" validate "$fmu" 2>&1)" || { echo "$out"; echo "fmpy validate failed: $fmu" >&2; exit 1; }
   echo "$out"

@@ -191,6 +191,22 @@ class Fmu:
     def do_step(self, t: float, h: float):
         self.slave.doStep(t, h)
 
+    # FMU state (fmpy spells the FMI 2.0 and 3.0 calls differently)
+    def get_state(self):
+        return self.slave.getFMUState() if self.fmi3 else self.slave.getFMUstate()
+
+    def set_state(self, s):
+        return self.slave.setFMUState(s) if self.fmi3 else self.slave.setFMUstate(s)
+
+    def free_state(self, s):
+        return self.slave.freeFMUState(s) if self.fmi3 else self.slave.freeFMUstate(s)
+
+    def serialize_state(self, s) -> bytes:
+        return self.slave.serializeFMUState(s) if self.fmi3 else self.slave.serializeFMUstate(s)
+
+    def deserialize_state(self, b: bytes):
+        return self.slave.deserializeFMUState(b) if self.fmi3 else self.slave.deSerializeFMUstate(b)
+
     def start(self, params: dict | None = None, inputs: dict | None = None,
               stop_time: float | None = None):
         """setupExperiment(0), enter initialization, set, exit initialization.
@@ -298,17 +314,16 @@ class CoSimulation:
 
     # FMU state of both instances (and the loop's own: k and the last plant outputs)
     def get_state(self):
-        return (self.controller.slave.getFMUstate(), self.plant.slave.getFMUstate(),
-                self.k, list(self.x))
+        return (self.controller.get_state(), self.plant.get_state(), self.k, list(self.x))
 
     def set_state(self, s):
-        self.controller.slave.setFMUstate(s[0])
-        self.plant.slave.setFMUstate(s[1])
+        self.controller.set_state(s[0])
+        self.plant.set_state(s[1])
         self.k, self.x = s[2], list(s[3])
 
     def free_state(self, s):
-        self.controller.slave.freeFMUstate(s[0])
-        self.plant.slave.freeFMUstate(s[1])
+        self.controller.free_state(s[0])
+        self.plant.free_state(s[1])
 
     def close(self):
         for f in ("controller", "plant"):

@@ -43,13 +43,18 @@ def fmu_dir() -> Path:
 
 CONTROLLER = fmu_dir() / "uav_erg_controller.fmu"
 PLANT = fmu_dir() / "uav_plant.fmu"
+#: the FMI 3.0 builds of the same models (scripts/build-fmu.sh writes both)
+CONTROLLER3 = fmu_dir() / "fmi3" / "uav_erg_controller.fmu"
+PLANT3 = fmu_dir() / "fmi3" / "uav_plant.fmu"
+#: (controller, plant) per FMI version, for parametrized tests
+PAIRS = {"fmi2": (CONTROLLER, PLANT), "fmi3": (CONTROLLER3, PLANT3)}
 TOOL = target_dir() / "release" / "uav-erg-fmu"
 #: measured figures of this run, for the README/notes (written at session end)
 MEASURED: dict = {}
 
 
 def pytest_sessionstart(session):
-    missing = [p for p in (CONTROLLER, PLANT, TOOL) if not p.exists()]
+    missing = [p for p in (CONTROLLER, PLANT, CONTROLLER3, PLANT3, TOOL) if not p.exists()]
     if missing:
         raise pytest.UsageError(
             f"missing {', '.join(map(str, missing))}: run scripts/build-fmu.sh first"
@@ -76,6 +81,12 @@ def plant_fmu() -> Path:
 def paper_flight() -> np.ndarray:
     """The paper scenario through both FMUs: 60 s, communication step 1 ms."""
     return cl.fly(CONTROLLER, PLANT, 60.0, 1e-3)
+
+
+@pytest.fixture(scope="session")
+def paper_flight3() -> np.ndarray:
+    """The paper scenario through the FMI 3.0 pair: 60 s, communication step 1 ms."""
+    return cl.fly(CONTROLLER3, PLANT3, 60.0, 1e-3)
 
 
 @pytest.fixture(scope="session")
