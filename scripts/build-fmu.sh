@@ -6,7 +6,8 @@
 # Each FMU holds modelDescription.xml and documentation/index.html generated from the
 # model's variable table (uav-erg-fmu package) and the binary, which exports both
 # standards' functions: binaries/linux64/<id>.so (FMI 2.0), binaries/x86_64-linux/<id>.so
-# (FMI 3.0).
+# (FMI 3.0). Also <target dir>/fmu/uav_erg_closed_loop.ssp: the FMI 2.0 pair wired as an
+# SSP 1.0 system with the paper scenario's parameter sets.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -40,3 +41,12 @@ for variant in "$STAGE:linux64:$OUT" "$STAGE/fmi3:x86_64-linux:$OUT/fmi3"; do
     echo "built $out/$id.fmu"
   done
 done
+
+# The SSP system of the closed loop: SystemStructure.ssd and the paper parameter sets
+# generated from the tables (uav-erg-fmu ssp), with the FMI 2.0 FMUs as resources.
+SSP_STAGE="$STAGE/ssp"
+"$TARGET_DIR/release/uav-erg-fmu" ssp "$SSP_STAGE"
+cp "$OUT/uav_erg_controller.fmu" "$OUT/uav_plant.fmu" "$SSP_STAGE/resources/"
+rm -f "$OUT/uav_erg_closed_loop.ssp"
+(cd "$SSP_STAGE" && python3 -m zipfile -c "$OUT/uav_erg_closed_loop.ssp" SystemStructure.ssd resources)
+echo "built $OUT/uav_erg_closed_loop.ssp"

@@ -53,6 +53,44 @@ def wire(execution, ci, pi):
     return cvr, pvr
 
 
+def fly_libcosim_ssp(ssp_file, duration=60.0, step=1e-3) -> np.ndarray:
+    """The closed loop as libcosim loads it from the SSP file (its connections and
+    parameter sets), recorded as `fly_libcosim` does."""
+    execution = CosimExecution.from_ssp_file(str(ssp_file), step_size=int(round(step * NS)))
+    ci = execution.slave_index_from_instance_name("controller")
+    pi = execution.slave_index_from_instance_name("plant")
+    cvr, pvr = refs(execution, ci), refs(execution, pi)
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    n = round(duration / step) + 1
+    rows = record(execution, observer, ci, pi, n, cvr, pvr)
+    rows[:, 0] = np.arange(n) * step
+    return rows
+
+
+def read_ssp_fmpy(ssp_file):
+    """The SSP as fmpy reads it (`fmpy.ssp.ssd.read_ssd`, schema-validated): the
+    extracted FMU paths, the connections (start element, connector, end element,
+    connector) and each component's parameter set {name: value}."""
+    from fmpy import extract
+    from fmpy.ssp.ssd import read_ssd
+
+    ssd = read_ssd(str(ssp_file))
+    root = extract(str(ssp_file))
+    fmus, params = {}, {}
+    for c in ssd.system.elements:
+        fmus[c.name] = f"{root}/{c.source}"
+        values = {}
+        for b in c.parameterBindings:
+            for ps in b.parameterValues:
+                for p in ps.parameters:
+                    values[p.name] = int(p.value) if p.type == "Integer" else float(p.value)
+        params[c.name] = values
+    conns = sorted((x.startElement, x.startConnector, x.endElement, x.endConnector)
+                   for x in ssd.system.connections)
+    return fmus, conns, params, root
+
+
 def fly_libcosim(controller_fmu, plant_fmu, duration=60.0, step=1e-3) -> np.ndarray:
     execution = CosimExecution.from_step_size(step_size=int(round(step * NS)))
     ci = execution.add_local_slave(CosimLocalSlave(fmu_path=str(controller_fmu), instance_name="controller"))

@@ -11,3 +11,4 @@ pub mod controller;
 pub mod package;
 pub mod plant;
 pub mod reference;
+pub mod ssp;

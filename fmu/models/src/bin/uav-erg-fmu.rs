@@ -3,6 +3,9 @@
 //! - `uav-erg-fmu package DIR`: write `DIR/<modelIdentifier>/modelDescription.xml`
 //!   and `documentation/index.html` for both models, FMI 2.0, and the same under
 //!   `DIR/fmi3/` for FMI 3.0 (scripts/build-fmu.sh adds the binaries and zips them).
+//! - `uav-erg-fmu ssp DIR`: write `DIR/SystemStructure.ssd` and the parameter sets
+//!   `DIR/resources/*.ssv` of the closed loop (scripts/build-fmu.sh adds the FMI 2.0
+//!   FMUs and zips `DIR` into `uav_erg_closed_loop.ssp`).
 //! - `uav-erg-fmu reference OUT.csv [DURATION_S]`: fly the point-vehicle paper
 //!   scenario with `uav_erg::sim::fly` on the ideal plant (1 ms) and write every
 //!   controller sample; prints the summary as JSON-like key=value lines.
@@ -11,7 +14,7 @@ use std::io::Write;
 use std::path::Path;
 use std::process::ExitCode;
 use uav_erg_fmu_common::Standard;
-use uav_erg_fmu_models::{controller::Controller, package, plant::Plant, reference};
+use uav_erg_fmu_models::{controller::Controller, package, plant::Plant, reference, ssp};
 
 fn run(args: &[String]) -> Result<(), String> {
     match args {
@@ -25,6 +28,14 @@ fn run(args: &[String]) -> Result<(), String> {
                 package::write_dir::<Plant>(&d.join("uav_plant"), std)?;
             }
             Ok(())
+        }
+        [cmd, dir] if cmd == "ssp" => {
+            let elements = [
+                ssp::element::<Controller>("controller"),
+                ssp::element::<Plant>("plant"),
+            ];
+            let e = <Controller as uav_erg_fmu_common::Model>::INFO.experiment;
+            ssp::write_dir(Path::new(dir), "uav_erg_closed_loop", &elements, e.stop, e.step)
         }
         [cmd, out, rest @ ..] if cmd == "reference" && rest.len() <= 1 => {
             let duration = match rest.first() {
@@ -58,7 +69,7 @@ fn run(args: &[String]) -> Result<(), String> {
             Ok(())
         }
         _ => Err(
-            "usage: uav-erg-fmu package DIR | uav-erg-fmu reference OUT.csv [DURATION_S]".into(),
+            "usage: uav-erg-fmu package DIR | uav-erg-fmu ssp DIR | uav-erg-fmu reference OUT.csv [DURATION_S]".into(),
         ),
     }
 }
