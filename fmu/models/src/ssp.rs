@@ -44,7 +44,7 @@ pub fn element<M: Model>(name: &'static str) -> Element {
 
 /// `(start element, connector, end element)` for every output of one element that
 /// is an input of the other, by name.
-pub fn connections<'a>(elements: &'a [Element]) -> Vec<(&'a str, &'static str, &'a str)> {
+pub fn connections(elements: &[Element]) -> Vec<(&'static str, &'static str, &'static str)> {
     let mut out = Vec::new();
     for a in elements {
         for b in elements.iter().filter(|b| b.name != a.name) {
