@@ -50,3 +50,6 @@ cp "$OUT/uav_erg_controller.fmu" "$OUT/uav_plant.fmu" "$SSP_STAGE/resources/"
 rm -f "$OUT/uav_erg_closed_loop.ssp"
 (cd "$SSP_STAGE" && python3 -m zipfile -c "$OUT/uav_erg_closed_loop.ssp" SystemStructure.ssd resources)
 echo "built $OUT/uav_erg_closed_loop.ssp"
+# The same system in OSP's own format, beside the FMI 2.0 FMUs it names.
+cp "$SSP_STAGE/OspSystemStructure.xml" "$OUT/OspSystemStructure.xml"
+echo "built $OUT/OspSystemStructure.xml"

@@ -68,6 +68,20 @@ def fly_libcosim_ssp(ssp_file, duration=60.0, step=1e-3) -> np.ndarray:
     return rows
 
 
+def fly_libcosim_osp(osp_file, duration=60.0, step=1e-3) -> np.ndarray:
+    """The closed loop from OspSystemStructure.xml (libcosim's own format)."""
+    execution = CosimExecution.from_osp_config_file(str(osp_file))
+    ci = execution.slave_index_from_instance_name("controller")
+    pi = execution.slave_index_from_instance_name("plant")
+    cvr, pvr = refs(execution, ci), refs(execution, pi)
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    n = round(duration / step) + 1
+    rows = record(execution, observer, ci, pi, n, cvr, pvr)
+    rows[:, 0] = np.arange(n) * step
+    return rows
+
+
 def read_ssp_fmpy(ssp_file):
     """The SSP as fmpy reads it (`fmpy.ssp.ssd.read_ssd`, schema-validated): the
     extracted FMU paths, the connections (start element, connector, end element,

@@ -66,3 +66,12 @@ def test_ssp_in_libcosim_flies_the_paper_flight(paper_flight):
     diff = np.linalg.norm(rows[:, pos] - paper_flight[:, pos], axis=1)
     MEASURED["max_position_difference_ssp_libcosim_vs_fmpy_m"] = float(diff.max())
     assert diff.max() < 1e-3, diff.max()  # as test_libcosim.py: one macro step of delay
+
+
+def test_osp_system_structure_in_libcosim_is_the_ssp_flight():
+    """OspSystemStructure.xml (beside the FMI 2.0 FMUs) wires the same system: libcosim
+    flies it exactly as it flies the SSP (same master, same parameters)."""
+    a = cosim.fly_libcosim_osp(fmu_dir() / "OspSystemStructure.xml", 2.0, 1e-3)
+    b = cosim.fly_libcosim_ssp(SSP, 2.0, 1e-3)
+    np.testing.assert_array_equal(a, b)
+    assert np.linalg.norm(a[-1, 1:4]) > 0.5  # it flew (the goal is 80 m away)

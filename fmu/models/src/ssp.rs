@@ -175,6 +175,60 @@ pub fn ssv(e: &Element) -> String {
     x
 }
 
+/// `OspSystemStructure.xml` for the Open Simulation Platform (libcosim's own
+/// configuration format): the same elements, connections and paper parameters, the
+/// FMUs named relative to the file (it sits beside the FMI 2.0 FMUs).
+pub fn osp_system_structure(elements: &[Element], step: f64) -> String {
+    let mut x = String::new();
+    let w = &mut x;
+    let _ = writeln!(w, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        w,
+        r#"<OspSystemStructure xmlns="http://opensimulationplatform.com/MSMI/OSPSystemStructure" version="0.1">"#
+    );
+    let _ = writeln!(w, "  <StartTime>0.0</StartTime>");
+    let _ = writeln!(w, "  <BaseStepSize>{step}</BaseStepSize>");
+    let _ = writeln!(w, "  <Algorithm>fixedStep</Algorithm>");
+    let _ = writeln!(w, "  <Simulators>");
+    for e in elements {
+        let _ = writeln!(
+            w,
+            r#"    <Simulator name="{}" source="{}.fmu" stepSize="{step}">"#,
+            e.name, e.identifier
+        );
+        let _ = writeln!(w, "      <InitialValues>");
+        for v in e
+            .variables
+            .iter()
+            .filter(|v| v.causality == Causality::Parameter)
+        {
+            let Some(s) = v.start else { continue };
+            let value = match v.kind {
+                Kind::Float64 => format!(r#"<Real value="{s:?}"/>"#),
+                Kind::Int32 => format!(r#"<Integer value="{}"/>"#, s as i64),
+            };
+            let _ = writeln!(
+                w,
+                r#"        <InitialValue variable="{}">{value}</InitialValue>"#,
+                escape(v.name)
+            );
+        }
+        let _ = writeln!(w, "      </InitialValues>");
+        let _ = writeln!(w, "    </Simulator>");
+    }
+    let _ = writeln!(w, "  </Simulators>");
+    let _ = writeln!(w, "  <Connections>");
+    for (a, c, b) in connections(elements) {
+        let _ = writeln!(
+            w,
+            r#"    <VariableConnection><Variable simulator="{a}" name="{c}"/><Variable simulator="{b}" name="{c}"/></VariableConnection>"#
+        );
+    }
+    let _ = writeln!(w, "  </Connections>");
+    let _ = writeln!(w, "</OspSystemStructure>");
+    x
+}
+
 /// Write `dir/SystemStructure.ssd` and `dir/resources/*.ssv` (the build adds the
 /// FMUs under `dir/resources/` and zips `dir`).
 pub fn write_dir(

@@ -5,7 +5,8 @@
 //!   `DIR/fmi3/` for FMI 3.0 (scripts/build-fmu.sh adds the binaries and zips them).
 //! - `uav-erg-fmu ssp DIR`: write `DIR/SystemStructure.ssd` and the parameter sets
 //!   `DIR/resources/*.ssv` of the closed loop (scripts/build-fmu.sh adds the FMI 2.0
-//!   FMUs and zips `DIR` into `uav_erg_closed_loop.ssp`).
+//!   FMUs and zips `DIR` into `uav_erg_closed_loop.ssp`), and
+//!   `DIR/OspSystemStructure.xml` (the build puts it beside the FMI 2.0 FMUs).
 //! - `uav-erg-fmu reference OUT.csv [DURATION_S]`: fly the point-vehicle paper
 //!   scenario with `uav_erg::sim::fly` on the ideal plant (1 ms) and write every
 //!   controller sample; prints the summary as JSON-like key=value lines.
@@ -35,7 +36,10 @@ fn run(args: &[String]) -> Result<(), String> {
                 ssp::element::<Plant>("plant"),
             ];
             let e = <Controller as uav_erg_fmu_common::Model>::INFO.experiment;
-            ssp::write_dir(Path::new(dir), "uav_erg_closed_loop", &elements, e.stop, e.step)
+            ssp::write_dir(Path::new(dir), "uav_erg_closed_loop", &elements, e.stop, e.step)?;
+            let osp = Path::new(dir).join("OspSystemStructure.xml");
+            std::fs::write(&osp, ssp::osp_system_structure(&elements, e.step))
+                .map_err(|err| format!("{}: {err}", osp.display()))
         }
         [cmd, out, rest @ ..] if cmd == "reference" && rest.len() <= 1 => {
             let duration = match rest.first() {
