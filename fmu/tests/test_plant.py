@@ -1,26 +1,29 @@
 """Every parameter of the plant FMU (SPEC section 9: m, J_*, g, the initial state,
-the RK4 step) set through fmpy changes the motion as eq. 2 says."""
+the RK4 step) set through fmpy changes the motion as eq. 2 says, in the FMI 2.0 and
+the FMI 3.0 build."""
 
 import math
 
 import numpy as np
 import pytest
-from conftest import PLANT
+from conftest import PAIRS, PLANT
 
 import closed_loop as cl
 
 DEF = cl.start_values(PLANT)
+#: the plant FMU the checks run (set per test: FMI 2.0 or FMI 3.0)
+UNDER_TEST = [PLANT]
 
 
 def run(params=None, inputs=None, duration=1.0, h=1e-3):
     """The state after `duration` s with the inputs held, and the initial state."""
-    p = cl.Fmu(PLANT, "plant-params")
+    p = cl.Fmu(UNDER_TEST[0], "plant-params")
     try:
         p.start(params, inputs)
         x0 = dict(zip(cl.STATE, p.get(cl.STATE)))
         n = round(duration / h)
         for k in range(n):
-            p.slave.doStep(k * h, h)
+            p.do_step(k * h, h)
         return dict(zip(cl.STATE, p.get(cl.STATE))), x0
     finally:
         p.close()
@@ -98,14 +101,20 @@ CHECKS = {
 }
 
 
-def test_every_plant_parameter_has_a_check():
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_every_plant_parameter_has_a_check(version):
     from fmpy import read_model_description
 
-    params = {v.name for v in read_model_description(str(PLANT)).modelVariables
+    params = {v.name for v in read_model_description(str(PAIRS[version][1])).modelVariables
               if v.causality == "parameter"}
     assert params == set(CHECKS)
 
 
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
 @pytest.mark.parametrize("name", list(CHECKS))
-def test_plant_parameter_changes_the_motion(name):
-    CHECKS[name]()
+def test_plant_parameter_changes_the_motion(name, version):
+    UNDER_TEST[0] = PAIRS[version][1]
+    try:
+        CHECKS[name]()
+    finally:
+        UNDER_TEST[0] = PLANT

@@ -3,26 +3,29 @@
 import shutil
 
 import numpy as np
-from conftest import CONTROLLER, PLANT
+import pytest
+from conftest import CONTROLLER, PAIRS
 from fmpy import extract, instantiate_fmu, read_model_description, simulate_fmu
 
 import closed_loop as cl
 
 
-def test_get_set_and_serialized_state_replay_the_same_10_s():
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_get_set_and_serialized_state_replay_the_same_10_s(version):
+    CONTROLLER, PLANT = PAIRS[version]
     sim = cl.CoSimulation(CONTROLLER, PLANT, name="a")
     try:
         sim.run(10.0)
         saved = sim.get_state()
-        blobs = (sim.controller.slave.serializeFMUstate(saved[0]),
-                 sim.plant.slave.serializeFMUstate(saved[1]))
+        blobs = (sim.controller.serialize_state(saved[0]),
+                 sim.plant.serialize_state(saved[1]))
         first = sim.run(10.0)
         # fmi2SetFMUstate
         sim.set_state(saved)
         again = sim.run(10.0)
         # fmi2DeSerializeFMUstate into the same instances
-        restored = (sim.controller.slave.deSerializeFMUstate(blobs[0]),
-                    sim.plant.slave.deSerializeFMUstate(blobs[1]), saved[2], saved[3])
+        restored = (sim.controller.deserialize_state(blobs[0]),
+                    sim.plant.deserialize_state(blobs[1]), saved[2], saved[3])
         sim.set_state(restored)
         from_bytes = sim.run(10.0)
         sim.free_state(restored)
@@ -32,8 +35,8 @@ def test_get_set_and_serialized_state_replay_the_same_10_s():
     # ... and into fresh instances (a new co-simulation, defaults: same parameters)
     other = cl.CoSimulation(CONTROLLER, PLANT, name="b")
     try:
-        other.set_state((other.controller.slave.deSerializeFMUstate(blobs[0]),
-                         other.plant.slave.deSerializeFMUstate(blobs[1]), saved[2], saved[3]))
+        other.set_state((other.controller.deserialize_state(blobs[0]),
+                         other.plant.deserialize_state(blobs[1]), saved[2], saved[3]))
         fresh = other.run(10.0)
     finally:
         other.close()
