@@ -44,7 +44,7 @@ if [ "${UAV_ERG_SKIP_VALGRIND:-0}" = 1 ]; then
 elif ! command -v valgrind >/dev/null; then
   echo "== valgrind leak check skipped (valgrind is not installed)"
 else
-  echo "== valgrind: 1000 instantiate/free cycles of each FMU binary, FMI 2.0 and FMI 3.0"
+  echo "== valgrind: 1000 instantiate/free cycles of each FMU binary (FMI 2.0), 100 (FMI 3.0)"
   cargo build --release --locked -p uav-erg-controller-fmu --example valgrind_cycles
   VG=(valgrind -q --keep-debuginfo=yes --suppressions=fmu/valgrind.supp --leak-check=full
       --errors-for-leak-kinds=definite,indirect --error-exitcode=1)

@@ -168,3 +168,79 @@ def test_same_typed_error_as_fmi2():
             f.close()
     assert msgs["fmi2"] == msgs["fmi3"], msgs
     assert "T_max" in msgs["fmi3"]
+
+
+#: every function of the FMI 3.0 API (fmi3FunctionTypes.h), without the "fmi3" prefix
+FMI3_API = [
+    "ActivateModelPartition", "CompletedIntegratorStep", "DeserializeFMUState", "DoStep",
+    "EnterConfigurationMode", "EnterContinuousTimeMode", "EnterEventMode",
+    "EnterInitializationMode", "EnterStepMode", "EvaluateDiscreteStates",
+    "ExitConfigurationMode", "ExitInitializationMode", "FreeFMUState", "FreeInstance",
+    "GetAdjointDerivative", "GetBinary", "GetBoolean", "GetClock",
+    "GetContinuousStateDerivatives", "GetContinuousStates", "GetDirectionalDerivative",
+    "GetEventIndicators", "GetFMUState", "GetFloat32", "GetFloat64", "GetInt16",
+    "GetInt32", "GetInt64", "GetInt8", "GetIntervalDecimal", "GetIntervalFraction",
+    "GetNominalsOfContinuousStates", "GetNumberOfContinuousStates",
+    "GetNumberOfEventIndicators", "GetNumberOfVariableDependencies",
+    "GetOutputDerivatives", "GetShiftDecimal", "GetShiftFraction", "GetString",
+    "GetUInt16", "GetUInt32", "GetUInt64", "GetUInt8", "GetVariableDependencies",
+    "GetVersion", "InstantiateCoSimulation", "InstantiateModelExchange",
+    "InstantiateScheduledExecution", "Reset", "SerializeFMUState",
+    "SerializedFMUStateSize", "SetBinary", "SetBoolean", "SetClock", "SetContinuousStates",
+    "SetDebugLogging", "SetFMUState", "SetFloat32", "SetFloat64", "SetInt16", "SetInt32",
+    "SetInt64", "SetInt8", "SetIntervalDecimal", "SetIntervalFraction", "SetShiftDecimal",
+    "SetShiftFraction", "SetString", "SetTime", "SetUInt16", "SetUInt32", "SetUInt64",
+    "SetUInt8", "Terminate", "UpdateDiscreteStates",
+]
+
+
+@pytest.mark.parametrize("version", ["fmi3"])
+def test_all_75_fmi3_functions_exported_and_documentation_present(version):
+    import ctypes
+    import shutil
+    import zipfile
+    from pathlib import Path
+
+    from fmpy import extract, read_model_description
+
+    assert len(FMI3_API) == 75
+    for path in PAIRS[version]:
+        md = read_model_description(str(path))
+        d = extract(str(path))
+        try:
+            lib = ctypes.CDLL(str(Path(d) / "binaries" / "x86_64-linux"
+                                  / f"{md.coSimulation.modelIdentifier}.so"))
+            assert [n for n in FMI3_API if not hasattr(lib, "fmi3" + n)] == []
+        finally:
+            shutil.rmtree(d, ignore_errors=True)
+        with zipfile.ZipFile(path) as z:
+            doc = z.read("documentation/index.html").decode()
+        assert "FMI 3.0 co-simulation" in doc
+        for v in md.modelVariables:
+            if v.name != "time":
+                assert f"<code>{v.name}</code>" in doc
+
+
+def test_unsupported_fmi3_function_fails_and_logs_why():
+    f = start3()
+    try:
+        with pytest.raises(FMICallException):
+            f.slave.enterEventMode()
+        assert "fmi3EnterEventMode is not supported: hasEventMode is false" in f.log.errors()[-1]
+    finally:
+        f.close()
+
+
+def test_fmi3_model_description_units_and_display_units():
+    from fmpy import read_model_description
+
+    md = read_model_description(str(CONTROLLER3))
+    by_name = {v.name: v for v in md.modelVariables}
+    assert by_name["phi"].unit == "rad" and by_name["phi"].displayUnit == "deg"
+    assert by_name["dalpha_deg"].unit == "deg"
+    rad = {u.name: u for u in md.unitDefinitions}["rad"]
+    assert [d.name for d in rad.displayUnits] == ["deg"]
+    assert by_name["n_walls"].type == "UInt64" and by_name["n_walls"].causality == "structuralParameter"
+    assert [d.variable.name for d in by_name["wall_c"].dimensions if d.variable] == ["n_walls"]
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    assert "wall1_c_x" not in by_name

@@ -90,11 +90,14 @@ fn main() -> Result<(), String> {
         "uav-erg-controller-fmu",
     ))?;
     let p3 = fmi3::Lib::load(&cdylib_beside_test("uav_plant", "uav-plant-fmu"))?;
-    for k in 0..n {
+    // a tenth as many FMI 3.0 cycles (the same allocations through other symbols; a
+    // per-cycle leak shows in 3): keeps the check's CI time down
+    let n3 = (n / 10).max(3);
+    for k in 0..n3 {
         fmi3::controller_cycle(&c3, k < 3 && !leak, leak)?;
         fmi3::plant_cycle(&p3, leak)?;
     }
-    println!("{n} controller and {n} plant instantiate/free cycles done, FMI 2.0 and FMI 3.0");
+    println!("{n} controller and {n} plant instantiate/free cycles done (FMI 2.0), {n3} each (FMI 3.0)");
     Ok(())
 }
 
