@@ -321,5 +321,58 @@ def null_callback_struct():
     return raw(CONTROLLER, callbacks_null=True)
 
 
+@case
+def fmi3_null_pointers():
+    """The FMI 3.0 controller through ctypes with NULL everywhere the API allows one
+    (resource path, log callback, doStep's out-pointers) and where it does not."""
+    path = str(Path(CONTROLLER).parent / "fmi3" / Path(CONTROLLER).name)
+    md = read_model_description(path)
+    unzipped = extract(path)
+    atexit.register(shutil.rmtree, unzipped, True)
+    so = Path(unzipped) / "binaries" / "x86_64-linux" / f"{md.coSimulation.modelIdentifier}.so"
+    lib = ctypes.CDLL(str(so))
+    P, B, D, S = ctypes.c_void_p, ctypes.c_bool, ctypes.c_double, ctypes.c_size_t
+    lib.fmi3InstantiateCoSimulation.restype = P
+    lib.fmi3InstantiateCoSimulation.argtypes = [ctypes.c_char_p, ctypes.c_char_p, ctypes.c_char_p,
+                                                B, B, B, B, P, S, P, P, P]
+    for fn in ("fmi3EnterInitializationMode", "fmi3ExitInitializationMode", "fmi3DoStep",
+               "fmi3GetFloat64", "fmi3SetFMUState", "fmi3GetFMUState", "fmi3FreeFMUState",
+               "fmi3Terminate"):
+        getattr(lib, fn).restype = ctypes.c_int
+    lib.fmi3EnterInitializationMode.argtypes = [P, B, D, D, B, D]
+    lib.fmi3ExitInitializationMode.argtypes = [P]
+    lib.fmi3Terminate.argtypes = [P]
+    lib.fmi3DoStep.argtypes = [P, D, D, B, P, P, P, P]
+    lib.fmi3GetFloat64.argtypes = [P, P, S, P, S]
+    lib.fmi3SetFMUState.argtypes = [P, P]
+    lib.fmi3GetFMUState.argtypes = [P, P]
+    lib.fmi3FreeFMUState.argtypes = [P, P]
+    lib.fmi3FreeInstance.argtypes = [P]
+    lib.fmi3FreeInstance.restype = None
+    tok = md.guid.encode()
+    st = {}
+    st["instantiate_null_name"] = bool(lib.fmi3InstantiateCoSimulation(
+        None, tok, None, False, False, False, False, None, 0, None, None, None))
+    st["instantiate_bad_token"] = bool(lib.fmi3InstantiateCoSimulation(
+        b"raw", b"{nope}", None, False, False, False, False, None, 0, None, None, None))
+    c = lib.fmi3InstantiateCoSimulation(b"raw", tok, None, False, False, False, False,
+                                        None, 0, None, None, None)
+    st["instantiated"] = bool(c)
+    st["step_null_instance"] = lib.fmi3DoStep(None, 0.0, 1e-3, False, None, None, None, None)
+    st["enter"] = lib.fmi3EnterInitializationMode(c, False, 0.0, 0.0, False, 0.0)
+    st["exit"] = lib.fmi3ExitInitializationMode(c)
+    st["step_null_outs"] = lib.fmi3DoStep(c, 0.0, 1e-3, False, None, None, None, None)
+    out = (ctypes.c_double * 2)()
+    vr = (ctypes.c_uint32 * 2)(0, 1)
+    st["get"] = lib.fmi3GetFloat64(c, vr, 2, out, 2)
+    st["time"] = out[0]
+    st["get_state_null"] = lib.fmi3GetFMUState(c, None)
+    st["set_state_null"] = lib.fmi3SetFMUState(c, None)
+    st["get_null_array"] = lib.fmi3GetFloat64(c, None, 2, out, 2)
+    lib.fmi3FreeInstance(None)
+    lib.fmi3FreeInstance(c)
+    return {"statuses": st}
+
+
 if __name__ == "__main__":
     print(json.dumps(CASES[sys.argv[1]]()))

@@ -4,7 +4,7 @@ Configuration Mode, fmi3DoStep's flags, FMU state, reset and several instances."
 
 import numpy as np
 import pytest
-from conftest import CONTROLLER, CONTROLLER3, MEASURED, PAIRS, PLANT3
+from conftest import CONTROLLER, CONTROLLER3, MEASURED, PAIRS, PLANT3, run_case
 
 import closed_loop as cl
 from fmpy.fmi1 import FMICallException
@@ -244,3 +244,16 @@ def test_fmi3_model_description_units_and_display_units():
     assert [d.variable.name for d in by_name["wall_c"].dimensions if d.variable] == ["n_walls"]
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     assert "wall1_c_x" not in by_name
+
+
+def test_fmi3_entry_points_are_null_safe():
+    """Run in its own interpreter (a crash fails the test): NULL instance, name,
+    arrays and FMU state are errors (or NULL), NULL resource path, log callback and
+    doStep out-pointers are fine."""
+    st = run_case("fmi3_null_pointers")["statuses"]
+    assert st["instantiate_null_name"] is False and st["instantiate_bad_token"] is False
+    assert st["instantiated"] is True
+    assert st["step_null_instance"] == 3
+    assert st["enter"] == st["exit"] == st["step_null_outs"] == st["get"] == 0
+    assert st["time"] == 1e-3
+    assert st["get_state_null"] == st["set_state_null"] == st["get_null_array"] == 3
