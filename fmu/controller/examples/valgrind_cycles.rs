@@ -97,7 +97,9 @@ fn main() -> Result<(), String> {
         fmi3::controller_cycle(&c3, k < 3 && !leak, leak)?;
         fmi3::plant_cycle(&p3, leak)?;
     }
-    println!("{n} controller and {n} plant instantiate/free cycles done (FMI 2.0), {n3} each (FMI 3.0)");
+    println!(
+        "{n} controller and {n} plant instantiate/free cycles done (FMI 2.0), {n3} each (FMI 3.0)"
+    );
     Ok(())
 }
 

@@ -28,7 +28,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
 use std::sync::Arc;
 use uav_erg::design::Design;
-use uav_erg::erg::{Governor, Reference, StepOutput};
+use uav_erg::erg::{Active, Governor, Reference, StepOutput};
 use uav_erg::model::State;
 use uav_erg::params::{DesignChoices, ErgTuning, Gains, Limits, Params, Sphere, Vehicle, Wall};
 use uav_erg_fmu_common::bytes::{self, Reader};
@@ -144,7 +144,7 @@ variables! {
 variables! {
     /// The Integer variables of the controller.
     pub enum I: Int32 {
-        ACTIVE = V::int_output("active_constraint", "Which margin is the minimum in Delta_w: 1 attitude (eq. 33), 2 torque (eq. 38), 3 thrust (eq. 45), 11..14 wall 1..4 (eq. 49), 21..24 sphere 1..4 (eq. 52)"),
+        ACTIVE = V::int_output("active_constraint", "Which margin is the minimum in Delta_w: 1 attitude (eq. 33), 2 torque (eq. 38), 3 thrust (eq. 45), 10 + k wall k = 1..9 (eq. 49), 20 + k sphere k = 1..9 (eq. 52); FMI 3.0 beyond 9: 1000 + k wall k, 2000 + k sphere k"),
         N_WALLS = V::int_param("n_walls", 1, "Number of walls (FMI 2.0: wall1..wall4 used; FMI 3.0: the length of wall_c, wall_d)").range(0.0, 4.0).structural(MAX_CONSTRAINTS),
         N_SPHERES = V::int_param("n_spheres", 1, "Number of spheres (FMI 2.0: sphere1..sphere4 used; FMI 3.0: the length of sphere_center, sphere_R)").range(0.0, 4.0).structural(MAX_CONSTRAINTS),
     }
@@ -249,6 +249,17 @@ fn reference_from(v: &Values) -> Reference {
     Reference::new([v[R::R_X], v[R::R_Y], v[R::R_Z]], v[R::PHI])
 }
 
+/// The `active_constraint` code: the core's [`Active::code`] for walls and spheres
+/// 1..9 (the FMI 2.0 range), 1000 + k / 2000 + k for wall / sphere k >= 10 (FMI 3.0
+/// arrays), where 10 + k and 20 + k would collide.
+pub fn active_code(a: Active) -> i32 {
+    match a {
+        Active::Wall(i) if i >= 9 => 1001 + i as i32,
+        Active::Sphere(j) if j >= 9 => 2001 + j as i32,
+        a => a.code(),
+    }
+}
+
 fn write_outputs(v: &mut Values, o: &StepOutput) {
     v[R::T] = o.thrust;
     v[R::TAU_X] = o.torque.x;
@@ -261,7 +272,7 @@ fn write_outputs(v: &mut Values, o: &StepOutput) {
     v[R::DELTA_W] = o.delta_w;
     v[R::DELTA_THETA] = o.delta_theta;
     v[R::ALPHA_ERR_DEG] = o.alpha_err.to_degrees();
-    v[I::ACTIVE] = o.active.code();
+    v[I::ACTIVE] = active_code(o.active);
 }
 
 /// Log the offline design (category logDesign) and every failing theory condition

@@ -2,7 +2,7 @@
 
 use uav_erg_fmi2::xml::guid;
 use uav_erg_fmu_common::{Causality, Model, Standard, Values};
-use uav_erg_fmu_models::controller::{params_from, Controller, I};
+use uav_erg_fmu_models::controller::{active_code, params_from, Controller, I, MAX_CONSTRAINTS};
 use uav_erg_fmu_models::package::{documentation_of, model_description3_of, model_description_of};
 use uav_erg_fmu_models::plant::Plant;
 use uav_erg_fmu_models::reference::paper_point_scenario;
@@ -156,4 +156,21 @@ fn guids_differ_between_models_and_documentation_names_them() {
     assert_eq!(guid::<Controller>().len(), 38);
     let doc = documentation_of::<Controller>(Standard::Fmi2);
     assert!(doc.contains(&guid::<Controller>()) && doc.contains("active_constraint"));
+}
+
+#[test]
+fn active_constraint_codes_are_unique_up_to_the_largest_arrays() {
+    use uav_erg::erg::Active;
+    let n = MAX_CONSTRAINTS as usize;
+    let mut all: Vec<Active> = vec![Active::Attitude, Active::Torque, Active::Thrust];
+    all.extend((0..n).map(Active::Wall));
+    all.extend((0..n).map(Active::Sphere));
+    let mut codes: Vec<i32> = all.iter().map(|a| active_code(*a)).collect();
+    // the FMI 2.0 range keeps the core's codes
+    assert!((0..4).all(|i| active_code(Active::Wall(i)) == Active::Wall(i).code()));
+    assert_eq!(active_code(Active::Sphere(8)), 29);
+    assert_eq!(active_code(Active::Wall(9)), 1010);
+    codes.sort();
+    codes.dedup();
+    assert_eq!(codes.len(), all.len());
 }
