@@ -28,7 +28,7 @@ use crate::HarnessError;
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -58,8 +58,11 @@ pub struct CampaignOptions {
     pub progress: bool,
 }
 
-/// One case's summary line (`cases.jsonl`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// One case's summary line (`cases.jsonl`). It reads back exactly what it wrote (for
+/// merging campaign shards run elsewhere, e.g. the Python package's Ray campaigns;
+/// parse with serde_json's `float_roundtrip` for exact floats).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CaseLine {
     pub case: u64,
     /// The case's own seed (`case_seed(campaign seed, case)`).
@@ -88,8 +91,30 @@ pub struct CaseLine {
     pub torque_ratio: f64,
     pub attitude_ratio: f64,
     /// Samples violating each constraint.
+    #[serde(deserialize_with = "violations_from")]
     pub violations: Violations,
     pub first_contact_s: Option<f64>,
+}
+
+/// The core's `Violations` (serialized by the core) read back with the same keys.
+fn violations_from<'de, D: Deserializer<'de>>(d: D) -> Result<Violations, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Counts {
+        thrust: u64,
+        torque: u64,
+        wall: u64,
+        obstacle: u64,
+        attitude: u64,
+    }
+    let c = Counts::deserialize(d)?;
+    Ok(Violations {
+        thrust: c.thrust,
+        torque: c.torque,
+        wall: c.wall,
+        obstacle: c.obstacle,
+        attitude: c.attitude,
+    })
 }
 
 /// Counts of cases with at least one violating sample, per kind.
@@ -399,6 +424,23 @@ pub fn aggregate(
 
 /// Run the campaign on a local rayon pool; the lines in case order and the aggregate.
 pub fn run(opts: &CampaignOptions) -> Result<(Vec<CaseLine>, Aggregate), HarnessError> {
+    run_range(opts, 0)
+}
+
+/// Run cases `first_case .. first_case + opts.cases` of the campaign with seed
+/// `opts.seed` (a shard of a larger campaign: each case keeps its own seed, so the
+/// shards' lines in order are the whole campaign's); the aggregate is over the shard.
+pub fn run_range(
+    opts: &CampaignOptions,
+    first_case: u64,
+) -> Result<(Vec<CaseLine>, Aggregate), HarnessError> {
+    let end = first_case.checked_add(opts.cases).ok_or_else(|| {
+        HarnessError::Param(uav_erg::ParamError::Invalid {
+            field: "first_case".into(),
+            value: format!("{first_case} (+ {} cases)", opts.cases),
+            rule: "the last case index must fit in 64 bits",
+        })
+    })?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
@@ -424,7 +466,7 @@ pub fn run(opts: &CampaignOptions) -> Result<(Vec<CaseLine>, Aggregate), Harness
     );
     let start = Instant::now();
     let lines: Result<Vec<CaseLine>, HarnessError> = pool.install(|| {
-        (0..opts.cases)
+        (first_case..end)
             .into_par_iter()
             .map(|case| {
                 let l = run_case(opts.seed, case, opts.plant);

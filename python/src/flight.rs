@@ -1,0 +1,102 @@
+//! `fly`: the harness's `fly_scenario` (what `uav-erg fly` runs), with the GIL
+//! released, returning the trajectory columns of SPEC section 8 (plus the CLI's extra
+//! columns) as numpy arrays and the `summary.json` / `design.json` contents as dicts.
+
+use crate::classes::{dict_of, Scenario};
+use crate::error;
+use clap::ValueEnum;
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict};
+use uav_erg_harness::plant::{fly_scenario, FlyOptions, PlantKind};
+use uav_erg_harness::record;
+use uav_erg_harness::report::DesignReport;
+
+/// The plant of a name (`uav-erg fly --plant`'s values).
+pub fn plant_kind(name: &str) -> PyResult<PlantKind> {
+    PlantKind::from_str(name, false).map_err(|_| {
+        error::invalid(
+            "plant",
+            format!("{name:?} (known: {})", plant_names().join(", ")),
+            "must be one of the plants of `uav-erg fly --plant`",
+        )
+    })
+}
+
+/// The plants `uav-erg fly --plant` offers.
+#[pyfunction]
+pub fn plant_names() -> Vec<&'static str> {
+    PlantKind::value_variants()
+        .iter()
+        .map(|k| k.name())
+        .collect()
+}
+
+/// The trajectory's column names, in order (SPEC section 8, then the extras).
+#[pyfunction]
+pub fn trajectory_columns() -> Vec<&'static str> {
+    record::SPEC_COLUMNS
+        .iter()
+        .chain(record::EXTRA_COLUMNS.iter())
+        .copied()
+        .collect()
+}
+
+/// Fly `scenario` on `plant` as `uav-erg fly` does. Returns a dict:
+/// `columns` (names), `data` (float64 array, one row per controller sample, the rows of
+/// trajectory.csv), `trajectory` ({column: 1-D array}), `summary` (summary.json),
+/// `design` (design.json).
+#[pyfunction]
+#[pyo3(signature = (scenario, plant="ideal", erg=true, record=true, progress=false))]
+pub fn fly<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+    plant: &str,
+    erg: bool,
+    record: bool,
+    progress: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let kind = plant_kind(plant)?;
+    let s = scenario.inner.clone();
+    let opts = FlyOptions {
+        plant: kind,
+        erg,
+        record,
+        progress,
+    };
+    let (flight, s) = py
+        .detach(move || fly_scenario(&s, &opts).map(|f| (f, s)))
+        .map_err(error::harness)?;
+    let columns = trajectory_columns();
+    let ncols = columns.len();
+    let mut bytes = Vec::with_capacity(flight.samples.len() * ncols * 8);
+    for smp in &flight.samples {
+        for v in record::row(smp) {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    let np = py.import("numpy")?;
+    let data = np
+        .call_method1("frombuffer", (PyBytes::new(py, &bytes), "<f8"))?
+        .call_method1("reshape", (flight.samples.len(), ncols))?
+        .call_method0("copy")?;
+    let traj = PyDict::new(py);
+    for (i, c) in columns.iter().enumerate() {
+        let col = data
+            .get_item((pyo3::types::PySlice::full(py), i))?
+            .call_method0("copy")?;
+        traj.set_item(*c, col)?;
+    }
+    let summary = record::summary_json(&flight, s.sim.plant_step_s).map_err(error::harness)?;
+    let rep = DesignReport {
+        scenario: s,
+        design: flight.design.clone(),
+        initial: Ok(()),
+    };
+    let out = PyDict::new(py);
+    out.set_item("columns", columns)?;
+    out.set_item("data", data)?;
+    out.set_item("trajectory", traj)?;
+    out.set_item("summary", dict_of(py, &summary)?)?;
+    out.set_item("design", dict_of(py, &rep.json())?)?;
+    Ok(out)
+}

@@ -1,0 +1,33 @@
+//! `uav_erg._native`: the Python extension module of uav-erg (PyO3).
+//!
+//! A thin layer over the core (`uav-erg`: [`Scenario`](classes::Scenario),
+//! [`Design`](classes::Design), [`Governor`](classes::Governor)) and the harness
+//! (`uav-erg-harness`: `fly_scenario`, `campaign::run_range`): no algorithm here,
+//! only conversions. Errors become the Python exceptions of [`error`] with the CLI's
+//! messages; no panic crosses into Python (PyO3 turns one into `PanicException`, and
+//! nothing here unwraps user input). Flights and campaigns release the GIL.
+//! The Python package `uav_erg` (python/uav_erg) re-exports this module.
+
+mod campaign;
+mod classes;
+mod error;
+mod flight;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<classes::Scenario>()?;
+    m.add_class::<classes::Design>()?;
+    m.add_class::<classes::Governor>()?;
+    m.add_class::<classes::StepOutput>()?;
+    m.add_class::<campaign::Campaign>()?;
+    m.add_function(wrap_pyfunction!(flight::fly, m)?)?;
+    m.add_function(wrap_pyfunction!(flight::plant_names, m)?)?;
+    m.add_function(wrap_pyfunction!(flight::trajectory_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::run, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::case_seed, m)?)?;
+    m.add("UNIT_QUATERNION_TOL", classes::UNIT_TOL)?;
+    error::register(m)?;
+    Ok(())
+}

@@ -1,0 +1,59 @@
+"""uav_erg: constrained multirotor control with an Explicit Reference Governor.
+
+Python bindings of the Rust core (PyO3): the classes and functions below are the
+core's and the harness's (``uav-erg`` CLI) own code, with their conventions (SPEC):
+z-down world, FRD body, Hamilton quaternion scalar first (body -> world), radians,
+SI units.
+
+- :class:`Scenario` (``from_file``, ``from_toml``, ``from_dict``, ``paper``),
+- :class:`Design` (the offline design; ``report`` is ``uav-erg design --json``),
+- :class:`Governor` (``step(state, r, phi)`` -> :class:`StepOutput`),
+- :func:`fly` (as ``uav-erg fly``; trajectory columns as numpy arrays, summary dict),
+- :func:`campaign` (as ``uav-erg campaign`` on a case range; -> :class:`Campaign`).
+
+Errors are :class:`UavErgError` subclasses carrying the CLI's messages.
+Submodules: :mod:`uav_erg.frames` (RotorPy <-> uav-erg frames),
+:mod:`uav_erg.rotorpy` (a RotorPy controller), :mod:`uav_erg.distributed` (Ray).
+"""
+
+from ._native import (
+    UNIT_QUATERNION_TOL,
+    Campaign,
+    Design,
+    DesignError,
+    Governor,
+    HarnessIoError,
+    InitialConditionError,
+    ParamError,
+    PlantError,
+    Scenario,
+    ScenarioError,
+    StepOutput,
+    UavErgError,
+    campaign,
+    case_seed,
+    fly,
+    plant_names,
+    trajectory_columns,
+)
+
+__all__ = [
+    "UNIT_QUATERNION_TOL",
+    "Campaign",
+    "Design",
+    "DesignError",
+    "Governor",
+    "HarnessIoError",
+    "InitialConditionError",
+    "ParamError",
+    "PlantError",
+    "Scenario",
+    "ScenarioError",
+    "StepOutput",
+    "UavErgError",
+    "campaign",
+    "case_seed",
+    "fly",
+    "plant_names",
+    "trajectory_columns",
+]
