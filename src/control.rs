@@ -3,6 +3,8 @@
 //! functions V_Out (eq. 11) and V_In (eq. 15).
 
 use crate::model::{yaw_quaternion, State};
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use crate::params::{Gains, Vehicle};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 

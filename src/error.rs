@@ -1,5 +1,7 @@
 //! Typed errors: every one names the offending field, its value and the rule it breaks.
 
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use thiserror::Error;
 
 /// A parameter or scenario value that makes the design or a step impossible.

@@ -26,6 +26,17 @@
 //! assert!(out.thrust > 0.0);
 //! ```
 
+#![cfg_attr(not(feature = "std"), no_std)]
+
+// Without std: `alloc` for the design's walls and spheres (the per-sample step allocates
+// nothing), and `std::` paths (`std::f64::consts`, `std::fmt`) served by `core`.
+extern crate alloc;
+#[cfg(not(feature = "std"))]
+extern crate core as std;
+
+#[cfg(not(feature = "std"))]
+mod nostd;
+
 pub mod control;
 pub mod design;
 pub mod erg;
@@ -33,7 +44,9 @@ pub mod error;
 pub mod model;
 pub mod params;
 pub mod rng;
+#[cfg(feature = "std")]
 pub mod scenario;
+#[cfg(feature = "std")]
 pub mod sim;
 
 pub use error::ParamError;

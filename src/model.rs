@@ -1,5 +1,7 @@
 //! The VTOL model of eq. 2 (z down, thrust along -b3) and the ideal RK4 plant.
 
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use crate::params::Vehicle;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 

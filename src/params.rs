@@ -3,6 +3,8 @@
 //! tuning this project chose for it (the paper gives none; see `ErgTuning::paper`).
 
 use crate::error::ParamError;
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use serde::{Deserialize, Serialize};
 

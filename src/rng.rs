@@ -1,6 +1,9 @@
 //! A small deterministic generator (SplitMix64) for the offline design's sampling
 //! searches, so that the design is bit-for-bit reproducible without a `rand` dependency.
 
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
+
 /// SplitMix64 (Steele, Lea, Flood 2014).
 #[derive(Debug, Clone)]
 pub struct SplitMix64(u64);

@@ -2,6 +2,8 @@
 //! (eq. 35, Lemma 1, with the true torque norm of E3).
 
 use crate::control::{attitude_pd, v_in};
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use crate::params::Gains;
 use crate::rng::SplitMix64;
 use nalgebra::{Matrix3, Quaternion, SymmetricEigen, Vector3};

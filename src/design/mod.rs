@@ -2,13 +2,19 @@
 //! parameters, computed once into an immutable [`Design`] that the per-sample code
 //! borrows. Deterministic: the same parameters give the same design, bit for bit.
 
+pub mod data;
 pub mod inner;
+#[cfg(feature = "std")]
 pub mod lmi;
 pub mod outer;
 
 use crate::error::ParamError;
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use crate::params::Params;
-use nalgebra::{Matrix2, Matrix3, Vector2};
+#[cfg(feature = "std")]
+use nalgebra::Vector2;
+use nalgebra::{Matrix2, Matrix3};
 use serde::Serialize;
 
 /// One condition of the paper's theorems, evaluated.
@@ -60,9 +66,26 @@ pub struct Design {
 /// Resolution of [`Design::chi_table`].
 pub const CHI_TABLE_STEP_DEG: f64 = 0.5;
 
+/// [`Design::chi_table`] for validated `params` and epsilon (eq. 21).
+fn chi_table(params: &Params, epsilon: f64) -> Vec<(f64, f64)> {
+    let (kp, kd, g, dalpha) = (
+        params.gains.kp,
+        params.gains.kd,
+        params.vehicle.g,
+        params.limits.dalpha,
+    );
+    let n = (dalpha.to_degrees() / CHI_TABLE_STEP_DEG).floor() as usize;
+    (0..=n)
+        .map(|i| (i as f64 * CHI_TABLE_STEP_DEG).to_radians())
+        .chain(std::iter::once(dalpha))
+        .filter_map(|a| outer::chi_out(kp, kd, epsilon, g, a).map(|c| (a, c)))
+        .collect()
+}
+
 impl Design {
     /// Run the offline design. Errors name the field and the rule; theory conditions
     /// that fail but still let the controller run are reported in `conditions`.
+    #[cfg(feature = "std")]
     pub fn new(params: &Params) -> Result<Design, ParamError> {
         let params = params.validated()?;
         let (g, veh, lim) = (params.gains, &params.vehicle, params.limits);
@@ -93,12 +116,7 @@ impl Design {
                 "Q_Out(Delta-alpha) is not positive definite",
             )
         })?;
-        let n = (lim.dalpha.to_degrees() / CHI_TABLE_STEP_DEG).floor() as usize;
-        let chi_table = (0..=n)
-            .map(|i| (i as f64 * CHI_TABLE_STEP_DEG).to_radians())
-            .chain(std::iter::once(lim.dalpha))
-            .filter_map(|a| outer::chi_out(kp, kd, epsilon, veh.g, a).map(|c| (a, c)))
-            .collect();
+        let chi_table = chi_table(&params, epsilon);
 
         // 4. eta, phi_In (eq. 15, 20)
         let eta_bar = inner::eta_bar(&g, &veh.j);
@@ -155,6 +173,7 @@ impl Design {
     /// Theorem 2's check are redone. The result equals `Design::new(params)` bit for bit
     /// (`tests/validation.rs`); otherwise this is `Design::new(params)`. For campaigns
     /// of many geometries around one vehicle.
+    #[cfg(feature = "std")]
     pub fn with_constraints(&self, params: &Params) -> Result<Design, ParamError> {
         let p = &self.params;
         if params.vehicle != p.vehicle
@@ -167,6 +186,30 @@ impl Design {
         let mut d = self.clone();
         d.params = params.validated()?;
         d.report_and_check()
+    }
+
+    /// The design carried as data (see [`data`]): the parameters and every offline
+    /// result; the chi table and the theory report are recomputed from them (cheap and
+    /// deterministic), so `Design::from_data(&d.data()) == d` for any design `d`.
+    /// The values are checked as [`Design::new`] checks its own results; an error names
+    /// the field and the rule.
+    pub fn from_data(data: &data::DesignData) -> Result<Design, ParamError> {
+        let d = data.to_design_unchecked()?;
+        data::check_design(&d)?;
+        let chi_table = chi_table(&d.params, d.epsilon);
+        Design { chi_table, ..d }.report_and_check()
+    }
+
+    /// [`Design::from_data`] of a blob ([`data::DesignData::from_bytes`]): refused if
+    /// it is corrupted, of another format or layout, or inconsistent.
+    pub fn from_blob(blob: &[u8]) -> Result<Design, data::DesignDataError> {
+        Ok(Design::from_data(&data::DesignData::from_bytes(blob)?)?)
+    }
+
+    /// This design as data (see [`data`]): errors if it has more walls or spheres than
+    /// a [`data::DesignData`] holds.
+    pub fn data(&self) -> Result<data::DesignData, ParamError> {
+        data::DesignData::from_design(self)
     }
 
     /// Fill the theory report; Theorem 2's non-overlap is an error.

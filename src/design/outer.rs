@@ -1,6 +1,8 @@
 //! Outer-loop offline design: Q_Out and d of the ISS bound (eq. 27, 22 as corrected
 //! by E1), the admissible Delta-alpha (eq. 19), epsilon, and chi_Out (eq. 21).
 
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use nalgebra::{Matrix2, Vector2};
 
 /// The corrected Q_Out(a) of E1:
