@@ -56,6 +56,25 @@ pub struct DesignArgs {
     /// Print JSON instead of the readable report.
     #[arg(long)]
     pub json: bool,
+    /// Write the design as data for a target instead of the report: a Rust const, a C
+    /// header with a struct initializer, or the versioned little-endian blob with its
+    /// CRC-32 (`uav_erg::design::data`). Needs --out.
+    #[arg(long, value_enum, requires = "out")]
+    pub emit: Option<Emit>,
+    /// The file --emit writes.
+    #[arg(long, requires = "emit")]
+    pub out: Option<PathBuf>,
+}
+
+/// The carriers of `design --emit`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Emit {
+    /// `pub const DESIGN: DesignData` for `include!`.
+    Rust,
+    /// `static const UavErgDesignData UAV_ERG_DESIGN` for the C API's `uav_erg.h`.
+    C,
+    /// The binary blob (`DesignData::from_bytes`, `uav_erg_governor_new_from_blob`).
+    Bin,
 }
 
 #[derive(Debug, Args)]
@@ -173,6 +192,27 @@ fn load(path: &Path) -> Result<Scenario, HarnessError> {
 
 fn design(a: &DesignArgs) -> Result<(), HarnessError> {
     let rep = report::DesignReport::new(load(&a.scenario)?)?;
+    if let (Some(emit), Some(out)) = (a.emit, &a.out) {
+        let data = rep.design.data()?;
+        let title = format!(
+            "uav-erg design of scenario `{}` ({})",
+            rep.scenario.name,
+            a.scenario.display()
+        );
+        let bytes = match emit {
+            Emit::Rust => data.to_rust(&title).into_bytes(),
+            Emit::C => data.to_c(&title).into_bytes(),
+            Emit::Bin => data.to_bytes().to_vec(),
+        };
+        std::fs::write(out, &bytes).map_err(HarnessError::io(out))?;
+        println!(
+            "-> {} ({} bytes, design format {})",
+            out.display(),
+            bytes.len(),
+            uav_erg::design::data::FORMAT_VERSION
+        );
+        return Ok(());
+    }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&rep.json())?);
     } else {
