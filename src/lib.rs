@@ -44,6 +44,7 @@ pub mod error;
 pub mod model;
 pub mod params;
 pub mod rng;
+pub mod rotors;
 #[cfg(feature = "std")]
 pub mod scenario;
 #[cfg(feature = "std")]
