@@ -9,6 +9,8 @@ use crate::error::ParamError;
 use crate::model::State;
 use crate::params::{Sphere, Wall};
 use nalgebra::{Matrix2, UnitQuaternion, Vector3};
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 
 /// Raw (unclamped) Lyapunov quantities of one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -15,6 +15,8 @@ use crate::design::Design;
 use crate::error::ParamError;
 use crate::model::{wrap_angle, yaw_of, yaw_quaternion, State};
 use nalgebra::{UnitQuaternion, Vector3};
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 
 /// The guidance reference (r, phi).
 #[derive(Debug, Clone, Copy, PartialEq)]
