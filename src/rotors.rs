@@ -6,6 +6,8 @@
 
 use crate::error::ParamError;
 use serde::{Deserialize, Serialize};
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 
 /// How the mixer resolves a demand the rotors cannot produce.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
