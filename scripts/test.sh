@@ -18,4 +18,8 @@ if [ -f scripts/test-python.sh ]; then
   echo "== Python package tests (uav_erg: PyO3, Ray, RotorPy)"
   bash scripts/test-python.sh
 fi
+if [ -f scripts/test-quad.sh ]; then
+  echo "== quadrotor plant vs RotorPy"
+  bash scripts/test-quad.sh
+fi
 echo "== all tests passed"
