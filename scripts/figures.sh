@@ -17,8 +17,19 @@ done
 cp out/paper-no-erg/top_view.png docs/figures/paper_no_erg_top_view.png
 "$BIN" fly scenarios/goal_in_sphere.toml --plant rapier --no-erg --out out/goal_in_sphere-rapier-no-erg
 cp out/goal_in_sphere-rapier-no-erg/constraints.png docs/figures/goal_in_sphere_no_erg_constraints.png
+# the motor-level quadrotor (README "Quadrotor plant"): nominal 1 ms motors, 30 ms motors
+# with re-chosen gains, and 30 ms motors with the paper's gains (phase margin 10 deg)
+"$BIN" fly scenarios/paper.toml --plant quadrotor --out out/paper-quadrotor
+"$BIN" fly scenarios/paper_motors30.toml --plant quadrotor --out out/paper_motors30-quadrotor
+mkdir -p out/tmp
+sed 's/tau_m = 0.001/tau_m = 0.03/; s/name = "paper"/name = "paper_motors30_paper_gains"/' \
+  scenarios/paper.toml > out/tmp/paper_motors30_paper_gains.toml
+"$BIN" fly out/tmp/paper_motors30_paper_gains.toml --plant quadrotor --out out/paper_motors30_paper_gains-quadrotor
+cp out/paper-quadrotor/rotors.png docs/figures/quad_paper_rotors.png
+cp out/paper_motors30-quadrotor/rotors.png docs/figures/quad_paper_motors30_rotors.png
+cp out/paper_motors30-quadrotor/constraints.png docs/figures/quad_paper_motors30_constraints.png
 for s in scenarios/*.toml; do
-  for p in ideal rapier; do
+  for p in ideal rapier quadrotor; do
     "$BIN" fly "$s" --plant "$p" --no-figures --out "out/$(basename "$s" .toml)-$p"
   done
 done

@@ -25,6 +25,7 @@
 //!   All timing runs single-threaded.
 
 use crate::mpc::{MpcConfig, MpcError, MpcGovernor};
+use crate::quad::QuadrotorPlant;
 use crate::rapier_plant::RapierPlant;
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -96,6 +97,10 @@ pub struct Report {
     /// null when the rapier plant could not be built (the reason is in `rapier_note`).
     pub rapier_rtf: Option<f64>,
     pub rapier_note: String,
+    /// The motor-level quadrotor plant (`--plant quadrotor`, paper rotors); null when it
+    /// could not be built (the reason is in `quadrotor_note`).
+    pub quadrotor_rtf: Option<f64>,
+    pub quadrotor_note: String,
     pub design_ms: f64,
     pub nproc: usize,
     pub horizon: Horizon,
@@ -302,6 +307,21 @@ pub fn run(out: &Path, opts: BenchOptions) -> Result<Report, BenchError> {
         }
         Err(e) => (None, format!("rapier plant unavailable: {e}")),
     };
+    let (quadrotor_rtf, quadrotor_note) = match QuadrotorPlant::new(&s) {
+        Ok(_) => {
+            let r = rtf(&s, &design, runs, || {
+                QuadrotorPlant::new(&s).map_err(|e| BenchError::Plant(e.to_string()))
+            })?;
+            (
+                Some(r),
+                format!(
+                    "QuadrotorPlant (paper rotors), plant step {} s",
+                    s.sim.plant_step_s
+                ),
+            )
+        }
+        Err(e) => (None, format!("quadrotor plant unavailable: {e}")),
+    };
 
     let mut design_ms = Vec::with_capacity(DESIGN_RUNS);
     for _ in 0..DESIGN_RUNS {
@@ -321,6 +341,8 @@ pub fn run(out: &Path, opts: BenchOptions) -> Result<Report, BenchError> {
         ideal_rtf,
         rapier_rtf,
         rapier_note,
+        quadrotor_rtf,
+        quadrotor_note,
         design_ms: quantile(&sorted(design_ms), 0.5),
         nproc: std::thread::available_parallelism().map_or(1, |n| n.get()),
         horizon: Horizon {
@@ -377,7 +399,7 @@ impl Report {
     pub fn lines(&self) -> String {
         let r = |x: Option<f64>| x.map_or("null".to_string(), |v| format!("{v:.1}"));
         format!(
-            "erg_step_ns_median   = {:.1}\nerg_step_ns_p99      = {:.1}\nmpc_step_ns_median   = {:.0}\nmpc_step_ns_p99      = {:.0}\nerg_over_mpc_speedup = {:.0}\nideal_rtf            = {:.0}\nrapier_rtf           = {}\ndesign_ms            = {:.2}\n(MPC: {} knots x {} s = {} s horizon, {} QP variables, solved {:.1} % of the ERG states, {:.1} iterations; own flight: median {:.0} ns, p99 {:.0} ns over {} solves)\n",
+            "erg_step_ns_median   = {:.1}\nerg_step_ns_p99      = {:.1}\nmpc_step_ns_median   = {:.0}\nmpc_step_ns_p99      = {:.0}\nerg_over_mpc_speedup = {:.0}\nideal_rtf            = {:.0}\nrapier_rtf           = {}\nquadrotor_rtf        = {}\ndesign_ms            = {:.2}\n(MPC: {} knots x {} s = {} s horizon, {} QP variables, solved {:.1} % of the ERG states, {:.1} iterations; own flight: median {:.0} ns, p99 {:.0} ns over {} solves)\n",
             self.erg_step_ns_median,
             self.erg_step_ns_p99,
             self.mpc_step_ns_median,
@@ -385,6 +407,7 @@ impl Report {
             self.erg_over_mpc_speedup,
             self.ideal_rtf,
             r(self.rapier_rtf),
+            r(self.quadrotor_rtf),
             self.design_ms,
             self.horizon.knots,
             self.horizon.knot_s,

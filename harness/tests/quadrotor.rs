@@ -292,3 +292,15 @@ fn a_flight_is_bit_identical_when_repeated() {
         assert_eq!(x, y, "sample {k} differs");
     }
 }
+
+#[test]
+fn the_readme_prints_the_codes_rotor_table() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+    let table = uav_erg_harness::quad::params::table_markdown(paper_spec().arm_m);
+    println!("{table}");
+    assert!(
+        readme.contains(&table),
+        "README's rotor table differs from the code's:\n{table}"
+    );
+}
