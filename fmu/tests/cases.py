@@ -36,7 +36,7 @@ def attempt(f) -> int:
 def report(fmu: cl.Fmu, status: int, **extra) -> dict:
     # the instance survives the error: outputs can be read, and it can be freed
     try:
-        fmu.slave.getReal([0])
+        fmu.get_reals([fmu.vr["p_x"]])
         readable = True
     except FMICallException:
         readable = False
@@ -136,7 +136,9 @@ def start_inside_a_sphere():
 
 @case
 def start_beyond_a_wall():
-    return init_error(CONTROLLER, {"wall1_d": -1.0, "n_spheres": 0})  # c^T p + d < 0 at p = 0
+    fmi3 = read_model_description(CONTROLLER).fmiVersion.startswith("3")
+    wall = {"wall_d": [-1.0]} if fmi3 else {"wall1_d": -1.0}  # the array / its scalar view
+    return init_error(CONTROLLER, {**wall, "n_spheres": 0})  # c^T p + d < 0 at p = 0
 
 
 @case
@@ -146,11 +148,18 @@ def do_step_before_initialization():
     return report(f, st)
 
 
+def enter_initialization_mode(f: cl.Fmu):
+    if f.fmi3:
+        f.slave.enterInitializationMode(startTime=0.0)
+    else:
+        f.slave.setupExperiment(startTime=0.0)
+        f.slave.enterInitializationMode()
+
+
 @case
 def do_step_in_initialization_mode():
     f = cl.Fmu(CONTROLLER, "case")
-    f.slave.setupExperiment(startTime=0.0)
-    f.slave.enterInitializationMode()
+    enter_initialization_mode(f)
     st = attempt(lambda: f.slave.doStep(0.0, 1e-3))
     return report(f, st)
 
@@ -203,14 +212,17 @@ def do_step_negative_size():
 @case
 def unknown_value_reference():
     f, st = started()
-    st = attempt(lambda: f.slave.getReal([100000]))
+    st = attempt(lambda: f.get_reals([100000]))
     return report(f, st)
 
 
 @case
 def unsupported_function():
     f, st = started()
-    st = attempt(lambda: f.slave.getRealOutputDerivatives([0], [1]))
+    if f.fmi3:
+        st = attempt(lambda: f.slave.getOutputDerivatives([f.vr["T"]], [1]))
+    else:
+        st = attempt(lambda: f.slave.getRealOutputDerivatives([0], [1]))
     return report(f, st)
 
 

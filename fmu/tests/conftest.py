@@ -132,12 +132,13 @@ def controller_samples(params=None, init_inputs=None, step_inputs=None, n=1, ste
         c.close()
 
 
-def run_case(name: str, timeout: float = 60.0) -> dict:
-    """Run `cases.py NAME` in a fresh interpreter (a crash fails the test, it does not
-    kill pytest); return its JSON report."""
+def run_case(name: str, timeout: float = 60.0, version: str = "fmi2") -> dict:
+    """Run `cases.py NAME` on the FMI `version` pair in a fresh interpreter (a crash
+    fails the test, it does not kill pytest); return its JSON report."""
+    controller, plant = PAIRS[version]
     r = subprocess.run(
         [sys.executable, str(Path(__file__).with_name("cases.py")), name,
-         str(CONTROLLER), str(PLANT)],
+         str(controller), str(plant)],
         capture_output=True, text=True, timeout=timeout,
     )
     assert r.returncode == 0, (

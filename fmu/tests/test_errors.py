@@ -1,5 +1,7 @@
-"""Bad input gives fmi2Error and a log message that says why, never a crash. Each
-case runs in a fresh interpreter (cases.py): a segfault or abort fails the test."""
+"""Bad input gives fmi2Error / fmi3Error and a log message that says why, never a
+crash, in the FMI 2.0 and the FMI 3.0 build (the same messages after the function
+name). Each case runs in a fresh interpreter (cases.py): a segfault or abort fails
+the test."""
 
 import pytest
 from conftest import run_case
@@ -33,21 +35,33 @@ CASES = {
 }
 
 
+def pattern(p: str, version: str) -> str:
+    """The FMI 3.0 spelling of an FMI 2.0 pattern (function and phase names)."""
+    if version == "fmi2":
+        return p
+    for a, b in (("fmi2SetReal", "fmi3SetFloat64"), ("fmi2GetRealOutputDerivatives",
+                 "fmi3GetOutputDerivatives"), ("StepComplete", "StepMode"), ("fmi2", "fmi3")):
+        p = p.replace(a, b)
+    return p
+
+
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
 @pytest.mark.parametrize("name", list(CASES))
-def test_bad_input_is_an_error_with_a_message(name):
+def test_bad_input_is_an_error_with_a_message(name, version):
     import re
 
-    r = run_case(name)
+    r = run_case(name, version=version)
     assert r["status"] == 3, r  # fmi2Error, not fmi2Fatal, not OK
     assert r["errors"], f"no log message: {r}"
-    assert re.search(CASES[name], r["errors"][0]), r["errors"]
+    assert re.search(pattern(CASES[name], version), r["errors"][0]), r["errors"]
     assert r["readable"], "the instance must stay inspectable after an error"
     if "step_after_error" in r:  # the Error state is kept until reset
         assert r["step_after_error"] == 3
 
 
-def test_reset_leaves_the_error_state_and_flies_as_new():
-    r = run_case("reset_after_error")
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_reset_leaves_the_error_state_and_flies_as_new(version):
+    r = run_case("reset_after_error", version=version)
     assert r["status"] == 3 and r["same_as_fresh"], r
 
 

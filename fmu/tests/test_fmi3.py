@@ -257,3 +257,21 @@ def test_fmi3_entry_points_are_null_safe():
     assert st["enter"] == st["exit"] == st["step_null_outs"] == st["get"] == 0
     assert st["time"] == 1e-3
     assert st["get_state_null"] == st["set_state_null"] == st["get_null_array"] == 3
+
+
+def test_fmi3_outputs_in_initialization_mode_are_calculated_and_categories_filter():
+    log = cl.Log()
+    c = cl.Fmu(CONTROLLER3, "init3", log)
+    try:
+        c.slave.enterInitializationMode(startTime=0.0)
+        c.set({"m": 3.0})
+        assert c.get(["T"]) == [pytest.approx(3.0 * 9.81)]
+        assert c.get_ints([c.vr["active_constraint"]]) == [2]
+        c.slave.setDebugLogging(True, ["logEvents"])
+        c.slave.exitInitializationMode()
+        c.do_step(0.0, 1e-3)
+    finally:
+        c.close()
+    cats = {m[2] for m in log.messages}
+    assert cats == {"logEvents", "logStatusWarning"}, cats
+    assert any("eq37" in m[3] for m in log.messages if m[1] == "WARNING")
