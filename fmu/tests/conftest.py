@@ -108,12 +108,12 @@ def baseline(duration: float) -> np.ndarray:
 
 
 def controller_samples(params=None, init_inputs=None, step_inputs=None, n=1, step=1e-3,
-                       log=None, categories=None) -> list[dict]:
-    """The controller alone: initialize with `init_inputs` (default: the paper's
-    start), then set `step_inputs` and run `n` steps of `step` with the inputs held;
-    the outputs after each step."""
+                       log=None, categories=None, version="fmi2") -> list[dict]:
+    """The controller alone (FMI `version`): initialize with `init_inputs` (default:
+    the paper's start), then set `step_inputs` and run `n` steps of `step` with the
+    inputs held; the outputs after each step."""
     log = log if log is not None else cl.Log()
-    c = cl.Fmu(CONTROLLER, "open-loop", log, logging_on=bool(categories))
+    c = cl.Fmu(PAIRS[version][0], "open-loop", log, logging_on=bool(categories))
     try:
         if categories:
             c.slave.setDebugLogging(True, categories)
@@ -123,9 +123,9 @@ def controller_samples(params=None, init_inputs=None, step_inputs=None, n=1, ste
         rows = []
         vr_active = [c.vr["active_constraint"]]
         for k in range(n):
-            c.slave.doStep(k * step, step)
+            c.do_step(k * step, step)
             out = dict(zip(cl.OUTPUTS, c.get(cl.OUTPUTS)))
-            out["active_constraint"] = c.slave.getInteger(vr_active)[0]
+            out["active_constraint"] = c.get_ints(vr_active)[0]
             rows.append(out)
         return rows
     finally:

@@ -5,7 +5,8 @@ import subprocess
 import sys
 
 import numpy as np
-from conftest import CONTROLLER, MEASURED, PLANT, REPO, baseline, controller_samples
+import pytest
+from conftest import CONTROLLER, MEASURED, PAIRS, PLANT, REPO, baseline, controller_samples
 
 import closed_loop as cl
 
@@ -65,40 +66,42 @@ def test_example_script_writes_csv_and_png(tmp_path):
     assert "violations: {'thrust': 0" in r.stdout
 
 
-def test_variable_communication_steps_equal_the_same_samples_in_one_step():
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_variable_communication_steps_equal_the_same_samples_in_one_step(version):
     """ZOH at erg_step inside doStep: one doStep of 7 ms runs the samples at 0..6 ms
     with the inputs held, exactly as seven 1 ms steps do."""
     held = {"p_x": 0.3, "v_y": -0.2, "omega_z": 0.01}
-    seven = controller_samples(step_inputs=held, n=7, step=1e-3)[-1]
-    one = controller_samples(step_inputs=held, n=1, step=7e-3)[-1]
+    seven = controller_samples(step_inputs=held, n=7, step=1e-3, version=version)[-1]
+    one = controller_samples(step_inputs=held, n=1, step=7e-3, version=version)[-1]
     assert one == seven
     # a step shorter than erg_step that contains no sample leaves the outputs unchanged
-    c = cl.Fmu(CONTROLLER, "short-steps")
+    c = cl.Fmu(PAIRS[version][0], "short-steps")
     try:
         c.start()
         vr = c.refs(cl.OUTPUTS)
-        c.slave.doStep(0.0, 1e-3)          # sample at 0
-        a = c.slave.getReal(vr)
-        c.slave.doStep(1e-3, 0.4e-3)       # sample at 1 ms
-        b = c.slave.getReal(vr)
-        c.slave.doStep(1.4e-3, 0.4e-3)     # [1.4, 1.8) ms: no sample
-        c2 = c.slave.getReal(vr)
-        c.slave.doStep(1.8e-3, 0.4e-3)     # sample at 2 ms
-        d = c.slave.getReal(vr)
+        c.do_step(0.0, 1e-3)          # sample at 0
+        a = c.get_reals(vr)
+        c.do_step(1e-3, 0.4e-3)       # sample at 1 ms
+        b = c.get_reals(vr)
+        c.do_step(1.4e-3, 0.4e-3)     # [1.4, 1.8) ms: no sample
+        c2 = c.get_reals(vr)
+        c.do_step(1.8e-3, 0.4e-3)     # sample at 2 ms
+        d = c.get_reals(vr)
     finally:
         c.close()
     assert a != b and b == c2 and c2 != d
 
 
-def test_plant_variable_step_is_rk4_substeps():
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_plant_variable_step_is_rk4_substeps(version):
     """One plant doStep of 10 ms = ten 1 ms steps with the same held input."""
     def run(steps):
-        p = cl.Fmu(PLANT, "plant-steps")
+        p = cl.Fmu(PAIRS[version][1], "plant-steps")
         try:
             p.start({"q0_w": 1.0}, {"T": 15.0, "tau_x": 0.01})
             t = 0.0
             for h in steps:
-                p.slave.doStep(t, h)
+                p.do_step(t, h)
                 t += h
             return np.array(p.get(cl.STATE))
         finally:
