@@ -88,6 +88,8 @@ def test_structural_parameters_only_in_configuration_mode_and_bounded():
     # the arrays follow the structural parameter
     f = cl.Fmu(CONTROLLER3, "cfg3")
     try:
+        assert f.slave.getFloat64([f.vr["sphere_R"]], 1) == [8.0]  # Instantiated: start values
+        assert f.slave.getUInt64([f.vr["n_spheres"]]) == [1]
         f.slave.enterConfigurationMode()
         f.slave.setUInt64([f.vr["n_spheres"]], [3])
         f.slave.exitConfigurationMode()

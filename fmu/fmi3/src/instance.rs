@@ -58,7 +58,10 @@ pub mod mask {
     pub const ENTER_INIT: u8 = Instantiated as u8;
     pub const EXIT_INIT: u8 = InitializationMode as u8;
     pub const TERMINATE: u8 = StepMode as u8;
-    pub const GET: u8 = ConfigurationMode as u8
+    /// Getters also in Instantiated (start values; outputs read 0 there), as the
+    /// Reference-FMUs allow, and in Error (to inspect the instance).
+    pub const GET: u8 = Instantiated as u8
+        | ConfigurationMode as u8
         | InitializationMode as u8
         | StepMode as u8
         | Terminated as u8
