@@ -465,6 +465,13 @@ impl Values {
 /// ```
 #[macro_export]
 macro_rules! variables {
+    // FMI 2.0 spellings of the table kinds (tables written before the FMI 3.0 names)
+    ($(#[$m:meta])* $vis:vis enum $name:ident : Real { $($body:tt)* }) => {
+        $crate::variables!($(#[$m])* $vis enum $name : Float64 { $($body)* });
+    };
+    ($(#[$m:meta])* $vis:vis enum $name:ident : Integer { $($body:tt)* }) => {
+        $crate::variables!($(#[$m])* $vis enum $name : Int32 { $($body)* });
+    };
     ($(#[$m:meta])* $vis:vis enum $name:ident : Float64 { $($(#[$vm:meta])* $var:ident = $spec:expr),* $(,)? }) => {
         $crate::variables!(@enum Float64 $(#[$m])* $vis $name { $($(#[$vm])* $var = $spec),* });
         impl ::core::ops::Index<$name> for $crate::Values {
