@@ -35,6 +35,7 @@ use std::sync::OnceLock;
 use std::time::Instant;
 use uav_erg::design::Design;
 use uav_erg::erg::Governor;
+use uav_erg::params::ErgTuning;
 use uav_erg::rng::SplitMix64;
 use uav_erg::scenario::{ReferenceSpec, Scenario, SphereSpec, WallSpec};
 use uav_erg::sim::{fly, BallGeometry, Summary, Violations};
@@ -274,10 +275,23 @@ pub fn admissible(s: &Scenario) -> Option<Design> {
 
 /// The scenario of case `case`: draws from the case's stream until one is admissible.
 pub fn generate(seed: u64, case: u64) -> Result<(Scenario, Design, u32), HarnessError> {
+    generate_tuned(seed, case, None)
+}
+
+/// [`generate`] with the ERG tuning `erg` in every draw instead of the paper's (the
+/// admissibility check then uses it too: zeta enters Theorem 2's non-overlap).
+pub fn generate_tuned(
+    seed: u64,
+    case: u64,
+    erg: Option<&ErgTuning>,
+) -> Result<(Scenario, Design, u32), HarnessError> {
     let cs = case_seed(seed, case);
     let mut rng = SplitMix64::new(cs);
     for attempt in 1..=MAX_ATTEMPTS {
-        let s = draw(&mut rng);
+        let mut s = draw(&mut rng);
+        if let Some(e) = erg {
+            s.erg = *e;
+        }
         if let Some(d) = admissible(&s) {
             return Ok((s, d, attempt));
         }
@@ -295,7 +309,17 @@ fn finite(x: f64) -> Option<f64> {
 
 /// Generate and fly case `case`.
 pub fn run_case(seed: u64, case: u64, plant: PlantKind) -> Result<CaseLine, HarnessError> {
-    let (s, design, attempts) = generate(seed, case)?;
+    run_case_tuned(seed, case, plant, None)
+}
+
+/// [`run_case`] with the ERG tuning `erg` (see [`generate_tuned`]).
+pub fn run_case_tuned(
+    seed: u64,
+    case: u64,
+    plant: PlantKind,
+    erg: Option<&ErgTuning>,
+) -> Result<CaseLine, HarnessError> {
+    let (s, design, attempts) = generate_tuned(seed, case, erg)?;
     let mut p = AnyPlant::new(plant, &s)?;
     let mut geo = BallGeometry::for_scenario(&s);
     let sum: Summary = fly(&s, &design, &mut p, &mut geo, true, plant.name(), |_| {})?;
@@ -434,6 +458,16 @@ pub fn run_range(
     opts: &CampaignOptions,
     first_case: u64,
 ) -> Result<(Vec<CaseLine>, Aggregate), HarnessError> {
+    run_range_tuned(opts, first_case, None)
+}
+
+/// [`run_range`] with the ERG tuning `erg` in every case (see [`generate_tuned`]): a
+/// validation campaign of a tuning (the Python package's `tune`).
+pub fn run_range_tuned(
+    opts: &CampaignOptions,
+    first_case: u64,
+    erg: Option<&ErgTuning>,
+) -> Result<(Vec<CaseLine>, Aggregate), HarnessError> {
     let end = first_case.checked_add(opts.cases).ok_or_else(|| {
         HarnessError::Param(uav_erg::ParamError::Invalid {
             field: "first_case".into(),
@@ -469,7 +503,7 @@ pub fn run_range(
         (first_case..end)
             .into_par_iter()
             .map(|case| {
-                let l = run_case(opts.seed, case, opts.plant);
+                let l = run_case_tuned(opts.seed, case, opts.plant, erg);
                 bar.inc(1);
                 l
             })

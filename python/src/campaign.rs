@@ -9,6 +9,7 @@ use crate::flight::plant_kind;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyList};
 use std::path::PathBuf;
+use uav_erg::params::ErgTuning;
 use uav_erg_harness::campaign::{self, Aggregate, CampaignOptions, CaseLine};
 use uav_erg_harness::HarnessError;
 
@@ -145,10 +146,25 @@ impl Campaign {
     }
 }
 
+/// An `[erg]` table (all keys, as in a scenario file) as the core's `ErgTuning`.
+fn erg_tuning(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<ErgTuning> {
+    let text: String = py.import("json")?.call_method1("dumps", (d,))?.extract()?;
+    serde_json::from_str(&text).map_err(|e| {
+        error::invalid(
+            "erg",
+            e,
+            "must be a complete [erg] table (every key of ErgTuning)",
+        )
+    })
+}
+
 /// Run cases `first_case .. first_case + cases` of the campaign with seed `seed`, as
 /// `uav-erg campaign` runs them (threads = 0: all cores), with the GIL released.
+/// `erg`: an `[erg]` table (dict) used in every case instead of the paper's tuning (a
+/// validation campaign of a tuning; the CLI's campaign has no such option).
 #[pyfunction]
-#[pyo3(name = "campaign", signature = (cases, seed=1, first_case=0, plant="ideal", threads=0, progress=false))]
+#[pyo3(name = "campaign", signature = (cases, seed=1, first_case=0, plant="ideal", threads=0, progress=false, erg=None))]
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     py: Python<'_>,
     cases: u64,
@@ -157,13 +173,18 @@ pub fn run(
     plant: &str,
     threads: usize,
     progress: bool,
+    erg: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Campaign> {
     if cases == 0 {
         return Err(error::invalid("cases", 0, "must be >= 1"));
     }
     let opts = options(cases, seed, plant, threads, progress)?;
+    let tuning = match erg {
+        None => None,
+        Some(d) => Some(erg_tuning(py, d)?),
+    };
     let (lines, aggregate) = py
-        .detach(move || campaign::run_range(&opts, first_case))
+        .detach(move || campaign::run_range_tuned(&opts, first_case, tuning.as_ref()))
         .map_err(error::harness)?;
     Ok(Campaign { lines, aggregate })
 }

@@ -126,5 +126,6 @@ def campaign(
     plant: str = "ideal",
     threads: int = 0,
     progress: bool = False,
+    erg: Mapping[str, float] | None = None,
 ) -> Campaign: ...
 def case_seed(seed: int, case: int) -> int: ...

@@ -1,0 +1,160 @@
+"""Campaigns and ERG tuning on Ray.
+
+``python -m uav_erg.distributed campaign --cases N --seed S --out DIR [--address ADDR]
+[--plant P] [--threads T] [--no-progress] [--shard-size K] [--max-retries R]``
+
+Shards the case indices ``0..N`` into ranges, one Ray task per range; each task runs
+the Rust campaign on its range (:func:`uav_erg.campaign` with ``first_case``: every case
+draws from ``case_seed(S, index)``, so a case does not depend on the shard it ran in).
+The driver merges the shards' lines exactly (:meth:`uav_erg.Campaign.merge`: read back
+bit for bit, sorted, checked complete, folded by the harness's aggregate) and writes
+``cases.jsonl`` / ``aggregate.json`` as ``uav-erg campaign --out DIR`` does: the same
+bytes, except the three wall-clock fields of aggregate.json (``wall_clock_s``,
+``cases_per_second``, ``real_time_factor``), which measure the run. ``threads`` in the
+aggregate is the number of Ray CPUs the campaign ran on.
+
+A worker that dies (killed, out of memory, node lost) loses no case: Ray re-runs its
+task (``--max-retries``, default 3), and the merge checks that every case is there once.
+
+Without ``--address`` a local Ray is started on this machine (``--num-cpus``, default
+all cores); with ``--address`` (e.g. ``auto`` or ``HEAD_IP:6379``) the driver joins a
+running cluster, whose nodes must have this package installed.
+
+``python -m uav_erg.distributed tune SCENARIO --trials K`` searches the ERG tuning on
+Ray Tune (see :func:`tune_main`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import uav_erg
+
+
+def _shard(first_case: int, cases: int, seed: int, plant: str, threads: int) -> bytes:
+    """One Ray task: cases ``first_case .. first_case + cases`` -> their cases.jsonl bytes."""
+    return uav_erg.campaign(cases, seed=seed, first_case=first_case, plant=plant, threads=threads).jsonl()
+
+
+def shards(cases: int, shard_size: int) -> list[tuple[int, int]]:
+    """(first_case, count) ranges covering 0..cases in order."""
+    return [(f, min(shard_size, cases - f)) for f in range(0, cases, shard_size)]
+
+
+def _init_ray(address: str | None, num_cpus: int | None):
+    import ray
+
+    if address:
+        ray.init(address=address, logging_level="ERROR")
+    else:
+        ray.init(num_cpus=num_cpus or os.cpu_count(), include_dashboard=False, logging_level="ERROR")
+    return ray
+
+
+def run_campaign(
+    cases: int,
+    seed: int,
+    out: Path,
+    plant: str = "ideal",
+    threads: int = 1,
+    shard_size: int | None = None,
+    max_retries: int = 3,
+    progress: bool = True,
+    address: str | None = None,
+    num_cpus: int | None = None,
+) -> uav_erg.Campaign:
+    """The campaign on Ray (see the module doc); writes ``out`` and returns the merge."""
+    if cases < 1:
+        raise uav_erg.ParamError(f"invalid `--cases` = {cases}: must be >= 1")
+    if threads < 1:
+        raise uav_erg.ParamError(f"invalid `--threads` = {threads}: must be >= 1")
+    if plant not in uav_erg.plant_names():
+        raise uav_erg.ParamError(f"invalid `--plant` = {plant!r}: must be one of {', '.join(uav_erg.plant_names())}")
+    ray = _init_ray(address, num_cpus)
+    try:
+        cpus = int(ray.cluster_resources().get("CPU", 1))
+        size = shard_size or max(1, min(250, math.ceil(cases / (4 * max(1, cpus // threads)))))
+        task = ray.remote(_shard).options(num_cpus=threads, max_retries=max_retries, retry_exceptions=False)
+        t0 = time.perf_counter()
+        ranges = shards(cases, size)
+        pending = {task.remote(f, n, seed, plant, threads): (f, n) for f, n in ranges}
+        parts: dict[int, bytes] = {}
+        done_cases = 0
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            for ref in ready:
+                f, n = pending.pop(ref)
+                parts[f] = ray.get(ref)
+                done_cases += n
+                if progress:
+                    el = time.perf_counter() - t0
+                    rate = done_cases / max(el, 1e-9)
+                    print(
+                        f"  {done_cases}/{cases} cases, {len(parts)}/{len(ranges)} shards "
+                        f"({rate:.0f} cases/s, {el:.1f} s elapsed, ~{(cases - done_cases) / max(rate, 1e-9):.1f} s left)",
+                        file=sys.stderr,
+                        flush=True,
+                    )
+        wall = time.perf_counter() - t0
+    finally:
+        ray.shutdown()
+    merged = uav_erg.Campaign.merge(
+        [parts[f] for f, _ in ranges], seed, plant=plant, threads=cpus, wall_clock_s=wall
+    )
+    merged.write(out)
+    return merged
+
+
+def _campaign_cli(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(
+        prog="python -m uav_erg.distributed campaign",
+        description="Monte-Carlo safety campaign (as `uav-erg campaign`) sharded over Ray tasks.",
+    )
+    p.add_argument("--cases", type=int, required=True, help="number of random cases")
+    p.add_argument("--plant", default="ideal", help=f"plant to fly on: {', '.join(uav_erg.plant_names())}")
+    p.add_argument("--seed", type=int, default=1, help="campaign seed (each case derives its own)")
+    p.add_argument("--threads", type=int, default=1, help="threads (and Ray CPUs) per task [default: 1]")
+    p.add_argument("--out", type=Path, required=True, help="output directory for cases.jsonl and aggregate.json")
+    p.add_argument("--no-progress", action="store_true", help="no progress lines")
+    p.add_argument("--address", default=None, help="Ray cluster to join (e.g. auto, HEAD:6379); default: a local Ray")
+    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray [default: all cores]")
+    p.add_argument("--shard-size", type=int, default=None, help="cases per Ray task [default: ~4 tasks per CPU, <= 250]")
+    p.add_argument("--max-retries", type=int, default=3, help="Ray retries of a task whose worker died [default: 3]")
+    a = p.parse_args(argv)
+    c = run_campaign(
+        a.cases, a.seed, a.out, plant=a.plant, threads=a.threads, shard_size=a.shard_size,
+        max_retries=a.max_retries, progress=not a.no_progress, address=a.address, num_cpus=a.num_cpus,
+    )
+    print((a.out / "aggregate.json").read_text(), end="")
+    print(f"-> {a.out}")
+    assert len(c) == a.cases
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    cmds = {"campaign": _campaign_cli}
+    try:
+        from . import tune as _tune  # noqa: F401
+
+        cmds["tune"] = _tune.cli
+    except ImportError:
+        pass
+    if not argv or argv[0] not in cmds:
+        print(f"usage: python -m uav_erg.distributed {{{','.join(cmds)}}} ...", file=sys.stderr)
+        return 2
+    try:
+        return cmds[argv[0]](argv[1:])
+    except uav_erg.UavErgError as e:
+        print(f"uav_erg.distributed: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
