@@ -28,6 +28,7 @@
 
 pub mod control;
 pub mod design;
+pub mod disturbance;
 pub mod erg;
 pub mod error;
 pub mod model;

@@ -100,6 +100,10 @@ pub struct ErgTuning {
     pub circulation_a: f64,
     /// Sample period of the controller and the ERG integration [s].
     pub erg_step: f64,
+    /// Robust margin: the bound d_max on an external acceleration [m/s^2] the walls and
+    /// spheres are tightened for (`design::robust`; 0: off, the paper's ERG).
+    #[serde(default)]
+    pub disturbance_accel_max: f64,
 }
 
 /// Optional overrides of the offline design's automatic choices.
@@ -185,6 +189,7 @@ impl ErgTuning {
             delta: 0.5,
             circulation_a: 1.0,
             erg_step: 1e-3,
+            disturbance_accel_max: 0.0,
         }
     }
 }
@@ -303,6 +308,13 @@ impl Params {
             ("erg_step", e.erg_step),
         ] {
             positive(name, x)?;
+        }
+        if !(e.disturbance_accel_max.is_finite() && e.disturbance_accel_max >= 0.0) {
+            return Err(ParamError::invalid(
+                "disturbance_accel_max",
+                e.disturbance_accel_max,
+                "must be finite and >= 0 (0: no robust margin)",
+            ));
         }
         if e.delta >= e.zeta {
             return Err(ParamError::invalid(

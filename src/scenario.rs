@@ -6,6 +6,7 @@
 //! by that radius and its spheres grown by it, so that keeping the centre p admissible
 //! keeps the whole shape clear.
 
+use crate::disturbance::{FaultSpec, MismatchSpec, SensingSpec, WindSpec};
 use crate::erg::Reference;
 use crate::error::ParamError;
 use crate::model::{yaw_quaternion, State};
@@ -44,6 +45,18 @@ pub struct Scenario {
     pub references: Vec<ReferenceSpec>,
     #[serde(default)]
     pub sim: SimSpec,
+    /// `[wind]`: constant wind and Dryden turbulence (none by default).
+    #[serde(default)]
+    pub wind: Option<WindSpec>,
+    /// `[sensing]`: measurement noise and delay (exact by default).
+    #[serde(default)]
+    pub sensing: SensingSpec,
+    /// `[mismatch]`: plant parameters scaled against the controller's (none by default).
+    #[serde(default)]
+    pub mismatch: MismatchSpec,
+    /// `[[faults]]`: rotor efficiency drops (none by default).
+    #[serde(default)]
+    pub faults: Vec<FaultSpec>,
 }
 
 fn default_tol() -> f64 {
@@ -282,6 +295,7 @@ impl Scenario {
                 "must be finite",
             ));
         }
+        crate::disturbance::validate(&self.wind, &self.sensing, &self.mismatch, &self.faults)?;
         Ok(())
     }
 

@@ -51,6 +51,21 @@ pub fn solve(
     dalpha: f64,
     c: Vector2<f64>,
 ) -> Result<LyapunovMatrix, ParamError> {
+    solve_with_decay(problem, kp, kd, dalpha, c, 0.0)
+}
+
+/// [`solve`] with a guaranteed decay rate `lambda` >= 0: the Lyapunov inequalities
+/// become A(a) Q + Q A(a)^T + 2 lambda Q <= 0 (in P: A^T P + P A <= -2 lambda P, so
+/// V = x^T P x decays at least as e^{-2 lambda t}); `lambda` = 0 is [`solve`]'s problem,
+/// with the same coefficients (the robust margin, `design::robust`, needs lambda > 0).
+pub fn solve_with_decay(
+    problem: &'static str,
+    kp: f64,
+    kd: f64,
+    dalpha: f64,
+    c: Vector2<f64>,
+    lambda: f64,
+) -> Result<LyapunovMatrix, ParamError> {
     // x = (q11, q12, q22, t); cones use s = b - A x.
     let mut rows: Vec<[f64; 4]> = vec![
         [-1.0, 0.0, -1.0, 0.0],
@@ -62,9 +77,21 @@ pub fn solve(
         let ca = a.cos();
         // N = -(A Q + Q A^T): n11 = -2 q12, n12 = kp ca q11 + kd ca q12 - q22,
         // n22 = 2 kp ca q12 + 2 kd ca q22
-        let n11 = [0.0, -2.0, 0.0, 0.0];
-        let n12 = [kp * ca, kd * ca, -1.0, 0.0];
-        let n22 = [0.0, 2.0 * kp * ca, 2.0 * kd * ca, 0.0];
+        // (with the decay: N = -(A Q + Q A^T) - 2 lambda Q)
+        let l2 = 2.0 * lambda;
+        let (n11, n12, n22) = if lambda == 0.0 {
+            (
+                [0.0, -2.0, 0.0, 0.0],
+                [kp * ca, kd * ca, -1.0, 0.0],
+                [0.0, 2.0 * kp * ca, 2.0 * kd * ca, 0.0],
+            )
+        } else {
+            (
+                [-l2, -2.0, 0.0, 0.0],
+                [kp * ca, kd * ca - l2, -1.0, 0.0],
+                [0.0, 2.0 * kp * ca, 2.0 * kd * ca - l2, 0.0],
+            )
+        };
         let mut r1 = [0.0; 4];
         let mut r2 = [0.0; 4];
         let mut r3 = [0.0; 4];

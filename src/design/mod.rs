@@ -5,6 +5,7 @@
 pub mod inner;
 pub mod lmi;
 pub mod outer;
+pub mod robust;
 
 use crate::error::ParamError;
 use crate::params::Params;
@@ -55,6 +56,10 @@ pub struct Design {
     pub chi_table: Vec<(f64, f64)>,
     /// The theory report.
     pub conditions: Vec<Condition>,
+    /// The robust margin when `erg.disturbance_accel_max` > 0: then `p_w` and
+    /// `cw_pinv_cw` are its decaying P, and `params`' walls and spheres are tightened
+    /// by its bound (the constraints the ERG enforces).
+    pub robust: Option<robust::RobustMargin>,
 }
 
 /// Resolution of [`Design::chi_table`].
@@ -123,6 +128,11 @@ impl Design {
         let pw = lmi::solve("P_W", kp, kd, lim.dalpha, Vector2::new(1.0, 0.0))?;
         let c_t = Vector2::new(kp, kd);
         let pt = lmi::solve("P_T", kp, kd, lim.dalpha, c_t)?;
+        let rm = match params.erg.disturbance_accel_max {
+            d if d > 0.0 => Some(robust::design(kp, kd, lim.dalpha, d)?),
+            _ => None,
+        };
+        let pw = rm.map_or(pw, |r| r.lyap);
         let cw_pinv_cw = pw.q[(0, 0)];
         let gamma_t =
             (lim.t_max - veh.m * veh.g).powi(2) / (veh.m * veh.m * c_t.dot(&(pt.q * c_t)));
@@ -144,9 +154,10 @@ impl Design {
             gamma_t,
             chi_table,
             conditions: Vec::new(),
+            robust: rm,
             params,
         };
-        d.report_and_check()
+        d.tightened().report_and_check()
     }
 
     /// The design for `params` reusing this one's offline part: when `params` has the
@@ -161,12 +172,26 @@ impl Design {
             || params.gains != p.gains
             || params.limits != p.limits
             || params.choices != p.choices
+            || params.erg.disturbance_accel_max != p.erg.disturbance_accel_max
         {
             return Design::new(params);
         }
         let mut d = self.clone();
         d.params = params.validated()?;
-        d.report_and_check()
+        d.tightened().report_and_check()
+    }
+
+    /// Walls moved and spheres grown by the robust margin's bound (none without it).
+    fn tightened(mut self) -> Design {
+        if let Some(r) = &self.robust {
+            for w in &mut self.params.walls {
+                w.d -= r.bound; // c^T p + d >= b, |c| = 1 after validation
+            }
+            for s in &mut self.params.spheres {
+                s.radius += r.bound;
+            }
+        }
+        self
     }
 
     /// Fill the theory report; Theorem 2's non-overlap is an error.
@@ -244,6 +269,17 @@ impl Design {
                 rule: "value > 0".into(),
             },
         ];
+        if let Some(r) = &self.robust {
+            c.push(Condition {
+                name: "robust margin: walls and spheres tightened by b [m]".into(),
+                value: r.bound,
+                holds: r.bound.is_finite() && r.lambda > 0.0,
+                rule: format!(
+                    "b = sqrt(c_W^T P^-1 c_W) sqrt(P_22) d_max / lambda, d_max = {} m/s^2, lambda = {:.4} 1/s (README \"Robust margin\")",
+                    r.d_max, r.lambda
+                ),
+            });
+        }
         let zeta = p.erg.zeta;
         for (i, s) in p.spheres.iter().enumerate() {
             for (k, t) in p.spheres.iter().enumerate().skip(i + 1) {

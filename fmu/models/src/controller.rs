@@ -208,6 +208,7 @@ pub fn params_from(v: &Values) -> Params {
             delta: v[R::DELTA],
             circulation_a: v[R::CIRCULATION_A],
             erg_step: v[R::ERG_STEP],
+            disturbance_accel_max: 0.0,
         },
         walls: WALLS[..n_walls]
             .iter()
