@@ -2,7 +2,7 @@
 //! [`Plant`], with the per-sample metrics of SPEC section 8. No I/O: samples go to a
 //! callback; the harness writes them out.
 
-use crate::control::error_angle_of;
+use crate::control::{attitude_error, error_angle_of};
 use crate::design::Design;
 use crate::erg::{Direct, Governor, Navigator, Reference, StepOutput};
 use crate::error::ParamError;
@@ -30,6 +30,29 @@ pub trait Geometry {
     fn distances(&mut self, t: f64, x: &State) -> (f64, f64);
     /// The first time the shape touched anything, if it did.
     fn first_contact(&self) -> Option<f64>;
+}
+
+/// What the controller measures of the plant's state (noise, delay: the harness's
+/// `disturbance::sensing`). The closed loop feeds the true state to the geometry and the
+/// metrics and the measured one to the navigator only.
+pub trait Sensor {
+    /// Whether `measure` returns its input unchanged (then the loop skips the work of
+    /// telling the measured from the true state: [`Exact`] costs nothing).
+    const EXACT: bool = false;
+    /// The measurement the controller gets at controller sample time t.
+    fn measure(&mut self, t: f64, x: &State) -> State;
+}
+
+/// Perfect sensing: the measured state is the true state ([`fly_with`]'s).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Exact;
+
+impl Sensor for Exact {
+    const EXACT: bool = true;
+    #[inline(always)]
+    fn measure(&mut self, _t: f64, x: &State) -> State {
+        *x
+    }
 }
 
 /// The analytic geometry of a ball of radius `radius` around p, with the first contact
@@ -259,12 +282,31 @@ pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
     plant_name: &str,
     on_sample: impl FnMut(&Sample),
 ) -> Result<Summary, ParamError> {
+    fly_sensed(
+        scenario, design, plant, geometry, nav, &mut Exact, plant_name, on_sample,
+    )
+}
+
+/// [`fly_with`] with the navigator fed `sensor`'s measurement of the plant's state; the
+/// geometry, the "reached" test and the attitude-error metric see the true state (the
+/// attitude error against the true attitude). With [`Exact`] this is [`fly_with`].
+#[allow(clippy::too_many_arguments)]
+pub fn fly_sensed<P: Plant, G: Geometry, N: Navigator, S: Sensor>(
+    scenario: &Scenario,
+    design: &Design,
+    plant: &mut P,
+    geometry: &mut G,
+    nav: &mut N,
+    sensor: &mut S,
+    plant_name: &str,
+    on_sample: impl FnMut(&Sample),
+) -> Result<Summary, ParamError> {
     let build = LoopBuild::COMPILED
         .into_iter()
         .find(|b| b.available())
         .unwrap_or(LoopBuild::Portable);
     fly_with_build(
-        build, scenario, design, plant, geometry, nav, plant_name, on_sample,
+        build, scenario, design, plant, geometry, nav, sensor, plant_name, on_sample,
     )
 }
 
@@ -302,13 +344,14 @@ impl LoopBuild {
 /// [`fly_with`] with the loop's build chosen (the portable one where the CPU cannot
 /// run the one asked for).
 #[allow(clippy::too_many_arguments)]
-fn fly_with_build<P: Plant, G: Geometry, N: Navigator>(
+fn fly_with_build<P: Plant, G: Geometry, N: Navigator, S: Sensor>(
     build: LoopBuild,
     scenario: &Scenario,
     design: &Design,
     plant: &mut P,
     geometry: &mut G,
     nav: &mut N,
+    sensor: &mut S,
     plant_name: &str,
     on_sample: impl FnMut(&Sample),
 ) -> Result<Summary, ParamError> {
@@ -318,13 +361,13 @@ fn fly_with_build<P: Plant, G: Geometry, N: Navigator>(
             // SAFETY: the CPU has the features each function is compiled for.
             LoopBuild::Avx512 => unsafe {
                 return fly_with_avx512(
-                    scenario, design, plant, geometry, nav, plant_name, on_sample,
+                    scenario, design, plant, geometry, nav, sensor, plant_name, on_sample,
                 );
             },
             // SAFETY: as above.
             LoopBuild::Avx2 => unsafe {
                 return fly_with_avx2(
-                    scenario, design, plant, geometry, nav, plant_name, on_sample,
+                    scenario, design, plant, geometry, nav, sensor, plant_name, on_sample,
                 );
             },
             LoopBuild::Portable => {}
@@ -332,7 +375,7 @@ fn fly_with_build<P: Plant, G: Geometry, N: Navigator>(
     }
     let _ = build;
     fly_with_portable(
-        scenario, design, plant, geometry, nav, plant_name, on_sample,
+        scenario, design, plant, geometry, nav, sensor, plant_name, on_sample,
     )
 }
 
@@ -342,17 +385,19 @@ macro_rules! fly_with_compiled_for {
     ($name:ident, $features:literal) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
-        unsafe fn $name<P: Plant, G: Geometry, N: Navigator>(
+        #[allow(clippy::too_many_arguments)]
+        unsafe fn $name<P: Plant, G: Geometry, N: Navigator, S: Sensor>(
             scenario: &Scenario,
             design: &Design,
             plant: &mut P,
             geometry: &mut G,
             nav: &mut N,
+            sensor: &mut S,
             plant_name: &str,
             on_sample: impl FnMut(&Sample),
         ) -> Result<Summary, ParamError> {
             fly_with_portable(
-                scenario, design, plant, geometry, nav, plant_name, on_sample,
+                scenario, design, plant, geometry, nav, sensor, plant_name, on_sample,
             )
         }
     };
@@ -362,12 +407,14 @@ fly_with_compiled_for!(fly_with_avx2, "avx2");
 
 /// [`fly_with`]'s loop for any CPU (inlined into the dispatch targets).
 #[inline(always)]
-fn fly_with_portable<P: Plant, G: Geometry, N: Navigator>(
+#[allow(clippy::too_many_arguments)]
+fn fly_with_portable<P: Plant, G: Geometry, N: Navigator, S: Sensor>(
     scenario: &Scenario,
     design: &Design,
     plant: &mut P,
     geometry: &mut G,
     nav: &mut N,
+    sensor: &mut S,
     plant_name: &str,
     mut on_sample: impl FnMut(&Sample),
 ) -> Result<Summary, ParamError> {
@@ -395,14 +442,23 @@ fn fly_with_portable<P: Plant, G: Geometry, N: Navigator>(
         let t = k as f64 * dt;
         let x = plant.state();
         let reference = scenario.reference_at(t);
-        let out = nav.step(design, &x, &reference);
+        let out = if S::EXACT {
+            nav.step(design, &x, &reference)
+        } else {
+            nav.step(design, &sensor.measure(t, &x), &reference)
+        };
         let (dw, ds) = geometry.distances(t, &x);
         m.min_wall = m.min_wall.min(dw);
         m.min_obs = m.min_obs.min(ds);
         let tau = out.torque.norm();
         m.max_t = m.max_t.max(out.thrust);
         m.max_tau = m.max_tau.max(tau);
-        let q_r = out.cascade.q_err.w;
+        // the attitude error of the true attitude against the commanded q_C
+        let q_r = if S::EXACT {
+            out.cascade.q_err.w
+        } else {
+            attitude_error(&out.cascade.q_c, &x.q).w
+        };
         m.min_q_r = m.min_q_r.min(q_r);
         m.viol.thrust += u64::from(out.thrust > lim.t_max);
         m.viol.torque += u64::from(tau > lim.tau_max);
@@ -481,12 +537,58 @@ mod tests {
         let rec = |s: &Sample| samples.push(format!("{s:?}"));
         let (s, d, p, g) = (scenario, &design, &mut plant, &mut geo);
         let sum = if erg {
-            fly_with_build(build, s, d, p, g, &mut gov, "", rec)
+            fly_with_build(build, s, d, p, g, &mut gov, &mut Exact, "", rec)
         } else {
-            fly_with_build(build, s, d, p, g, &mut Direct, "", rec)
+            fly_with_build(build, s, d, p, g, &mut Direct, &mut Exact, "", rec)
         }
         .unwrap();
         (samples, format!("{sum:?}"))
+    }
+
+    /// Returns its input, but says it is not exact: the loop's sensed path.
+    struct Identity;
+    impl Sensor for Identity {
+        fn measure(&mut self, _t: f64, x: &State) -> State {
+            *x
+        }
+    }
+
+    #[test]
+    fn the_sensed_loop_with_an_identity_sensor_flies_the_ideal_flight() {
+        let mut s = Scenario::paper();
+        s.duration_s = 15.0;
+        let (a, sa) = flight(&s, true, LoopBuild::Portable);
+        let design = Design::new(&s.params()).unwrap();
+        let mut plant = IdealPlant::new(
+            &design.params.vehicle,
+            s.initial_state(),
+            s.sim.plant_step_s,
+        );
+        let mut geo = BallGeometry::for_scenario(&s);
+        let mut gov = Governor::new(&design, &plant.state(), None).unwrap();
+        let mut b = Vec::new();
+        let sum = fly_sensed(
+            &s,
+            &design,
+            &mut plant,
+            &mut geo,
+            &mut gov,
+            &mut Identity,
+            "",
+            |x| b.push(format!("{x:?}")),
+        )
+        .unwrap();
+        assert_eq!(a, b, "every sample bit for bit");
+        // the attitude metric is recomputed from q_C and the true q: equal to rounding
+        assert!(sa.contains(&format!("reached: {}", sum.reached)));
+        let sa_deg: f64 = sa
+            .split("max_attitude_error_deg: ")
+            .nth(1)
+            .and_then(|t| t.split(',').next())
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!((sa_deg - sum.max_attitude_error_deg).abs() < 1e-9);
     }
 
     #[test]

@@ -200,7 +200,12 @@ impl Progress {
 /// starting at the scenario's initial state, parry geometry, `uav_erg::sim::fly`.
 pub fn fly_scenario(scenario: &Scenario, opts: &FlyOptions) -> Result<Flight, HarnessError> {
     let design = Design::new(&scenario.params())?;
-    let mut plant = AnyPlant::new(opts.plant, scenario)?;
+    crate::disturbance::check_plant(scenario, opts.plant)?;
+    let plant_scenario = crate::disturbance::mismatch::plant_scenario(scenario);
+    let mut plant = AnyPlant::new(opts.plant, &plant_scenario)?;
+    if let AnyPlant::Quadrotor(q) = &mut plant {
+        crate::disturbance::mismatch::keep_nominal_mixer(q, scenario)?;
+    }
     let mut geometry = AnyGeometry::for_scenario(scenario);
     let mut samples = Vec::new();
     if opts.record {
@@ -212,20 +217,35 @@ pub fn fly_scenario(scenario: &Scenario, opts: &FlyOptions) -> Result<Flight, Ha
     }
     let mut progress = Progress::new(opts.progress, scenario.duration_s);
     let start = Instant::now();
-    let mut summary = sim::fly(
-        scenario,
-        &design,
-        &mut plant,
-        &mut geometry,
-        opts.erg,
-        opts.plant.name(),
-        |s| {
-            progress.sample(s.t);
-            if opts.record {
-                samples.push(*s);
-            }
-        },
-    )?;
+    let on_sample = |s: &Sample| {
+        progress.sample(s.t);
+        if opts.record {
+            samples.push(*s);
+        }
+    };
+    let mut summary = if crate::disturbance::is_nominal(scenario) {
+        sim::fly(
+            scenario,
+            &design,
+            &mut plant,
+            &mut geometry,
+            opts.erg,
+            opts.plant.name(),
+            on_sample,
+        )?
+    } else {
+        let (summary, inner) = crate::disturbance::fly_disturbed(
+            scenario,
+            &design,
+            plant,
+            &mut geometry,
+            opts.erg,
+            opts.plant.name(),
+            on_sample,
+        )?;
+        plant = inner;
+        summary
+    };
     summary.wall_clock_s = start.elapsed().as_secs_f64();
     let rotors = match &mut plant {
         AnyPlant::Quadrotor(q) => Some(RotorFlight {

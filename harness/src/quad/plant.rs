@@ -68,6 +68,9 @@ pub struct QuadrotorPlant {
     log: Option<Vec<RotorSample>>,
     /// The last physics step's forces (for tests).
     last_forces: Option<BodyForces>,
+    /// The flight controller's rotor data when it differs from the plant's (model
+    /// mismatch: the mixer and the thrust-to-speed map use these nominal values).
+    controller_rotors: Option<Rotors>,
 }
 
 impl QuadrotorPlant {
@@ -109,8 +112,18 @@ impl QuadrotorPlant {
             stats: RotorStats::default(),
             log: None,
             last_forces: None,
+            controller_rotors: None,
             rotors,
         })
+    }
+
+    /// The flight controller's (nominal) rotor data for a plant whose rotors differ
+    /// (`[mismatch]`): its mixer and thrust-to-speed map use `nominal`, the physics the
+    /// plant's own.
+    pub fn set_controller_rotors(&mut self, nominal: Rotors) -> Result<(), HarnessError> {
+        self.mixer = Mixer::new(&nominal)?;
+        self.controller_rotors = Some(nominal);
+        Ok(())
     }
 
     /// Keep a [`RotorSample`] per controller sample (`capacity` reserved up front).
@@ -216,7 +229,7 @@ impl Plant for QuadrotorPlant {
 
     fn advance(&mut self, cmd: &Command, dt: f64) {
         let a = self.allocate(cmd);
-        let r = &self.rotors;
+        let r = self.controller_rotors.as_ref().unwrap_or(&self.rotors);
         let w_cmd = a.f.map(|f| r.speed_of(f));
         let ratio = a
             .f_demanded

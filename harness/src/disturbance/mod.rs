@@ -1,0 +1,127 @@
+//! Disturbances and imperfections (SPEC sections 11-12), the physics behind the core's
+//! scenario data ([`uav_erg::disturbance`]):
+//! - [`wind`]: the [`wind::Wind`] trait (`update(t, position)`, as RotorPy's), constant
+//!   wind, and the Dryden wind of [`dryden`] (MIL-F-8785C shaping filters, exact
+//!   discretization);
+//! - [`sensing`]: noise and transport delay between the plant and the controller
+//!   (a [`uav_erg::sim::Sensor`]);
+//! - [`mismatch`]: the plant's scenario with mass, inertia, arm length and k_f scaled
+//!   (the controller keeps the nominal one);
+//! - [`fault`]: rotor efficiencies over time;
+//! - [`DisturbedPlant`]: any plant with the wind and the faults applied before each step.
+//!
+//! Wind and faults need the quadrotor plant (the ideal and rapier plants have no
+//! aerodynamics and no rotors); asking for them on another plant is an error.
+
+pub mod dryden;
+pub mod fault;
+pub mod mismatch;
+pub mod sensing;
+pub mod wind;
+
+use crate::plant::{AnyPlant, PlantKind};
+use crate::HarnessError;
+use uav_erg::design::Design;
+use uav_erg::erg::{Direct, Governor};
+use uav_erg::model::{Command, Plant, State};
+use uav_erg::scenario::Scenario;
+use uav_erg::sim::{self, Geometry, Sample, Summary};
+
+/// No wind, exact sensing, no mismatch, no faults: the nominal closed loop.
+pub fn is_nominal(s: &Scenario) -> bool {
+    s.wind.is_none() && s.sensing.is_exact() && s.mismatch.is_none() && s.faults.is_empty()
+}
+
+/// Wind, faults and the rotor mismatch factors need the quadrotor plant.
+pub fn check_plant(s: &Scenario, plant: PlantKind) -> Result<(), HarnessError> {
+    if plant == PlantKind::Quadrotor {
+        return Ok(());
+    }
+    let reason = if s.wind.is_some() {
+        "[wind] needs --plant quadrotor (the other plants have no aerodynamics)"
+    } else if !s.faults.is_empty() {
+        "[[faults]] needs --plant quadrotor (the other plants have no rotors)"
+    } else if s.mismatch.arm_length != 1.0 || s.mismatch.k_f != 1.0 {
+        "mismatch.arm_length and mismatch.k_f need --plant quadrotor"
+    } else {
+        return Ok(());
+    };
+    Err(HarnessError::Plant {
+        plant: plant.name(),
+        reason: reason.into(),
+    })
+}
+
+/// Fly with the scenario's disturbances: the plant (already built from
+/// [`mismatch::plant_scenario`]) wrapped in [`DisturbedPlant`], the controller fed by
+/// [`sensing::NoisyDelayed`]. Returns the summary and the plant back.
+pub fn fly_disturbed<G: Geometry>(
+    scenario: &Scenario,
+    design: &Design,
+    plant: AnyPlant,
+    geometry: &mut G,
+    erg: bool,
+    plant_name: &str,
+    on_sample: impl FnMut(&Sample),
+) -> Result<(Summary, AnyPlant), HarnessError> {
+    let wind = scenario.wind.as_ref().map(wind::AnyWind::from_spec);
+    let mut dp = DisturbedPlant::new(plant, wind, fault::Faults(scenario.faults.clone()));
+    let mut sensor = sensing::NoisyDelayed::new(&scenario.sensing);
+    let mut gov = Governor::new(design, &dp.state(), None)?;
+    let summary = if erg {
+        sim::fly_sensed(
+            scenario, design, &mut dp, geometry, &mut gov, &mut sensor, plant_name, on_sample,
+        )?
+    } else {
+        sim::fly_sensed(
+            scenario,
+            design,
+            &mut dp,
+            geometry,
+            &mut Direct,
+            &mut sensor,
+            plant_name,
+            on_sample,
+        )?
+    };
+    Ok((summary, dp.inner))
+}
+
+/// A plant with the scenario's wind and rotor faults (quadrotor plant).
+pub struct DisturbedPlant {
+    pub inner: AnyPlant,
+    pub wind: Option<wind::AnyWind>,
+    pub faults: fault::Faults,
+    t: f64,
+}
+
+impl DisturbedPlant {
+    pub fn new(inner: AnyPlant, wind: Option<wind::AnyWind>, faults: fault::Faults) -> Self {
+        DisturbedPlant {
+            inner,
+            wind,
+            faults,
+            t: 0.0,
+        }
+    }
+}
+
+impl Plant for DisturbedPlant {
+    fn state(&self) -> State {
+        self.inner.state()
+    }
+
+    /// The wind at the current time and position and the rotor efficiencies are held
+    /// over the controller sample (turbulence bandwidth << the 1 kHz sample rate).
+    fn advance(&mut self, cmd: &Command, dt: f64) {
+        if let AnyPlant::Quadrotor(q) = &mut self.inner {
+            if let Some(w) = &mut self.wind {
+                let p = q.state().p;
+                q.wind = wind::Wind::update(w, self.t, &p);
+            }
+            q.efficiency = self.faults.at(self.t);
+        }
+        self.inner.advance(cmd, dt);
+        self.t += dt;
+    }
+}
