@@ -394,6 +394,15 @@ fn every_scenario_flies_safely_and_reaches_on_both_plants() {
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        // (disturbed scenarios and campaign files are flown by their own tests)
+        .filter(|p| {
+            uav_erg::scenario::Scenario::from_file(p).is_ok_and(|s| {
+                s.wind.is_none()
+                    && s.faults.is_empty()
+                    && s.sensing.is_exact()
+                    && s.mismatch.is_none()
+            })
+        })
         .collect();
     files.sort();
     assert!(files.len() >= 6, "the scenario set: {files:?}");

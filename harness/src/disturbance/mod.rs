@@ -70,7 +70,14 @@ pub fn fly_disturbed<G: Geometry>(
     let mut gov = Governor::new(design, &dp.state(), None)?;
     let summary = if erg {
         sim::fly_sensed(
-            scenario, design, &mut dp, geometry, &mut gov, &mut sensor, plant_name, on_sample,
+            scenario,
+            design,
+            &mut dp,
+            geometry,
+            &mut gov,
+            &mut sensor,
+            plant_name,
+            on_sample,
         )?
     } else {
         sim::fly_sensed(
