@@ -217,8 +217,35 @@ pub fn cascade_yaw(
     w: &Vector3<f64>,
     q_theta: &UnitQuaternion<f64>,
 ) -> CascadeOutput {
-    let u = thrust_vector(veh, gains, x, w);
-    let (thrust, q_c, s) = thrust_vectoring_parts(&u, q_theta);
+    cascade_of_u(gains, x, &thrust_vector(veh, gains, x, w), q_theta)
+}
+
+/// [`cascade_yaw`] with an acceleration `a_ff` fed forward in u of eq. 10:
+/// u = m (kp (p - w) + kd p' + g e3 + a_ff) (the disturbance observer's estimate of the
+/// external acceleration, `crate::observer`; with a_ff the true disturbance d,
+/// p'' = g e3 - u/m + d is the nominal outer loop again).
+#[inline(always)]
+pub fn cascade_yaw_ff(
+    veh: &Vehicle,
+    gains: &Gains,
+    x: &State,
+    w: &Vector3<f64>,
+    q_theta: &UnitQuaternion<f64>,
+    a_ff: &Vector3<f64>,
+) -> CascadeOutput {
+    let u = thrust_vector(veh, gains, x, w) + veh.m * a_ff;
+    cascade_of_u(gains, x, &u, q_theta)
+}
+
+/// Thrust vectoring and the inner loop for the thrust vector u.
+#[inline(always)]
+fn cascade_of_u(
+    gains: &Gains,
+    x: &State,
+    u: &Vector3<f64>,
+    q_theta: &UnitQuaternion<f64>,
+) -> CascadeOutput {
+    let (thrust, q_c, s) = thrust_vectoring_parts(u, q_theta);
     // q~ with q_C's normalization applied after the products (a shorter dependency chain)
     let q_err = attitude_error_scaled(&q_c, s, &x.q);
     let q_c = UnitQuaternion::new_unchecked(q_c * s);

@@ -32,6 +32,7 @@ pub mod disturbance;
 pub mod erg;
 pub mod error;
 pub mod model;
+pub mod observer;
 pub mod params;
 pub mod rng;
 pub mod rotors;

@@ -104,6 +104,10 @@ pub struct ErgTuning {
     /// spheres are tightened for (`design::robust`; 0: off, the paper's ERG).
     #[serde(default)]
     pub disturbance_accel_max: f64,
+    /// Disturbance observer bandwidth L [rad/s] (`observer`; 0: off). Its estimate of the
+    /// external acceleration is fed forward in u of eq. 10.
+    #[serde(default)]
+    pub observer_bandwidth: f64,
 }
 
 /// Optional overrides of the offline design's automatic choices.
@@ -190,6 +194,7 @@ impl ErgTuning {
             circulation_a: 1.0,
             erg_step: 1e-3,
             disturbance_accel_max: 0.0,
+            observer_bandwidth: 0.0,
         }
     }
 }
@@ -314,6 +319,20 @@ impl Params {
                 "disturbance_accel_max",
                 e.disturbance_accel_max,
                 "must be finite and >= 0 (0: no robust margin)",
+            ));
+        }
+        if !(e.observer_bandwidth.is_finite() && e.observer_bandwidth >= 0.0) {
+            return Err(ParamError::invalid(
+                "observer_bandwidth",
+                e.observer_bandwidth,
+                "must be finite and >= 0 (0: no disturbance observer)",
+            ));
+        }
+        if e.observer_bandwidth * e.erg_step > 0.5 {
+            return Err(ParamError::invalid(
+                "observer_bandwidth",
+                e.observer_bandwidth,
+                "L erg_step must be at most 0.5 (the observer must be slower than the sampling)",
             ));
         }
         if e.delta >= e.zeta {

@@ -3,7 +3,7 @@
 //! threshold (eq. 33, 34, 38, 45, 49, 52), and eq. 56's initial check.
 
 use super::{Active, Margins};
-use crate::control::{cascade_yaw, v_in, v_out, CascadeOutput};
+use crate::control::{cascade_yaw, cascade_yaw_ff, v_in, v_out, CascadeOutput};
 use crate::design::{inner::phi_in, Design};
 use crate::error::ParamError;
 use crate::model::State;
@@ -59,16 +59,40 @@ pub(crate) fn evaluate(
 ) -> (CascadeOutput, Lyapunov) {
     let p = &design.params;
     let c = cascade_yaw(&p.vehicle, &p.gains, x, w, q_theta);
+    let lyap = lyapunov_of(design, x, w, &c);
+    (c, lyap)
+}
+
+/// [`evaluate`] with the acceleration `a_ff` fed forward in u (`crate::observer`): the
+/// Lyapunov functions are those of the true state, the cascade's output that of the
+/// compensated u.
+#[inline(always)]
+pub(crate) fn evaluate_ff(
+    design: &Design,
+    x: &State,
+    w: &Vector3<f64>,
+    q_theta: &UnitQuaternion<f64>,
+    a_ff: &Vector3<f64>,
+) -> (CascadeOutput, Lyapunov) {
+    let p = &design.params;
+    let c = cascade_yaw_ff(&p.vehicle, &p.gains, x, w, q_theta, a_ff);
+    let lyap = lyapunov_of(design, x, w, &c);
+    (c, lyap)
+}
+
+/// The Lyapunov functions of state x for the applied reference w and the cascade's c.
+#[inline(always)]
+fn lyapunov_of(design: &Design, x: &State, w: &Vector3<f64>, c: &CascadeOutput) -> Lyapunov {
+    let p = &design.params;
     let e = x.p - w;
     let vi = v_in(&p.gains, design.eta, &p.vehicle.j, &c.q_err, &x.omega);
-    let lyap = Lyapunov {
+    Lyapunov {
         v_out: v_out(&p.gains, design.epsilon, &e, &x.v),
         v_in: vi,
         phi_in: phi_in(vi, design.phi_in_gain),
         v_t: quad(&design.p_t, &e, &x.v),
         v_w: quad(&design.p_w, &e, &x.v),
-    };
-    (c, lyap)
+    }
 }
 
 #[inline]

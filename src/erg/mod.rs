@@ -245,6 +245,39 @@ impl Governor {
         }
     }
 
+    /// [`Governor::step`] with the acceleration `a_ff` fed forward in u of eq. 10 (the
+    /// disturbance observer's estimate, [`crate::observer::Observed`]); the margins are
+    /// those of the compensated cascade.
+    #[inline(always)]
+    pub fn step_ff(
+        &mut self,
+        design: &Design,
+        x: &State,
+        reference: &Reference,
+        a_ff: &Vector3<f64>,
+    ) -> StepOutput {
+        let (c, lyap) = lyapunov::evaluate_ff(design, x, &self.w, &self.q_theta(), a_ff);
+        let Margins {
+            delta_w,
+            delta_theta,
+            active,
+        } = lyapunov::margins(design, &self.w, &c, &lyap);
+        let out = StepOutput {
+            thrust: c.thrust,
+            torque: c.torque,
+            w: self.w,
+            theta: self.theta,
+            delta_w,
+            delta_theta,
+            alpha_err: c.alpha_err,
+            active,
+            lyapunov: lyap,
+            cascade: c,
+        };
+        self.integrate(design, &out, reference);
+        out
+    }
+
     /// w' = Delta_w rho_w, theta' = Delta_theta rho_theta (eq. 29), one Euler step.
     #[inline(always)]
     pub fn integrate(&mut self, design: &Design, out: &StepOutput, reference: &Reference) {

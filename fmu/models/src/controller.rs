@@ -209,6 +209,7 @@ pub fn params_from(v: &Values) -> Params {
             circulation_a: v[R::CIRCULATION_A],
             erg_step: v[R::ERG_STEP],
             disturbance_accel_max: 0.0,
+            observer_bandwidth: 0.0,
         },
         walls: WALLS[..n_walls]
             .iter()

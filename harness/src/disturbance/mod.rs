@@ -24,12 +24,18 @@ use crate::HarnessError;
 use uav_erg::design::Design;
 use uav_erg::erg::{Direct, Governor};
 use uav_erg::model::{Command, Plant, State};
+use uav_erg::observer::Observed;
 use uav_erg::scenario::Scenario;
 use uav_erg::sim::{self, Geometry, Sample, Summary};
 
-/// No wind, exact sensing, no mismatch, no faults: the nominal closed loop.
+/// No wind, exact sensing, no mismatch, no faults, no observer: the core's nominal
+/// closed loop (`sim::fly`).
 pub fn is_nominal(s: &Scenario) -> bool {
-    s.wind.is_none() && s.sensing.is_exact() && s.mismatch.is_none() && s.faults.is_empty()
+    s.wind.is_none()
+        && s.sensing.is_exact()
+        && s.mismatch.is_none()
+        && s.faults.is_empty()
+        && s.erg.observer_bandwidth == 0.0
 }
 
 /// Wind, faults and the rotor mismatch factors need the quadrotor plant.
@@ -68,7 +74,13 @@ pub fn fly_disturbed<G: Geometry>(
     let mut dp = DisturbedPlant::new(plant, wind, fault::Faults(scenario.faults.clone()));
     let mut sensor = sensing::NoisyDelayed::new(&scenario.sensing);
     let mut gov = Governor::new(design, &dp.state(), None)?;
-    let summary = if erg {
+    let bandwidth = design.params.erg.observer_bandwidth;
+    let summary = if erg && bandwidth > 0.0 {
+        let mut nav = Observed::new(gov, bandwidth);
+        sim::fly_sensed(
+            scenario, design, &mut dp, geometry, &mut nav, &mut sensor, plant_name, on_sample,
+        )?
+    } else if erg {
         sim::fly_sensed(
             scenario,
             design,
