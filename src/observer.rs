@@ -8,8 +8,6 @@
 //! acceleration, so that d^' = L (d - d^) (a first-order filter of d). z is integrated
 //! exactly over a controller sample with (v, a_m) held (zero-order hold); a_m uses the
 //! previous sample's thrust (clamped to [0, T_max] as the plant gets it) and attitude.
-//! The estimate is clamped to |d^| <= `erg.disturbance_accel_max` when that is set
-//! (a bounded feed-forward).
 //!
 //! Guarantees (README "Disturbance observer"): with d^ = d the outer loop is the
 //! nominal one, so the paper's margins hold again; what is left is the estimation error
@@ -51,7 +49,7 @@ impl DisturbanceObserver {
 
     /// Advance over one sample of length dt to the measured velocity v (the modelled
     /// acceleration of the previous command held over the sample).
-    pub fn update(&mut self, v: &Vector3<f64>, dt: f64, clamp: f64) {
+    pub fn update(&mut self, v: &Vector3<f64>, dt: f64) {
         let l = self.bandwidth;
         match self.a_model {
             None => self.z = -l * v, // d^ = 0 at the start
@@ -61,11 +59,7 @@ impl DisturbanceObserver {
             }
         }
         self.v_prev = *v;
-        let mut d = self.z + l * v;
-        if clamp > 0.0 && d.norm() > clamp {
-            d *= clamp / d.norm();
-        }
-        self.estimate = d;
+        self.estimate = self.z + l * v;
     }
 
     /// Remember the command the plant gets now: thrust T (clamped to [0, T_max]) along

@@ -114,9 +114,23 @@ pub struct CampaignArgs {
     /// No progress bar.
     #[arg(long)]
     pub no_progress: bool,
+    /// A robustness file (e.g. scenarios/robustness.toml): fly every disturbance class
+    /// on the same random geometries, with and without the robust margin; writes
+    /// robustness.json, robustness.md and robustness.png.
+    #[arg(long)]
+    pub robustness: Option<PathBuf>,
 }
 
 fn campaign(a: &CampaignArgs) -> Result<(), HarnessError> {
+    if let Some(file) = &a.robustness {
+        let f = crate::robustness::RobustnessFile::from_file(file)?;
+        let threads = a.threads.map_or(0, |t| t as usize);
+        let r = crate::robustness::run(&f, a.cases, a.seed, a.plant, threads, !a.no_progress)?;
+        crate::robustness::write(&a.out, &r)?;
+        print!("{}", crate::robustness::table(&r));
+        println!("-> {}", a.out.join("robustness.json").display());
+        return Ok(());
+    }
     let opts = crate::campaign::CampaignOptions {
         cases: a.cases,
         plant: a.plant,

@@ -10,6 +10,7 @@ pub mod mpc;
 pub mod plant;
 pub mod quad;
 pub mod rapier_plant;
+pub mod robustness;
 pub mod record;
 pub mod report;
 

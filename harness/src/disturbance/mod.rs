@@ -78,7 +78,14 @@ pub fn fly_disturbed<G: Geometry>(
     let summary = if erg && bandwidth > 0.0 {
         let mut nav = Observed::new(gov, bandwidth);
         sim::fly_sensed(
-            scenario, design, &mut dp, geometry, &mut nav, &mut sensor, plant_name, on_sample,
+            scenario,
+            design,
+            &mut dp,
+            geometry,
+            &mut nav,
+            &mut sensor,
+            plant_name,
+            on_sample,
         )?
     } else if erg {
         sim::fly_sensed(

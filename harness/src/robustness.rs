@@ -1,0 +1,449 @@
+//! `uav-erg campaign --plant quadrotor --robustness FILE.toml`: the campaign's random
+//! geometries (`campaign::generate`, the same cases for every class) flown under each
+//! disturbance class of FILE, with and without the robust margin.
+//!
+//! FILE: `robust_margin` (the erg.disturbance_accel_max of the "with margin" runs
+//! [m/s^2]), `observer_bandwidth` (erg.observer_bandwidth of every run, 0 = off), and
+//! `[[class]]` entries with a `name` and any of `tau_m` (the motors' time constant [s]),
+//! `wind`, `sensing`, `mismatch`, `faults` (the scenario sections). Per case the mean
+//! wind is turned to a random heading and the noise and turbulence seeds are the case's,
+//! so a class sees varied but reproducible conditions. Every number in
+//! `robustness.json` is a pure function of (FILE, seed, cases).
+//!
+//! A case whose tightened constraints (the robust margin grows spheres and moves walls)
+//! no longer meet the campaign's assumptions (eq. 56 at the start, Theorem 2's
+//! non-overlap) is not flown with the margin and is counted in `margin_inadmissible`.
+
+use crate::campaign::{case_seed, generate};
+use crate::disturbance;
+use crate::plant::{AnyPlant, PlantKind};
+use crate::HarnessError;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::sync::OnceLock;
+use std::time::Instant;
+use uav_erg::design::Design;
+use uav_erg::disturbance::{FaultSpec, MismatchSpec, SensingSpec, WindSpec};
+use uav_erg::erg::Governor;
+use uav_erg::rng::SplitMix64;
+use uav_erg::scenario::Scenario;
+use uav_erg::sim::{self, BallGeometry, Summary};
+use uav_erg::ParamError;
+
+/// The robustness file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustnessFile {
+    /// d_max of the runs with the robust margin [m/s^2].
+    pub robust_margin: f64,
+    /// Disturbance observer bandwidth of every run [rad/s] (0: off).
+    #[serde(default)]
+    pub observer_bandwidth: f64,
+    #[serde(rename = "class")]
+    pub classes: Vec<Class>,
+}
+
+/// One disturbance class.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Class {
+    pub name: String,
+    /// Motor time constant [s] (default: the scenario's `[rotors]`).
+    #[serde(default)]
+    pub tau_m: Option<f64>,
+    #[serde(default)]
+    pub wind: Option<WindSpec>,
+    #[serde(default)]
+    pub sensing: Option<SensingSpec>,
+    #[serde(default)]
+    pub mismatch: Option<MismatchSpec>,
+    #[serde(default)]
+    pub faults: Vec<FaultSpec>,
+}
+
+impl RobustnessFile {
+    pub fn from_file(path: &Path) -> Result<RobustnessFile, HarnessError> {
+        let text = std::fs::read_to_string(path).map_err(HarnessError::io(path))?;
+        let f: RobustnessFile = toml::from_str(&text)
+            .map_err(|e| ParamError::Scenario(format!("{}: {e}", path.display())))?;
+        f.check()?;
+        Ok(f)
+    }
+
+    fn check(&self) -> Result<(), HarnessError> {
+        let bad = |field: String, value: String, rule: &'static str| {
+            Err(HarnessError::Param(ParamError::Invalid { field, value, rule }))
+        };
+        if !(self.robust_margin.is_finite() && self.robust_margin > 0.0) {
+            return bad(
+                "robust_margin".into(),
+                self.robust_margin.to_string(),
+                "must be finite and > 0 [m/s^2]",
+            );
+        }
+        if self.classes.is_empty() {
+            return bad("class".into(), "0".into(), "at least one [[class]] is needed");
+        }
+        for (i, c) in self.classes.iter().enumerate() {
+            let s = apply(&Scenario::paper(), c, 0.0, 1);
+            if let Some(t) = c.tau_m {
+                if !(t.is_finite() && t > 0.0) {
+                    return bad(format!("class[{i}].tau_m"), t.to_string(), "must be > 0 [s]");
+                }
+            }
+            uav_erg::disturbance::validate(&s.wind, &s.sensing, &s.mismatch, &s.faults)
+                .map_err(|e| match e {
+                    ParamError::Invalid { field, value, rule } => ParamError::Invalid {
+                        field: format!("class[{i}] ({}).{field}", c.name),
+                        value,
+                        rule,
+                    },
+                    e => e,
+                })?;
+        }
+        Ok(())
+    }
+}
+
+/// The scenario with the class's conditions; the mean wind turned by `heading` [rad]
+/// about z; `seed` for the noise and the turbulence.
+pub fn apply(s: &Scenario, c: &Class, heading: f64, seed: u64) -> Scenario {
+    let mut s = s.clone();
+    if let Some(tau) = c.tau_m {
+        let mut r = crate::quad::params::Rotors::spec_of(&s);
+        r.tau_m = tau;
+        s.rotors = Some(r);
+    }
+    s.wind = c.wind.map(|mut w| {
+        let (sn, cs) = heading.sin_cos();
+        let m = w.mean;
+        w.mean = [cs * m[0] - sn * m[1], sn * m[0] + cs * m[1], m[2]];
+        w.seed = seed;
+        w
+    });
+    s.sensing = c.sensing.map_or(SensingSpec::default(), |mut x| {
+        x.seed = seed ^ 0x5EED;
+        x
+    });
+    s.mismatch = c.mismatch.unwrap_or_default();
+    s.faults = c.faults.clone();
+    s
+}
+
+/// One flight's figures.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Run {
+    pub reached: bool,
+    pub time_to_goal_s: Option<f64>,
+    pub min_wall_distance_m: f64,
+    pub min_obstacle_distance_m: f64,
+    pub violations: sim::Violations,
+    pub rotor_saturated_samples: u64,
+}
+
+/// Fly scenario `s` (already with the class applied) with `design` on `plant`.
+fn fly_case(s: &Scenario, design: &Design, plant: PlantKind) -> Result<Run, HarnessError> {
+    disturbance::check_plant(s, plant)?;
+    let ps = disturbance::mismatch::plant_scenario(s);
+    let mut p = AnyPlant::new(plant, &ps)?;
+    if let AnyPlant::Quadrotor(q) = &mut p {
+        disturbance::mismatch::keep_nominal_mixer(q, s)?;
+    }
+    let mut geo = BallGeometry::for_scenario(s);
+    let (sum, p): (Summary, AnyPlant) = if disturbance::is_nominal(s) {
+        let sum = sim::fly(s, design, &mut p, &mut geo, true, plant.name(), |_| {})?;
+        (sum, p)
+    } else {
+        disturbance::fly_disturbed(s, design, p, &mut geo, true, plant.name(), |_| {})?
+    };
+    let rotor_saturated_samples = match &p {
+        AnyPlant::Quadrotor(q) => q.stats().saturated_samples,
+        _ => 0,
+    };
+    Ok(Run {
+        reached: sum.reached,
+        time_to_goal_s: sum.time_to_goal_s,
+        min_wall_distance_m: sum.min_wall_distance_m,
+        min_obstacle_distance_m: sum.min_obstacle_distance_m,
+        violations: sum.violations,
+        rotor_saturated_samples,
+    })
+}
+
+/// The design with the robust margin for the case's geometry (None: the tightened
+/// constraints are not admissible for this case).
+fn margin_design(s: &Scenario, d_max: f64, bw: f64) -> Option<Design> {
+    let mut p = s.params();
+    p.erg.disturbance_accel_max = d_max;
+    p.erg.observer_bandwidth = bw;
+    let base = base_design(d_max)?;
+    let d = base.with_constraints(&p).ok()?;
+    Governor::new(&d, &s.initial_state(), None).ok()?;
+    Some(d)
+}
+
+/// The paper vehicle's design with the robust margin d_max, once per process and d_max.
+fn base_design(d_max: f64) -> Option<Design> {
+    static CACHE: OnceLock<std::sync::Mutex<Vec<(u64, Design)>>> = OnceLock::new();
+    let cache = CACHE.get_or_init(Default::default);
+    let mut c = cache.lock().ok()?;
+    if let Some((_, d)) = c.iter().find(|(k, _)| *k == d_max.to_bits()) {
+        return Some(d.clone());
+    }
+    let mut p = Scenario::paper().params();
+    p.erg.disturbance_accel_max = d_max;
+    let d = Design::new(&p).ok()?;
+    c.push((d_max.to_bits(), d.clone()));
+    Some(d)
+}
+
+/// Without and with the robust margin (None: not admissible with it).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CaseResult {
+    pub case: u64,
+    pub without: Run,
+    pub with: Option<Run>,
+}
+
+/// Fly case `case` of class `c`.
+pub fn run_case(
+    file: &RobustnessFile,
+    c: &Class,
+    class_index: usize,
+    seed: u64,
+    case: u64,
+    plant: PlantKind,
+) -> Result<CaseResult, HarnessError> {
+    let (s0, design, _) = generate(seed, case)?;
+    let cs = case_seed(seed, case) ^ (class_index as u64).wrapping_mul(0x9E37_79B9);
+    let heading = SplitMix64::new(cs).range(-std::f64::consts::PI, std::f64::consts::PI);
+    let mut s = apply(&s0, c, heading, cs);
+    s.erg.observer_bandwidth = file.observer_bandwidth;
+    let design = if file.observer_bandwidth > 0.0 {
+        design.with_constraints(&s.params())?
+    } else {
+        design
+    };
+    let without = fly_case(&s, &design, plant)?;
+    let with = match margin_design(&s, file.robust_margin, file.observer_bandwidth) {
+        Some(d) => {
+            let mut sm = s.clone();
+            sm.erg.disturbance_accel_max = file.robust_margin;
+            Some(fly_case(&sm, &d, plant)?)
+        }
+        None => None,
+    };
+    Ok(CaseResult {
+        case,
+        without,
+        with,
+    })
+}
+
+/// Per-kind counts.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Kinds {
+    pub thrust: u64,
+    pub torque: u64,
+    pub attitude: u64,
+    pub wall: u64,
+    pub sphere: u64,
+}
+
+/// One class, one setting (with or without the margin).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Stats {
+    pub cases: u64,
+    /// Samples violating each constraint, over all cases.
+    pub violating_samples: Kinds,
+    /// Cases with at least one violating sample of each kind.
+    pub violating_cases: Kinds,
+    /// Smallest distance to a wall / sphere over the cases (negative: inside) [m].
+    pub worst_wall_distance_m: Option<f64>,
+    pub worst_sphere_distance_m: Option<f64>,
+    pub rotor_saturated_samples: u64,
+    pub reached_fraction: f64,
+    pub time_to_goal_p50_s: Option<f64>,
+    pub time_to_goal_p90_s: Option<f64>,
+}
+
+fn stats<'a>(runs: impl Iterator<Item = &'a Run>) -> Stats {
+    let (mut vs, mut vc) = (Kinds::default(), Kinds::default());
+    let (mut ww, mut ws) = (f64::INFINITY, f64::INFINITY);
+    let (mut n, mut reached, mut sat) = (0u64, 0u64, 0u64);
+    let mut ttg = Vec::new();
+    for r in runs {
+        n += 1;
+        let v = &r.violations;
+        for (s, c, x) in [
+            (&mut vs.thrust, &mut vc.thrust, v.thrust),
+            (&mut vs.torque, &mut vc.torque, v.torque),
+            (&mut vs.attitude, &mut vc.attitude, v.attitude),
+            (&mut vs.wall, &mut vc.wall, v.wall),
+            (&mut vs.sphere, &mut vc.sphere, v.obstacle),
+        ] {
+            *s += x;
+            *c += u64::from(x > 0);
+        }
+        ww = ww.min(r.min_wall_distance_m);
+        ws = ws.min(r.min_obstacle_distance_m);
+        sat += r.rotor_saturated_samples;
+        reached += u64::from(r.reached);
+        if let Some(t) = r.time_to_goal_s {
+            ttg.push(t);
+        }
+    }
+    ttg.sort_by(f64::total_cmp);
+    let q = |f: f64| {
+        (!ttg.is_empty()).then(|| {
+            ttg[((f * ttg.len() as f64).ceil() as usize).clamp(1, ttg.len()) - 1]
+        })
+    };
+    Stats {
+        cases: n,
+        violating_samples: vs,
+        violating_cases: vc,
+        worst_wall_distance_m: ww.is_finite().then_some(ww),
+        worst_sphere_distance_m: ws.is_finite().then_some(ws),
+        rotor_saturated_samples: sat,
+        reached_fraction: reached as f64 / n.max(1) as f64,
+        time_to_goal_p50_s: q(0.5),
+        time_to_goal_p90_s: q(0.9),
+    }
+}
+
+/// One class's entry of `robustness.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClassReport {
+    pub name: String,
+    pub class: Class,
+    pub without_margin: Stats,
+    pub with_margin: Stats,
+    /// Cases not flown with the margin (tightened constraints inadmissible).
+    pub margin_inadmissible: u64,
+}
+
+/// `robustness.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    pub plant: &'static str,
+    pub seed: u64,
+    pub cases_per_class: u64,
+    pub robust_margin_accel: f64,
+    /// The margin b the walls and spheres are tightened by [m].
+    pub robust_margin_m: f64,
+    pub observer_bandwidth: f64,
+    pub classes: Vec<ClassReport>,
+    pub wall_clock_s: f64,
+}
+
+/// Run every class on `cases` geometries (in parallel over cases).
+pub fn run(
+    file: &RobustnessFile,
+    cases: u64,
+    seed: u64,
+    plant: PlantKind,
+    threads: usize,
+    progress: bool,
+) -> Result<Report, HarnessError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| HarnessError::Plant {
+            plant: plant.name(),
+            reason: format!("thread pool: {e}"),
+        })?;
+    let total = cases * file.classes.len() as u64;
+    let bar = if progress {
+        ProgressBar::new(total)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} flights x2 ({per_sec}, eta {eta}) {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    let start = Instant::now();
+    let mut classes = Vec::new();
+    for (i, c) in file.classes.iter().enumerate() {
+        bar.set_message(c.name.clone());
+        let results: Result<Vec<CaseResult>, HarnessError> = pool.install(|| {
+            (0..cases)
+                .into_par_iter()
+                .map(|k| {
+                    let r = run_case(file, c, i, seed, k, plant);
+                    bar.inc(1);
+                    r
+                })
+                .collect()
+        });
+        let results = results?;
+        classes.push(ClassReport {
+            name: c.name.clone(),
+            class: c.clone(),
+            without_margin: stats(results.iter().map(|r| &r.without)),
+            with_margin: stats(results.iter().filter_map(|r| r.with.as_ref())),
+            margin_inadmissible: results.iter().filter(|r| r.with.is_none()).count() as u64,
+        });
+    }
+    bar.finish_and_clear();
+    let b = base_design(file.robust_margin)
+        .and_then(|d| d.robust)
+        .map_or(f64::NAN, |r| r.bound);
+    Ok(Report {
+        plant: plant.name(),
+        seed,
+        cases_per_class: cases,
+        robust_margin_accel: file.robust_margin,
+        robust_margin_m: b,
+        observer_bandwidth: file.observer_bandwidth,
+        classes,
+        wall_clock_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Markdown table of the report (README).
+pub fn table(r: &Report) -> String {
+    let mut s = String::from(
+        "| class | margin | cases | violating cases T / tau / att / wall / sphere | worst wall / sphere [m] | rotor-sat. samples | reached | t_goal p50 / p90 [s] |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    let f = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.2}"));
+    for c in &r.classes {
+        for (label, st) in [("off", &c.without_margin), ("on", &c.with_margin)] {
+            let k = &st.violating_cases;
+            s += &format!(
+                "| {} | {} | {} | {} / {} / {} / {} / {} | {} / {} | {} | {:.0} % | {} / {} |\n",
+                c.name,
+                label,
+                st.cases,
+                k.thrust,
+                k.torque,
+                k.attitude,
+                k.wall,
+                k.sphere,
+                f(st.worst_wall_distance_m),
+                f(st.worst_sphere_distance_m),
+                st.rotor_saturated_samples,
+                100.0 * st.reached_fraction,
+                f(st.time_to_goal_p50_s),
+                f(st.time_to_goal_p90_s),
+            );
+        }
+    }
+    s
+}
+
+/// Write robustness.json, robustness.md and robustness.png into `dir`.
+pub fn write(dir: &Path, r: &Report) -> Result<(), HarnessError> {
+    std::fs::create_dir_all(dir).map_err(HarnessError::io(dir))?;
+    let p = dir.join("robustness.json");
+    std::fs::write(&p, serde_json::to_string_pretty(r)? + "\n").map_err(HarnessError::io(&p))?;
+    let p = dir.join("robustness.md");
+    std::fs::write(&p, table(r)).map_err(HarnessError::io(&p))?;
+    crate::figures::robustness(&dir.join("robustness.png"), r)
+}
