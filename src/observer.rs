@@ -91,7 +91,7 @@ impl Observed {
 impl Navigator for Observed {
     fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
         let e = &design.params.erg;
-        self.obs.update(&x.v, e.erg_step, e.disturbance_accel_max);
+        self.obs.update(&x.v, e.erg_step);
         let out = self.gov.step_ff(design, x, reference, &self.obs.estimate());
         self.obs.commanded(design, out.thrust, x);
         out

@@ -935,8 +935,7 @@ pub fn robustness(path: &Path, r: &crate::robustness::Report) -> Result<(), Harn
     type Pick = fn(&crate::robustness::Stats) -> f64;
     let series: [(&str, Pick); 3] = [
         ("cases touching a wall or sphere [%]", |s| {
-            100.0
-                * (s.violating_cases.wall.max(s.violating_cases.sphere)) as f64
+            100.0 * (s.violating_cases.wall.max(s.violating_cases.sphere)) as f64
                 / s.cases.max(1) as f64
         }),
         ("cases with a thrust or attitude violation [%]", |s| {
@@ -949,12 +948,8 @@ pub fn robustness(path: &Path, r: &crate::robustness::Report) -> Result<(), Harn
     // class names on the left
     for (i, c) in r.classes.iter().enumerate() {
         let y = 60 + 34 * i as i32 + 10;
-        left.draw(&Text::new(
-            c.name.clone(),
-            (10, y),
-            (FONT, 16).into_font(),
-        ))
-        .map_err(|e| fig(e.to_string()))?;
+        left.draw(&Text::new(c.name.clone(), (10, y), (FONT, 16).into_font()))
+            .map_err(|e| fig(e.to_string()))?;
     }
     for (panel, (label, pick)) in panels.iter().zip(series) {
         let mut chart = ChartBuilder::on(panel)

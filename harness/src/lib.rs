@@ -10,8 +10,8 @@ pub mod mpc;
 pub mod plant;
 pub mod quad;
 pub mod rapier_plant;
-pub mod robustness;
 pub mod record;
 pub mod report;
+pub mod robustness;
 
 pub use error::HarnessError;

@@ -74,7 +74,11 @@ impl RobustnessFile {
 
     fn check(&self) -> Result<(), HarnessError> {
         let bad = |field: String, value: String, rule: &'static str| {
-            Err(HarnessError::Param(ParamError::Invalid { field, value, rule }))
+            Err(HarnessError::Param(ParamError::Invalid {
+                field,
+                value,
+                rule,
+            }))
         };
         if !(self.robust_margin.is_finite() && self.robust_margin > 0.0) {
             return bad(
@@ -84,24 +88,33 @@ impl RobustnessFile {
             );
         }
         if self.classes.is_empty() {
-            return bad("class".into(), "0".into(), "at least one [[class]] is needed");
+            return bad(
+                "class".into(),
+                "0".into(),
+                "at least one [[class]] is needed",
+            );
         }
         for (i, c) in self.classes.iter().enumerate() {
             let s = apply(&Scenario::paper(), c, 0.0, 1);
             if let Some(t) = c.tau_m {
                 if !(t.is_finite() && t > 0.0) {
-                    return bad(format!("class[{i}].tau_m"), t.to_string(), "must be > 0 [s]");
+                    return bad(
+                        format!("class[{i}].tau_m"),
+                        t.to_string(),
+                        "must be > 0 [s]",
+                    );
                 }
             }
-            uav_erg::disturbance::validate(&s.wind, &s.sensing, &s.mismatch, &s.faults)
-                .map_err(|e| match e {
+            uav_erg::disturbance::validate(&s.wind, &s.sensing, &s.mismatch, &s.faults).map_err(
+                |e| match e {
                     ParamError::Invalid { field, value, rule } => ParamError::Invalid {
                         field: format!("class[{i}] ({}).{field}", c.name),
                         value,
                         rule,
                     },
                     e => e,
-                })?;
+                },
+            )?;
         }
         Ok(())
     }
@@ -297,9 +310,8 @@ fn stats<'a>(runs: impl Iterator<Item = &'a Run>) -> Stats {
     }
     ttg.sort_by(f64::total_cmp);
     let q = |f: f64| {
-        (!ttg.is_empty()).then(|| {
-            ttg[((f * ttg.len() as f64).ceil() as usize).clamp(1, ttg.len()) - 1]
-        })
+        (!ttg.is_empty())
+            .then(|| ttg[((f * ttg.len() as f64).ceil() as usize).clamp(1, ttg.len()) - 1])
     };
     Stats {
         cases: n,
