@@ -42,6 +42,30 @@ impl DisturbanceObserver {
         }
     }
 
+    /// The state as numbers (for saving): z, d^, v_prev, a_model (NaN before the first
+    /// command).
+    pub fn to_array(&self) -> [f64; 12] {
+        let a = self.a_model.unwrap_or(Vector3::repeat(f64::NAN));
+        let mut o = [0.0; 12];
+        for (k, v) in [self.z, self.estimate, self.v_prev, a].iter().enumerate() {
+            o[3 * k..3 * k + 3].copy_from_slice(v.as_slice());
+        }
+        o
+    }
+
+    /// The observer of bandwidth L in the state [`Self::to_array`] gave.
+    pub fn from_array(bandwidth: f64, s: &[f64; 12]) -> Self {
+        let v = |k: usize| Vector3::new(s[3 * k], s[3 * k + 1], s[3 * k + 2]);
+        let a = v(3);
+        DisturbanceObserver {
+            bandwidth,
+            z: v(0),
+            estimate: v(1),
+            v_prev: v(2),
+            a_model: a.x.is_finite().then_some(a),
+        }
+    }
+
     /// The current estimate d^ [m/s^2].
     pub fn estimate(&self) -> Vector3<f64> {
         self.estimate

@@ -194,10 +194,26 @@ impl Default for SimSpec {
     }
 }
 
+/// A TOML error on one line: "line L, column C: message" (the parser's own text spans
+/// several lines with the source excerpt).
+pub fn one_line(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!("TOML line {line}, column {col}: {}", msg.trim())
+        }
+        None => msg.trim().to_string(),
+    }
+}
+
 impl Scenario {
     /// Parse TOML text.
     pub fn from_toml(text: &str) -> Result<Scenario, ParamError> {
-        let s: Scenario = toml::from_str(text).map_err(|e| ParamError::Scenario(e.to_string()))?;
+        let s: Scenario =
+            toml::from_str(text).map_err(|e| ParamError::Scenario(one_line(text, &e)))?;
         s.check()?;
         Ok(s)
     }

@@ -66,8 +66,13 @@ pub struct Class {
 impl RobustnessFile {
     pub fn from_file(path: &Path) -> Result<RobustnessFile, HarnessError> {
         let text = std::fs::read_to_string(path).map_err(HarnessError::io(path))?;
-        let f: RobustnessFile = toml::from_str(&text)
-            .map_err(|e| ParamError::Scenario(format!("{}: {e}", path.display())))?;
+        let f: RobustnessFile = toml::from_str(&text).map_err(|e| {
+            ParamError::Scenario(format!(
+                "{}: {}",
+                path.display(),
+                uav_erg::scenario::one_line(&text, &e)
+            ))
+        })?;
         f.check()?;
         Ok(f)
     }

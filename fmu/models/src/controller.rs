@@ -27,6 +27,7 @@ use std::sync::Arc;
 use uav_erg::design::Design;
 use uav_erg::erg::{Governor, Reference, StepOutput};
 use uav_erg::model::State;
+use uav_erg::observer::DisturbanceObserver;
 use uav_erg::params::{DesignChoices, ErgTuning, Gains, Limits, Params, Sphere, Vehicle, Wall};
 use uav_erg_fmi2::bytes::{self, Reader};
 use uav_erg_fmi2::logger::{DESIGN, EVENTS};
@@ -96,6 +97,8 @@ variables! {
         DELTA = V::param("delta", "m", 1.0, "delta: static safety margin, 0 < delta < zeta (eq. 50, 53)"),
         CIRCULATION_A = V::param("circulation_a", "", 1.0, "a of eq. 55: mix of the two circulation directions").range(0.0, 1.0),
         ERG_STEP = V::param("erg_step", "s", 0.001, "Controller sample period and ERG integration step (<= 0.1 s)"),
+        DISTURBANCE_ACCEL_MAX = V::param("disturbance_accel_max", "m/s2", 0.0, "Robust margin: walls and spheres tightened for an external acceleration bounded by this (0 = off)"),
+        OBSERVER_BANDWIDTH = V::param("observer_bandwidth", "rad/s", 0.0, "Disturbance observer bandwidth; its estimate is fed forward in u of eq. 10 (0 = off)"),
 
         WALL1_C_X = V::param("wall1_c_x", "", FRAC_1_SQRT_2, "Wall 1 normal c, x: constraint c^T p + d >= 0 (normalized on use)"),
         WALL1_C_Y = V::param("wall1_c_y", "", FRAC_1_SQRT_2, "Wall 1 normal c, y"),
@@ -208,8 +211,8 @@ pub fn params_from(v: &Values) -> Params {
             delta: v[R::DELTA],
             circulation_a: v[R::CIRCULATION_A],
             erg_step: v[R::ERG_STEP],
-            disturbance_accel_max: 0.0,
-            observer_bandwidth: 0.0,
+            disturbance_accel_max: v[R::DISTURBANCE_ACCEL_MAX],
+            observer_bandwidth: v[R::OBSERVER_BANDWIDTH],
         },
         walls: WALLS[..n_walls]
             .iter()
@@ -332,11 +335,18 @@ fn log_design(d: &Design, log: &Logger) {
     }
 }
 
+/// The observer bandwidth parameter.
+fn values_bandwidth(values: &Values) -> f64 {
+    params_from(values).erg.observer_bandwidth
+}
+
 /// The controller model: the immutable design, the governor state and the sample clock.
 #[derive(Debug, Clone)]
 pub struct Controller {
     design: Arc<Design>,
     gov: Governor,
+    /// The disturbance observer when `observer_bandwidth` > 0.
+    obs: Option<DisturbanceObserver>,
     /// Index of the next sample (at `t0 + next * erg_step`).
     next: u64,
     t0: f64,
@@ -380,7 +390,9 @@ impl Model for Controller {
                 gov.w.x, gov.w.y, gov.w.z, gov.theta
             ),
         );
+        let bw = design.params.erg.observer_bandwidth;
         Ok(Controller {
+            obs: (bw > 0.0).then(|| DisturbanceObserver::new(bw)),
             design: Arc::new(design),
             gov,
             next: 0,
@@ -405,7 +417,15 @@ impl Model for Controller {
         let x = state_from(values)?;
         let r = reference_from(values);
         while self.t0 + self.next as f64 * dt < end - tol {
-            let out = self.gov.step(&self.design, &x, &r);
+            let out = match &mut self.obs {
+                None => self.gov.step(&self.design, &x, &r),
+                Some(o) => {
+                    o.update(&x.v, dt);
+                    let out = self.gov.step_ff(&self.design, &x, &r, &o.estimate());
+                    o.commanded(&self.design, out.thrust, &x);
+                    out
+                }
+            };
             write_outputs(values, &out);
             self.next += 1;
         }
@@ -423,6 +443,11 @@ impl Model for Controller {
             bytes::put_f64(out, x);
         }
         bytes::put_u64(out, self.next);
+        if let Some(o) = &self.obs {
+            for x in o.to_array() {
+                bytes::put_f64(out, x);
+            }
+        }
     }
 
     fn load(
@@ -436,6 +461,16 @@ impl Model for Controller {
         let theta = r.f64()?;
         let t0 = r.f64()?;
         let next = r.u64()?;
+        let bw = values_bandwidth(values);
+        let obs = if bw > 0.0 {
+            let mut a = [0.0; 12];
+            for x in &mut a {
+                *x = r.f64()?;
+            }
+            Some(DisturbanceObserver::from_array(bw, &a))
+        } else {
+            None
+        };
         r.finish()?;
         let key = params_key(values, R::TABLE, I::TABLE);
         let design = match current {
@@ -443,6 +478,7 @@ impl Model for Controller {
             _ => Arc::new(Self::design_for(values, log)?),
         };
         Ok(Controller {
+            obs,
             design,
             gov: Governor::at(w, theta),
             next,

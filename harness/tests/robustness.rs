@@ -1,0 +1,94 @@
+//! The robustness campaign (`campaign --robustness`), small: the shipped class file on a
+//! couple of geometries (the full run is `--cases 200`, README "Robustness"), its
+//! report's shape and determinism; and bad disturbance input exits 2 with one line
+//! naming field, value and rule.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use uav_erg_harness::plant::PlantKind;
+use uav_erg_harness::robustness::{run, RobustnessFile};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+#[test]
+fn the_shipped_classes_fly_and_report_one_entry_each_deterministically() {
+    let f = RobustnessFile::from_file(&root().join("scenarios/robustness.toml")).unwrap();
+    assert!(f.classes.len() >= 10, "{} classes", f.classes.len());
+    let a = run(&f, 2, 3, PlantKind::Quadrotor, 2, false).unwrap();
+    assert_eq!(a.classes.len(), f.classes.len());
+    for c in &a.classes {
+        assert_eq!(c.without_margin.cases, 2, "{}", c.name);
+        assert_eq!(c.with_margin.cases + c.margin_inadmissible, 2, "{}", c.name);
+        assert!((0.0..=1.0).contains(&c.without_margin.reached_fraction));
+    }
+    // the nominal class is the campaign's own: safe, and the margin keeps more clearance
+    let nominal = &a.classes[0];
+    assert_eq!(nominal.name, "nominal");
+    let v = &nominal.without_margin.violating_cases;
+    assert_eq!(v.thrust + v.attitude + v.wall + v.sphere, 0);
+    assert!(a.robust_margin_m > 0.0);
+    // deterministic for a seed (two classes, again)
+    let mut g = f.clone();
+    g.classes.truncate(2);
+    let b = run(&g, 2, 3, PlantKind::Quadrotor, 1, false).unwrap();
+    for (x, y) in a.classes.iter().zip(&b.classes) {
+        assert_eq!(x.without_margin, y.without_margin);
+        assert_eq!(x.with_margin, y.with_margin);
+    }
+    // the figure and the files
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("robustness-small");
+    uav_erg_harness::robustness::write(&dir, &b).unwrap();
+    for f in ["robustness.json", "robustness.md", "robustness.png"] {
+        assert!(dir.join(f).metadata().unwrap().len() > 100, "{f}");
+    }
+}
+
+fn bad(name: &str, extra: &str) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("scenarios/paper.toml")).unwrap();
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("disturbance-bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, format!("{text}\n{extra}\n")).unwrap();
+    p
+}
+
+fn fails_with(path: &Path, needles: &[&str]) {
+    let o = Command::new(env!("CARGO_BIN_EXE_uav-erg"))
+        .args(["design", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(e.trim().lines().count(), 1, "one line: {e}");
+    for n in needles {
+        assert!(e.contains(n), "names {n:?}: {e}");
+    }
+}
+
+#[test]
+fn bad_disturbance_input_exits_2_naming_field_value_and_rule() {
+    fails_with(
+        &bad(
+            "rotor5.toml",
+            "[[faults]]\nrotor = 5\nefficiency = 0.7\nt = 1.0",
+        ),
+        &["faults[0].rotor", "5", "numbered 1 to 4"],
+    );
+    fails_with(
+        &bad("sigma.toml", "[sensing]\nsigma_v = -0.1"),
+        &["sensing.sigma_v", "-0.1", ">= 0"],
+    );
+    fails_with(
+        &bad("unknown.toml", "[wind]\nmean = [1.0, 0.0, 0.0]\ngust = 3.0"),
+        &["gust"],
+    );
+    fails_with(
+        &bad(
+            "length.toml",
+            "[wind]\nturbulence = { sigma = [1.0, 1.0, 1.0], length = [10.0, -1.0, 5.0] }",
+        ),
+        &["wind.turbulence.length[1]", "-1", "> 0"],
+    );
+}
