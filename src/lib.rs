@@ -39,9 +39,11 @@ mod nostd;
 
 pub mod control;
 pub mod design;
+pub mod disturbance;
 pub mod erg;
 pub mod error;
 pub mod model;
+pub mod observer;
 pub mod params;
 pub mod rng;
 pub mod rotors;
