@@ -3,6 +3,8 @@
 //! tuning this project chose for it (the paper gives none; see `ErgTuning::paper`).
 
 use crate::error::ParamError;
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -111,6 +113,14 @@ pub struct ErgTuning {
     /// normalized Lyapunov margin at the horizon's end] (unused by the Lyapunov ones).
     #[serde(default = "default_kappa_terminal")]
     pub kappa_terminal: f64,
+    /// Robust margin: the bound d_max on an external acceleration [m/s^2] the walls and
+    /// spheres are tightened for (`design::robust`; 0: off, the paper's ERG).
+    #[serde(default)]
+    pub disturbance_accel_max: f64,
+    /// Disturbance observer bandwidth L [rad/s] (`observer`; 0: off). Its estimate of the
+    /// external acceleration is fed forward in u of eq. 10.
+    #[serde(default)]
+    pub observer_bandwidth: f64,
 }
 
 /// The kind of dynamic safety margin (scenario `erg.dsm`, FMU `dsm` 0/1).
@@ -245,6 +255,8 @@ impl ErgTuning {
             dsm: Dsm::Lyapunov,
             horizon_s: default_horizon_s(),
             kappa_terminal: default_kappa_terminal(),
+            disturbance_accel_max: 0.0,
+            observer_bandwidth: 0.0,
         }
     }
 }
@@ -365,6 +377,27 @@ impl Params {
             ("kappa_terminal", e.kappa_terminal),
         ] {
             positive(name, x)?;
+        }
+        if !(e.disturbance_accel_max.is_finite() && e.disturbance_accel_max >= 0.0) {
+            return Err(ParamError::invalid(
+                "disturbance_accel_max",
+                e.disturbance_accel_max,
+                "must be finite and >= 0 (0: no robust margin)",
+            ));
+        }
+        if !(e.observer_bandwidth.is_finite() && e.observer_bandwidth >= 0.0) {
+            return Err(ParamError::invalid(
+                "observer_bandwidth",
+                e.observer_bandwidth,
+                "must be finite and >= 0 (0: no disturbance observer)",
+            ));
+        }
+        if e.observer_bandwidth * e.erg_step > 0.5 {
+            return Err(ParamError::invalid(
+                "observer_bandwidth",
+                e.observer_bandwidth,
+                "L erg_step must be at most 0.5 (the observer must be slower than the sampling)",
+            ));
         }
         if e.delta >= e.zeta {
             return Err(ParamError::invalid(

@@ -9,11 +9,6 @@
 //!   each either free (an offset of up to +-30 m, +-5 m), inside the first sphere or 4 m
 //!   behind the first wall, with random yaw;
 //! - duration: the last switch + `SETTLE_S` (at most 40 s simulated).
-//! - margins: `--dsm lyapunov` (default) flies the paper's tuning
-//!   (`scenarios/paper.toml`), `--dsm trajectory` the trajectory margins with
-//!   `scenarios/paper_trajectory.toml`'s tuning. The draws are the same; admissibility
-//!   is checked with the margins flown (eq. 56, or the prediction's initial check), so
-//!   a case whose start one kind refuses redraws for that kind only.
 //!
 //! This is the generator of the core's property test (tests/properties.rs) with the same
 //! ranges. A draw is kept only if it meets Theorem 2's assumptions as the core checks
@@ -25,6 +20,10 @@
 //!
 //! The vehicle is the paper's ball of radius 0.25 m, so the analytic `BallGeometry`
 //! measures the shape's distances exactly (parry is not needed for a ball).
+//! `uav-erg campaign --dsm trajectory` flies the same draws with the trajectory margins
+//! and `scenarios/paper_trajectory.toml`'s ERG tuning ([`run_range_tuned`] with that
+//! tuning: its field parameters equal the paper's, so the geometry checks are the
+//! same; admissibility also uses the prediction's initial check).
 //! Every summary line is a pure function of (seed, case): `cases.jsonl` is identical
 //! bit for bit whatever `--threads`; the wall clock only enters `aggregate.json`.
 
@@ -33,14 +32,14 @@ use crate::HarnessError;
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::time::Instant;
 use uav_erg::design::Design;
 use uav_erg::erg::Governor;
-use uav_erg::params::Dsm;
+use uav_erg::params::ErgTuning;
 use uav_erg::rng::SplitMix64;
 use uav_erg::scenario::{ReferenceSpec, Scenario, SphereSpec, WallSpec};
 use uav_erg::sim::{fly, BallGeometry, Summary, Violations};
@@ -62,12 +61,13 @@ pub struct CampaignOptions {
     pub threads: usize,
     pub out: PathBuf,
     pub progress: bool,
-    /// The dynamic safety margins flown.
-    pub dsm: Dsm,
 }
 
-/// One case's summary line (`cases.jsonl`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// One case's summary line (`cases.jsonl`). It reads back exactly what it wrote (for
+/// merging campaign shards run elsewhere, e.g. the Python package's Ray campaigns;
+/// parse with serde_json's `float_roundtrip` for exact floats).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CaseLine {
     pub case: u64,
     /// The case's own seed (`case_seed(campaign seed, case)`).
@@ -96,8 +96,30 @@ pub struct CaseLine {
     pub torque_ratio: f64,
     pub attitude_ratio: f64,
     /// Samples violating each constraint.
+    #[serde(deserialize_with = "violations_from")]
     pub violations: Violations,
     pub first_contact_s: Option<f64>,
+}
+
+/// The core's `Violations` (serialized by the core) read back with the same keys.
+fn violations_from<'de, D: Deserializer<'de>>(d: D) -> Result<Violations, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Counts {
+        thrust: u64,
+        torque: u64,
+        wall: u64,
+        obstacle: u64,
+        attitude: u64,
+    }
+    let c = Counts::deserialize(d)?;
+    Ok(Violations {
+        thrust: c.thrust,
+        torque: c.torque,
+        wall: c.wall,
+        obstacle: c.obstacle,
+        attitude: c.attitude,
+    })
 }
 
 /// Counts of cases with at least one violating sample, per kind.
@@ -138,8 +160,6 @@ pub struct Percentiles {
 pub struct Aggregate {
     pub cases: u64,
     pub plant: &'static str,
-    /// "lyapunov" or "trajectory".
-    pub dsm: Dsm,
     pub seed: u64,
     pub threads: usize,
     /// Violating samples of each kind, over all cases.
@@ -183,15 +203,7 @@ fn count(rng: &mut SplitMix64, lo: u64, hi: u64) -> usize {
 
 /// One draw of the generator (not yet checked against Theorem 2).
 pub fn draw(rng: &mut SplitMix64) -> Scenario {
-    draw_with(rng, Dsm::Lyapunov)
-}
-
-/// [`draw`] with the ERG tuning of the margins `dsm` (the same random draws).
-pub fn draw_with(rng: &mut SplitMix64, dsm: Dsm) -> Scenario {
-    let mut s = match dsm {
-        Dsm::Lyapunov => Scenario::paper(),
-        Dsm::Trajectory => Scenario::paper_trajectory(),
-    };
+    let mut s = Scenario::paper();
     s.name = "campaign".into();
     let start = box3(rng, 10.0, 3.0);
     let p0 = Vector3::from(start);
@@ -267,19 +279,23 @@ pub fn admissible(s: &Scenario) -> Option<Design> {
 
 /// The scenario of case `case`: draws from the case's stream until one is admissible.
 pub fn generate(seed: u64, case: u64) -> Result<(Scenario, Design, u32), HarnessError> {
-    generate_with(seed, case, Dsm::Lyapunov)
+    generate_tuned(seed, case, None)
 }
 
-/// [`generate`] for the margins `dsm`.
-pub fn generate_with(
+/// [`generate`] with the ERG tuning `erg` in every draw instead of the paper's (the
+/// admissibility check then uses it too: zeta enters Theorem 2's non-overlap).
+pub fn generate_tuned(
     seed: u64,
     case: u64,
-    dsm: Dsm,
+    erg: Option<&ErgTuning>,
 ) -> Result<(Scenario, Design, u32), HarnessError> {
     let cs = case_seed(seed, case);
     let mut rng = SplitMix64::new(cs);
     for attempt in 1..=MAX_ATTEMPTS {
-        let s = draw_with(&mut rng, dsm);
+        let mut s = draw(&mut rng);
+        if let Some(e) = erg {
+            s.erg = *e;
+        }
         if let Some(d) = admissible(&s) {
             return Ok((s, d, attempt));
         }
@@ -297,17 +313,17 @@ fn finite(x: f64) -> Option<f64> {
 
 /// Generate and fly case `case`.
 pub fn run_case(seed: u64, case: u64, plant: PlantKind) -> Result<CaseLine, HarnessError> {
-    run_case_with(seed, case, plant, Dsm::Lyapunov)
+    run_case_tuned(seed, case, plant, None)
 }
 
-/// [`run_case`] with the margins `dsm`.
-pub fn run_case_with(
+/// [`run_case`] with the ERG tuning `erg` (see [`generate_tuned`]).
+pub fn run_case_tuned(
     seed: u64,
     case: u64,
     plant: PlantKind,
-    dsm: Dsm,
+    erg: Option<&ErgTuning>,
 ) -> Result<CaseLine, HarnessError> {
-    let (s, design, attempts) = generate_with(seed, case, dsm)?;
+    let (s, design, attempts) = generate_tuned(seed, case, erg)?;
     let mut p = AnyPlant::new(plant, &s)?;
     let mut geo = BallGeometry::for_scenario(&s);
     let sum: Summary = fly(&s, &design, &mut p, &mut geo, true, plant.name(), |_| {})?;
@@ -411,7 +427,6 @@ pub fn aggregate(
     Aggregate {
         cases: n,
         plant: opts.plant.name(),
-        dsm: opts.dsm,
         seed: opts.seed,
         threads,
         violations: v,
@@ -437,6 +452,33 @@ pub fn aggregate(
 
 /// Run the campaign on a local rayon pool; the lines in case order and the aggregate.
 pub fn run(opts: &CampaignOptions) -> Result<(Vec<CaseLine>, Aggregate), HarnessError> {
+    run_range(opts, 0)
+}
+
+/// Run cases `first_case .. first_case + opts.cases` of the campaign with seed
+/// `opts.seed` (a shard of a larger campaign: each case keeps its own seed, so the
+/// shards' lines in order are the whole campaign's); the aggregate is over the shard.
+pub fn run_range(
+    opts: &CampaignOptions,
+    first_case: u64,
+) -> Result<(Vec<CaseLine>, Aggregate), HarnessError> {
+    run_range_tuned(opts, first_case, None)
+}
+
+/// [`run_range`] with the ERG tuning `erg` in every case (see [`generate_tuned`]): a
+/// validation campaign of a tuning (the Python package's `tune`).
+pub fn run_range_tuned(
+    opts: &CampaignOptions,
+    first_case: u64,
+    erg: Option<&ErgTuning>,
+) -> Result<(Vec<CaseLine>, Aggregate), HarnessError> {
+    let end = first_case.checked_add(opts.cases).ok_or_else(|| {
+        HarnessError::Param(uav_erg::ParamError::Invalid {
+            field: "first_case".into(),
+            value: format!("{first_case} (+ {} cases)", opts.cases),
+            rule: "the last case index must fit in 64 bits",
+        })
+    })?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
@@ -462,10 +504,10 @@ pub fn run(opts: &CampaignOptions) -> Result<(Vec<CaseLine>, Aggregate), Harness
     );
     let start = Instant::now();
     let lines: Result<Vec<CaseLine>, HarnessError> = pool.install(|| {
-        (0..opts.cases)
+        (first_case..end)
             .into_par_iter()
             .map(|case| {
-                let l = run_case_with(opts.seed, case, opts.plant, opts.dsm);
+                let l = run_case_tuned(opts.seed, case, opts.plant, erg);
                 bar.inc(1);
                 l
             })

@@ -56,6 +56,25 @@ pub struct DesignArgs {
     /// Print JSON instead of the readable report.
     #[arg(long)]
     pub json: bool,
+    /// Write the design as data for a target instead of the report: a Rust const, a C
+    /// header with a struct initializer, or the versioned little-endian blob with its
+    /// CRC-32 (`uav_erg::design::data`). Needs --out.
+    #[arg(long, value_enum, requires = "out")]
+    pub emit: Option<Emit>,
+    /// The file --emit writes.
+    #[arg(long, requires = "emit")]
+    pub out: Option<PathBuf>,
+}
+
+/// The carriers of `design --emit`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Emit {
+    /// `pub const DESIGN: DesignData` for `include!`.
+    Rust,
+    /// `static const UavErgDesignData UAV_ERG_DESIGN` for the C API's `uav_erg.h`.
+    C,
+    /// The binary blob (`DesignData::from_bytes`, `uav_erg_governor_new_from_blob`).
+    Bin,
 }
 
 #[derive(Debug, Args)]
@@ -114,6 +133,11 @@ pub struct CampaignArgs {
     /// No progress bar.
     #[arg(long)]
     pub no_progress: bool,
+    /// A robustness file (e.g. scenarios/robustness.toml): fly every disturbance class
+    /// on the same random geometries, with and without the robust margin; writes
+    /// robustness.json, robustness.md and robustness.png.
+    #[arg(long)]
+    pub robustness: Option<PathBuf>,
     /// The dynamic safety margins: the paper's Lyapunov ones or the trajectory ones
     /// (with `scenarios/paper_trajectory.toml`'s tuning).
     #[arg(long, value_enum, default_value_t = DsmArg::Lyapunov)]
@@ -137,6 +161,15 @@ impl From<DsmArg> for uav_erg::params::Dsm {
 }
 
 fn campaign(a: &CampaignArgs) -> Result<(), HarnessError> {
+    if let Some(file) = &a.robustness {
+        let f = crate::robustness::RobustnessFile::from_file(file)?;
+        let threads = a.threads.map_or(0, |t| t as usize);
+        let r = crate::robustness::run(&f, a.cases, a.seed, a.plant, threads, !a.no_progress)?;
+        crate::robustness::write(&a.out, &r)?;
+        print!("{}", crate::robustness::table(&r));
+        println!("-> {}", a.out.join("robustness.json").display());
+        return Ok(());
+    }
     let opts = crate::campaign::CampaignOptions {
         cases: a.cases,
         plant: a.plant,
@@ -144,9 +177,14 @@ fn campaign(a: &CampaignArgs) -> Result<(), HarnessError> {
         threads: a.threads.map_or(0, |t| t as usize),
         out: a.out.clone(),
         progress: !a.no_progress,
-        dsm: a.dsm.into(),
     };
-    let (lines, agg) = crate::campaign::run(&opts)?;
+    let tuning = match uav_erg::params::Dsm::from(a.dsm) {
+        uav_erg::params::Dsm::Lyapunov => None,
+        uav_erg::params::Dsm::Trajectory => {
+            Some(uav_erg::scenario::Scenario::paper_trajectory().erg)
+        }
+    };
+    let (lines, agg) = crate::campaign::run_range_tuned(&opts, 0, tuning.as_ref())?;
     crate::campaign::write(&a.out, &lines, &agg)?;
     println!("{}", serde_json::to_string_pretty(&agg)?);
     println!("-> {}", a.out.display());
@@ -194,6 +232,27 @@ fn load(path: &Path) -> Result<Scenario, HarnessError> {
 
 fn design(a: &DesignArgs) -> Result<(), HarnessError> {
     let rep = report::DesignReport::new(load(&a.scenario)?)?;
+    if let (Some(emit), Some(out)) = (a.emit, &a.out) {
+        let data = rep.design.data()?;
+        let title = format!(
+            "uav-erg design of scenario `{}` ({})",
+            rep.scenario.name,
+            a.scenario.display()
+        );
+        let bytes = match emit {
+            Emit::Rust => data.to_rust(&title).into_bytes(),
+            Emit::C => data.to_c(&title).into_bytes(),
+            Emit::Bin => data.to_bytes().to_vec(),
+        };
+        std::fs::write(out, &bytes).map_err(HarnessError::io(out))?;
+        println!(
+            "-> {} ({} bytes, design format {})",
+            out.display(),
+            bytes.len(),
+            uav_erg::design::data::FORMAT_VERSION
+        );
+        return Ok(());
+    }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&rep.json())?);
     } else {

@@ -19,6 +19,8 @@ pub enum PlantKind {
     Ideal,
     /// A rapier3d-f64 rigid body.
     Rapier,
+    /// The rapier body driven by four rotors: mixer, motor lag, drag (SPEC section 12).
+    Quadrotor,
 }
 
 impl PlantKind {
@@ -26,6 +28,7 @@ impl PlantKind {
         match self {
             PlantKind::Ideal => "ideal",
             PlantKind::Rapier => "rapier",
+            PlantKind::Quadrotor => "quadrotor",
         }
     }
 }
@@ -34,6 +37,7 @@ impl PlantKind {
 pub enum AnyPlant {
     Ideal(Box<IdealPlant>),
     Rapier(Box<crate::rapier_plant::RapierPlant>),
+    Quadrotor(Box<crate::quad::QuadrotorPlant>),
 }
 
 impl AnyPlant {
@@ -51,6 +55,9 @@ impl AnyPlant {
             PlantKind::Rapier => Ok(AnyPlant::Rapier(Box::new(
                 crate::rapier_plant::RapierPlant::new(scenario)?,
             ))),
+            PlantKind::Quadrotor => Ok(AnyPlant::Quadrotor(Box::new(
+                crate::quad::QuadrotorPlant::new(scenario)?,
+            ))),
         }
     }
 }
@@ -60,6 +67,7 @@ impl Plant for AnyPlant {
         match self {
             AnyPlant::Ideal(p) => p.state(),
             AnyPlant::Rapier(p) => p.state(),
+            AnyPlant::Quadrotor(p) => p.state(),
         }
     }
 
@@ -67,6 +75,7 @@ impl Plant for AnyPlant {
         match self {
             AnyPlant::Ideal(p) => p.advance(cmd, dt),
             AnyPlant::Rapier(p) => p.advance(cmd, dt),
+            AnyPlant::Quadrotor(p) => p.advance(cmd, dt),
         }
     }
 }
@@ -124,6 +133,19 @@ pub struct Flight {
     /// Every controller sample if `record` was set, else empty.
     pub samples: Vec<Sample>,
     pub erg: bool,
+    /// The quadrotor plant's rotor figures and (if `record`) its rotor samples; None
+    /// for the other plants.
+    pub rotors: Option<RotorFlight>,
+}
+
+/// What a flight on the quadrotor plant adds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RotorFlight {
+    pub stats: crate::quad::plant::RotorStats,
+    /// One per controller sample that advanced the plant (all but the last).
+    pub samples: Vec<crate::quad::plant::RotorSample>,
+    pub w_min: f64,
+    pub w_max: f64,
 }
 
 impl Flight {
@@ -178,34 +200,67 @@ impl Progress {
 /// starting at the scenario's initial state, parry geometry, `uav_erg::sim::fly`.
 pub fn fly_scenario(scenario: &Scenario, opts: &FlyOptions) -> Result<Flight, HarnessError> {
     let design = Design::new(&scenario.params())?;
-    let mut plant = AnyPlant::new(opts.plant, scenario)?;
+    crate::disturbance::check_plant(scenario, opts.plant)?;
+    let plant_scenario = crate::disturbance::mismatch::plant_scenario(scenario);
+    let mut plant = AnyPlant::new(opts.plant, &plant_scenario)?;
+    if let AnyPlant::Quadrotor(q) = &mut plant {
+        crate::disturbance::mismatch::keep_nominal_mixer(q, scenario)?;
+    }
     let mut geometry = AnyGeometry::for_scenario(scenario);
     let mut samples = Vec::new();
     if opts.record {
         let n = (scenario.duration_s / design.params.erg.erg_step).round() as usize + 1;
         samples.reserve_exact(n);
+        if let AnyPlant::Quadrotor(q) = &mut plant {
+            q.record(n);
+        }
     }
     let mut progress = Progress::new(opts.progress, scenario.duration_s);
     let start = Instant::now();
-    let mut summary = sim::fly(
-        scenario,
-        &design,
-        &mut plant,
-        &mut geometry,
-        opts.erg,
-        opts.plant.name(),
-        |s| {
-            progress.sample(s.t);
-            if opts.record {
-                samples.push(*s);
-            }
-        },
-    )?;
+    let on_sample = |s: &Sample| {
+        progress.sample(s.t);
+        if opts.record {
+            samples.push(*s);
+        }
+    };
+    let mut summary = if crate::disturbance::is_nominal(scenario) {
+        sim::fly(
+            scenario,
+            &design,
+            &mut plant,
+            &mut geometry,
+            opts.erg,
+            opts.plant.name(),
+            on_sample,
+        )?
+    } else {
+        let (summary, inner) = crate::disturbance::fly_disturbed(
+            scenario,
+            &design,
+            plant,
+            &mut geometry,
+            opts.erg,
+            opts.plant.name(),
+            on_sample,
+        )?;
+        plant = inner;
+        summary
+    };
     summary.wall_clock_s = start.elapsed().as_secs_f64();
+    let rotors = match &mut plant {
+        AnyPlant::Quadrotor(q) => Some(RotorFlight {
+            stats: q.stats(),
+            samples: q.take_log(),
+            w_min: q.rotors().w_min,
+            w_max: q.rotors().w_max,
+        }),
+        _ => None,
+    };
     Ok(Flight {
         design,
         summary,
         samples,
         erg: opts.erg,
+        rotors,
     })
 }
