@@ -102,9 +102,9 @@ def reference_flight(tmp_path_factory) -> tuple[dict, str]:
 
 
 @lru_cache(maxsize=None)
-def baseline(duration: float) -> np.ndarray:
-    """The default closed loop for `duration` s (cached)."""
-    return cl.fly(CONTROLLER, PLANT, duration)
+def baseline(duration: float, version: str = "fmi2") -> np.ndarray:
+    """The default closed loop of the FMI `version` pair for `duration` s (cached)."""
+    return cl.fly(*PAIRS[version], duration)
 
 
 def controller_samples(params=None, init_inputs=None, step_inputs=None, n=1, step=1e-3,

@@ -17,9 +17,16 @@ def positions(rows):
     return np.column_stack([cl.col(rows, a) for a in ("p_x", "p_y", "p_z")])
 
 
-def test_paper_flight_reaches_r_star_with_no_constraint_violated(paper_flight):
-    s = cl.summary(paper_flight, CONTROLLER)
-    MEASURED["paper_flight_fmu"] = s
+def flight_of(version, request):
+    """The session's paper flight through the FMI `version` pair (conftest fixtures)."""
+    return request.getfixturevalue({"fmi2": "paper_flight", "fmi3": "paper_flight3"}[version])
+
+
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_paper_flight_reaches_r_star_with_no_constraint_violated(version, request):
+    paper_flight = flight_of(version, request)
+    s = cl.summary(paper_flight, PAIRS[version][0])
+    MEASURED[{"fmi2": "paper_flight_fmu", "fmi3": "paper_flight_fmu3"}[version]] = s
     assert np.linalg.norm(np.array(s["final_position"]) - R_STAR) < 0.1, s
     assert s["final_speed"] < 0.1, s
     assert s["reached"], s
@@ -31,14 +38,17 @@ def test_paper_flight_reaches_r_star_with_no_constraint_violated(paper_flight):
     assert s["max_attitude_error_deg"] <= 35.0
 
 
-def test_paper_flight_matches_the_rust_ideal_plant_run(paper_flight, reference_flight):
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_paper_flight_matches_the_rust_ideal_plant_run(version, request, reference_flight):
+    paper_flight = flight_of(version, request)
+    suffix = "" if version == "fmi2" else "_fmi3"
     ref, stdout = reference_flight
     assert "reached=true" in stdout, stdout
     assert len(ref["t"]) == len(paper_flight) == 60001
     np.testing.assert_allclose(cl.col(paper_flight, "t"), ref["t"], rtol=0, atol=1e-9)
     p_ref = np.column_stack([ref[a] for a in ("p_x", "p_y", "p_z")])
     diff = np.linalg.norm(positions(paper_flight) - p_ref, axis=1)
-    MEASURED["max_position_difference_fmu_vs_rust_m"] = float(diff.max())
+    MEASURED["max_position_difference_fmu_vs_rust_m" + suffix] = float(diff.max())
     assert diff.max() < 1e-3, f"max position difference {diff.max()} m at t = {ref['t'][diff.argmax()]}"
     # the commands and the applied reference agree as closely
     for a in ("T", "tau_x", "tau_y", "tau_z", "w_x", "w_y", "w_z", "theta"):
@@ -46,15 +56,17 @@ def test_paper_flight_matches_the_rust_ideal_plant_run(paper_flight, reference_f
     assert np.array_equal(cl.col(paper_flight, "active_constraint"), ref["active_constraint"])
     # the same time to goal as the Rust summary (which also checks the yaw)
     rust_ttg = float(re.search(r"time_to_goal_s=Some\(([0-9.]+)\)", stdout).group(1))
-    fmu_ttg = cl.summary(paper_flight, CONTROLLER)["time_to_goal_s"]
-    MEASURED["time_to_goal_s"] = {"fmu": fmu_ttg, "rust": rust_ttg}
+    fmu_ttg = cl.summary(paper_flight, PAIRS[version][0])["time_to_goal_s"]
+    MEASURED["time_to_goal_s" + suffix] = {"fmu": fmu_ttg, "rust": rust_ttg}
     assert abs(fmu_ttg - rust_ttg) < 1.5e-3
 
 
-def test_example_script_writes_csv_and_png(tmp_path):
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_example_script_writes_csv_and_png(tmp_path, version):
+    controller, plant = PAIRS[version]
     r = subprocess.run(
         [sys.executable, str(REPO / "fmu" / "examples" / "closed_loop.py"),
-         "--controller", str(CONTROLLER), "--plant", str(PLANT),
+         "--controller", str(controller), "--plant", str(plant),
          "--out", str(tmp_path), "--duration", "2"],
         capture_output=True, text=True, timeout=120,
     )
@@ -109,15 +121,17 @@ def test_plant_variable_step_is_rk4_substeps(version):
     np.testing.assert_allclose(run([0.01]), run([0.001] * 10), rtol=0, atol=1e-12)
 
 
-def test_fmpy_simulate_fmu_runs_both_fmus():
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_fmpy_simulate_fmu_runs_both_fmus(version):
     """The importer's default path (fmpy.simulate_fmu) loads and runs both FMUs."""
     from fmpy import simulate_fmu
 
-    res = simulate_fmu(str(CONTROLLER), stop_time=1.0, output_interval=1e-3,
+    controller, plant = PAIRS[version]
+    res = simulate_fmu(str(controller), stop_time=1.0, output_interval=1e-3,
                        output=["T", "w_y", "active_constraint"])
     assert len(res) == 1001 and res["w_y"][-1] > 0.0  # w moves towards r
     inp = np.array([(0.0, 0.0)], dtype=[("time", float), ("T", float)])  # free fall
-    res = simulate_fmu(str(PLANT), stop_time=1.0, output_interval=1e-3, input=inp,
+    res = simulate_fmu(str(plant), stop_time=1.0, output_interval=1e-3, input=inp,
                        output=["p_z"])
     np.testing.assert_allclose(res["p_z"][-1], 9.81 / 2, rtol=1e-9)
-    assert baseline(1.0).shape == (1001, len(cl.COLUMNS))
+    assert baseline(1.0, version).shape == (1001, len(cl.COLUMNS))

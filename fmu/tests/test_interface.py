@@ -1,33 +1,50 @@
 """What an importer sees besides stepping: outputs in Initialization Mode, log
-categories, the exported symbols and the generated modelDescription/documentation."""
+categories, the exported symbols and the generated modelDescription/documentation,
+for FMI 2.0 and FMI 3.0 (the FMI 3.0 function list: test_fmi3.py)."""
 
 import ctypes
 import zipfile
 
 import pytest
-from conftest import CONTROLLER, PLANT
+from conftest import CONTROLLER, PAIRS, PLANT
 from fmpy import read_model_description
 
 import closed_loop as cl
 
 
-def test_outputs_read_in_initialization_mode_are_calculated():
-    c = cl.Fmu(CONTROLLER, "init-outputs")
-    p = cl.Fmu(PLANT, "init-outputs")
+def enter_initialization(f: cl.Fmu):
+    if f.fmi3:
+        f.slave.enterInitializationMode(startTime=0.0)
+    else:
+        f.slave.setupExperiment(startTime=0.0)
+        f.slave.enterInitializationMode()
+
+
+def raw_get_real_status(f: cl.Fmu, name: str) -> int:
+    """The status of fmi2GetReal / fmi3GetFloat64 on one variable (fmpy raises on
+    errors only; a warning is visible in the status)."""
+    vr, out = (ctypes.c_uint * 1)(f.vr[name]), (ctypes.c_double * 1)()
+    if f.fmi3:
+        return f.slave.fmi3GetFloat64(f.slave.component, vr, 1, out, 1)
+    return f.slave.fmi2GetReal(f.slave.component, vr, 1, out)
+
+
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_outputs_read_in_initialization_mode_are_calculated(version):
+    c = cl.Fmu(PAIRS[version][0], "init-outputs")
+    p = cl.Fmu(PAIRS[version][1], "init-outputs")
     try:
         for f in (c, p):
-            f.slave.setupExperiment(startTime=0.0)
-            f.slave.enterInitializationMode()
+            enter_initialization(f)
         c.set({"m": 3.0})
         assert c.get(["T"]) == [pytest.approx(3.0 * 9.81)]
-        assert c.slave.getInteger([c.vr["active_constraint"]]) == [2]
+        assert c.get_ints([c.vr["active_constraint"]]) == [2]
         p.set({"p0_y": 4.0, "q0_w": 2.0})
         assert p.get(["p_y", "q_w"]) == [4.0, 1.0]  # normalized
         # not calculable yet (start inside the sphere): a warning, the instance stays usable
         c.set({"p_y": 23.0})
-        st = c.slave.fmi2GetReal(c.slave.component, (ctypes.c_uint * 1)(c.vr["T"]), 1,
-                                 (ctypes.c_double * 1)())
-        assert st == 1 and "cannot be calculated yet" in c.log.warnings()[-1]
+        assert raw_get_real_status(c, "T") == 1
+        assert "cannot be calculated yet" in c.log.warnings()[-1]
         c.set({"p_y": 0.0})
         c.slave.exitInitializationMode()
         p.slave.exitInitializationMode()
@@ -37,11 +54,11 @@ def test_outputs_read_in_initialization_mode_are_calculated():
         p.close()
 
 
-def messages(categories, logging_on=False, off=None):
+def messages(categories, logging_on=False, off=None, version="fmi2"):
     """Messages of one start + step, with loggingOn at instantiation, then
-    fmi2SetDebugLogging(True, categories) and/or (False, off)."""
+    fmi2SetDebugLogging / fmi3SetDebugLogging(True, categories) and/or (False, off)."""
     log = cl.Log()
-    f = cl.Fmu(CONTROLLER, "cats", log, logging_on=logging_on)
+    f = cl.Fmu(PAIRS[version][0], "cats", log, logging_on=logging_on)
     if categories is not None:
         f.slave.setDebugLogging(True, categories)
     if off is not None:
@@ -52,19 +69,21 @@ def messages(categories, logging_on=False, off=None):
     return log.messages
 
 
-def test_log_categories_filter_debug_messages():
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_log_categories_filter_debug_messages(version):
     cats = lambda ms: {m[2] for m in ms}
-    everything = cats(messages([]))  # empty list = all categories
+    msgs = lambda *a, **k: messages(*a, **k, version=version)
+    everything = cats(msgs([]))  # empty list = all categories
     assert {"logEvents", "logDesign", "logStatusWarning"} <= everything
-    assert cats(messages(None, logging_on=True)) == everything
-    assert cats(messages(["logEvents"])) == {"logEvents", "logStatusWarning"}
-    assert cats(messages(["logDesign"])) == {"logDesign", "logStatusWarning"}
-    assert cats(messages(None, logging_on=True, off=["logDesign"])) == {"logEvents", "logStatusWarning"}
+    assert cats(msgs(None, logging_on=True)) == everything
+    assert cats(msgs(["logEvents"])) == {"logEvents", "logStatusWarning"}
+    assert cats(msgs(["logDesign"])) == {"logDesign", "logStatusWarning"}
+    assert cats(msgs(None, logging_on=True, off=["logDesign"])) == {"logEvents", "logStatusWarning"}
     # logging off: only warnings (and errors), which always reach the importer
-    quiet = messages(None)
+    quiet = msgs(None)
     assert cats(quiet) == {"logStatusWarning"}
     assert any("eq37" in m[3] for m in quiet)  # the failing theory condition (SPEC 7 "Open")
-    design = [m[3] for m in messages(["logDesign"]) if m[2] == "logDesign"]
+    design = [m[3] for m in msgs(["logDesign"]) if m[2] == "logDesign"]
     assert any("theory report" in m for m in design)
 
 
@@ -100,8 +119,9 @@ def test_all_34_functions_exported_and_documentation_present(path):
         assert f"<code>{v.name}</code>" in doc
 
 
-def test_model_description_units_experiment_and_structure():
-    md = read_model_description(str(CONTROLLER))
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_model_description_units_experiment_and_structure(version):
+    md = read_model_description(str(PAIRS[version][0]))
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     assert md.coSimulation.canHandleVariableCommunicationStepSize
     assert float(md.defaultExperiment.stepSize) == 1e-3

@@ -13,6 +13,12 @@ should. Each check is physical where the parameter has a direct effect:
 Parameters whose effect is only inside the offline design (epsilon, eta and the
 inertia J, which the control laws do not use) are shown to reach the design (the
 logDesign report) *and* to change a margin in the expected direction.
+
+Every check runs on the FMI 2.0 and the FMI 3.0 controller. The checks name the
+walls and spheres by their FMI 2.0 scalars (`wall2_d`); under FMI 3.0 `for_version`
+turns them into the arrays `wall_c`, `wall_d`, `sphere_center`, `sphere_R` (rows
+1..n_walls / n_spheres), and the FMI 3.0 array parameters are checked by the slot
+checks of their elements.
 """
 
 import math
@@ -20,7 +26,7 @@ import re
 
 import numpy as np
 import pytest
-from conftest import CONTROLLER, PLANT, baseline, controller_samples
+from conftest import CONTROLLER, PAIRS, baseline, controller_samples
 
 import closed_loop as cl
 
@@ -28,15 +34,56 @@ H = 1e-3
 DEFAULTS = cl.start_values(CONTROLLER)
 M, G, KP, KD, HP, HD = (DEFAULTS[k] for k in ("m", "g", "kp", "kd", "hp", "hd"))
 DALPHA = math.radians(DEFAULTS["dalpha_deg"])
+#: the FMI version the running check drives (set by the tests below)
+VERSION = {"current": "fmi2"}
+SLOT = re.compile(r"(wall|sphere)([1-4])_(.+)")
+
+
+def for_version(params):
+    """`params` (FMI 2.0 names) for the current version's controller: under FMI 3.0
+    the wall/sphere scalars become rows of the arrays (unnamed elements of the used
+    rows at their FMI 2.0 start values)."""
+    if not params or VERSION["current"] == "fmi2":
+        return params
+    out = {k: v for k, v in params.items() if not SLOT.match(k)}
+    full = {**DEFAULTS, **params}
+    for kind, count, arrays in (
+        ("wall", "n_walls", {"wall_c": ["c_x", "c_y", "c_z"], "wall_d": ["d"]}),
+        ("sphere", "n_spheres", {"sphere_center": ["x", "y", "z"], "sphere_R": ["R"]}),
+    ):
+        touched = count in params or any(SLOT.match(k) and k.startswith(kind) for k in params)
+        n = int(full[count])
+        if touched and n > 0:
+            for name, comps in arrays.items():
+                out[name] = [[full[f"{kind}{i}_{c}"] for c in comps] for i in range(1, n + 1)]
+    return out
+
+
+def controller():
+    return PAIRS[VERSION["current"]][0]
+
+
+def samples(params=None, init=None, step_inputs=None, **kw):
+    return controller_samples(for_version(params), init, step_inputs,
+                              version=VERSION["current"], **kw)
+
+
+def fly(duration, controller_params=None, **kw):
+    return cl.fly(*PAIRS[VERSION["current"]], duration,
+                  controller_params=for_version(controller_params), **kw)
+
+
+def baseline_of(duration):
+    return baseline(duration, VERSION["current"])
 
 
 def first(params=None, init=None, step=None, n=1, **kw):
-    return controller_samples(params, init, step, n=n, **kw)
+    return samples(params, init, step, n=n, **kw)
 
 
 def design_log(params):
     log = cl.Log()
-    controller_samples(params, n=1, log=log, categories=["logDesign"])
+    samples(params, n=1, log=log, categories=["logDesign"])
     return "\n".join(m[3] for m in log.messages)
 
 
@@ -55,7 +102,7 @@ def check_m():
 def check_g():
     assert first({"g": 9.0})[0]["T"] == pytest.approx(M * 9.0, rel=1e-12)
     # and the hover of the closed loop with the plant's g too: stays at rest
-    rows = cl.fly(CONTROLLER, PLANT, 0.5, controller_params={"g": 9.0},
+    rows = fly(0.5, controller_params={"g": 9.0},
                   plant_params={"g": 9.0}, reference=(0, 0, 0, 0))
     assert np.max(np.abs(rows[:, 1:4])) < 1e-12
 
@@ -108,16 +155,16 @@ def check_inertia(name):
 # ---------------------------------------------------------------- limits (closed loop)
 
 def check_T_max():
-    base = window(baseline(5.0), 5.0)
-    rows = cl.fly(CONTROLLER, PLANT, 5.0, controller_params={"T_max": 19.9})
+    base = window(baseline_of(5.0), 5.0)
+    rows = fly(5.0, controller_params={"T_max": 19.9})
     peak, peak0 = cl.col(rows, "T").max(), cl.col(base, "T").max()
     assert peak <= 19.9 < peak0, (peak, peak0)
     assert first({"T_max": 19.9})[0]["active_constraint"] == 3  # the thrust margin binds
 
 
 def check_tau_max():
-    base = baseline(3.0)
-    rows = cl.fly(CONTROLLER, PLANT, 3.0, controller_params={"tau_max": 0.01})
+    base = baseline_of(3.0)
+    rows = fly(3.0, controller_params={"tau_max": 0.01})
     norm = lambda r: np.linalg.norm(r[:, [cl.COLUMNS.index(a) for a in ("tau_x", "tau_y", "tau_z")]], axis=1)
     assert norm(rows).max() <= 0.01 < norm(base).max(), (norm(rows).max(), norm(base).max())
     # Delta_tau = kappa_tau (tau_max - |tau|) (eq. 38) at rest
@@ -125,8 +172,8 @@ def check_tau_max():
 
 
 def check_dalpha_deg():
-    base = baseline(8.0)
-    rows = cl.fly(CONTROLLER, PLANT, 8.0, controller_params={"dalpha_deg": 5.0})
+    base = baseline_of(8.0)
+    rows = fly(8.0, controller_params={"dalpha_deg": 5.0})
     a, a0 = cl.col(rows, "alpha_err_deg").max(), cl.col(base, "alpha_err_deg").max()
     assert a <= 5.0 < a0, (a, a0)
     # Delta_theta at rest = kappa_theta Delta-alpha (eq. 34, margin not saturated)
@@ -240,7 +287,7 @@ def first_deviation(rows):
 def check_zeta():
     # repulsion and circulation start at distance zeta from the sphere (eq. 53-55)
     for zeta in (5.0, 8.0):
-        rows = baseline(10.0) if zeta == 5.0 else cl.fly(CONTROLLER, PLANT, 10.0, controller_params={"zeta": zeta})
+        rows = baseline_of(10.0) if zeta == 5.0 else fly(10.0, controller_params={"zeta": zeta})
         assert first_deviation(rows) == pytest.approx(zeta, abs=0.05)
 
 
@@ -251,7 +298,7 @@ def check_delta():
     # r = (0, 80, 0) beyond the wall y <= 3: w rests where the wall's repulsion balances
     # the attraction, delta from the wall (eq. 50)
     for delta in (1.0, 2.0):
-        rows = cl.fly(CONTROLLER, PLANT, 10.0, controller_params={**NEAR_WALL, "delta": delta})
+        rows = fly(10.0, controller_params={**NEAR_WALL, "delta": delta})
         assert cl.col(rows, "w_y")[-1] == pytest.approx(3.0 - delta, abs=0.01)
         assert cl.col(rows, "p_y").max() < 3.0
 
@@ -261,8 +308,8 @@ def check_circulation_a():
     def side(rows):
         k = np.argmin(np.abs(cl.col(rows, "w_y") - 23.0))  # abeam the sphere centre
         return np.array([cl.col(rows, "w_x")[k], cl.col(rows, "w_z")[k]])
-    a = side(baseline(12.0))
-    b = side(cl.fly(CONTROLLER, PLANT, 12.0, controller_params={"circulation_a": 0.0}))
+    a = side(baseline_of(12.0))
+    b = side(fly(12.0, controller_params={"circulation_a": 0.0}))
     cos = a @ b / (np.linalg.norm(a) * np.linalg.norm(b))
     assert np.linalg.norm(a) > 5 and np.linalg.norm(b) > 5  # both go around, outside R
     assert cos < math.cos(math.radians(45)), (a, b)
@@ -270,14 +317,14 @@ def check_circulation_a():
 
 def check_erg_step():
     # the controller samples every erg_step: with 10 ms, T changes only every 10th ms
-    rows = cl.fly(CONTROLLER, PLANT, 0.2, controller_params={"erg_step": 0.01})
+    rows = fly(0.2, controller_params={"erg_step": 0.01})
     changes = np.nonzero(np.diff(cl.col(rows, "T")))[0] + 1
     assert len(changes) > 5 and np.all(changes % 10 == 0), changes
-    base = np.nonzero(np.diff(cl.col(baseline(0.2), "T")))[0] + 1
+    base = np.nonzero(np.diff(cl.col(baseline_of(0.2), "T")))[0] + 1
     assert len(base) > 150  # every 1 ms sample by default
     # and w advances by erg_step * Delta_w per sample (eq. 29)
     s = first({"erg_step": 0.01}, n=1, step=None)
-    s2 = controller_samples({"erg_step": 0.01}, n=2, step=0.01)
+    s2 = samples({"erg_step": 0.01}, n=2, step=0.01)
     assert s2[1]["w_y"] == pytest.approx(0.01 * s[0]["delta_w"], rel=1e-12)
 
 
@@ -286,14 +333,14 @@ def check_n_walls():
     assert first({**NEAR_WALL, "kappa_wall": 1e-6})[0]["active_constraint"] == 11
     s = first({**NEAR_WALL, "kappa_wall": 1e-6, "n_walls": 0})[0]
     assert s["active_constraint"] == 2 and s["delta_w"] == first()[0]["delta_w"]
-    rows = cl.fly(CONTROLLER, PLANT, 6.0, controller_params={**NEAR_WALL, "n_walls": 0})
+    rows = fly(6.0, controller_params={**NEAR_WALL, "n_walls": 0})
     assert cl.col(rows, "w_y")[-1] > 4.0
     assert not set(cl.col(rows, "active_constraint").astype(int)) & {11, 12, 13, 14}
 
 
 def check_n_spheres():
     # no sphere: the straight line through the sphere's centre (it passes inside R)
-    rows = cl.fly(CONTROLLER, PLANT, 12.0, controller_params={"n_spheres": 0})
+    rows = fly(12.0, controller_params={"n_spheres": 0})
     assert np.max(np.abs(cl.col(rows, "w_x"))) < 1e-9 and np.max(np.abs(cl.col(rows, "w_z"))) < 1e-9
     d = np.linalg.norm(np.column_stack([cl.col(rows, "p_x"), cl.col(rows, "p_y") - 23, cl.col(rows, "p_z")]), axis=1) - 8
     assert d.min() < 0  # with n_spheres = 1 (the paper flight) it stays > 0
@@ -354,11 +401,11 @@ def check_sphere_moves_the_path():
     # the straight line now passes off-centre, so the path goes around the other (+x)
     # side; the old path would cut through the moved sphere
     moved = {"sphere1_x": -3.0}
-    rows = cl.fly(CONTROLLER, PLANT, 14.0, controller_params=moved)
-    base = baseline(14.0)
-    s = cl.summary(rows, CONTROLLER, moved)
+    rows = fly(14.0, controller_params=moved)
+    base = baseline_of(14.0)
+    s = cl.summary(rows, controller(), for_version(moved))
     assert s["violations"]["obstacle"] == 0 and s["min_obstacle_distance_m"] > 0
-    assert cl.summary(base, CONTROLLER, moved)["min_obstacle_distance_m"] < 0
+    assert cl.summary(base, controller(), for_version(moved))["min_obstacle_distance_m"] < 0
 
     def abeam(r):
         return cl.col(r, "w_x")[np.argmin(np.abs(cl.col(r, "w_y") - 23.0))]
@@ -384,18 +431,51 @@ CHECKS = {
 }
 
 
-def test_every_parameter_of_the_fmu_has_a_check():
+def check_hold_until_measured():
+    # the all-zero measured state (no measurement yet): held with 1, an error with 0
+    zero = {a: 0.0 for a in cl.STATE}
+    s = first({"hold_until_measured": 1}, step=zero)[0]
+    assert s["T"] == 0.0 and s["active_constraint"] == 0 and s["w_y"] == 0.0
+    with pytest.raises(Exception):
+        first({"hold_until_measured": 0}, step=zero)
+
+
+CHECKS["hold_until_measured"] = check_hold_until_measured
+
+#: the FMI 3.0 controller's parameters: the arrays are checked by the slot checks of
+#: their elements (the FMI 2.0 scalars wall1_c_x .. sphere4_R are FMI 2.0 only)
+ARRAYS = {"wall_c": ("wall", ("c_x", "c_y", "c_z")), "wall_d": ("wall", ("d",)),
+          "sphere_center": ("sphere", ("x", "y", "z")), "sphere_R": ("sphere", ("R",))}
+CHECKS3 = {
+    **{k: f for k, f in CHECKS.items() if not SLOT.match(k)},
+    **{a: (lambda kind=kind, comps=comps: [check_slot(kind, k, c) for k in range(1, 5) for c in comps])
+       for a, (kind, comps) in ARRAYS.items()},
+}
+BY_VERSION = {"fmi2": CHECKS, "fmi3": CHECKS3}
+
+
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_every_parameter_of_the_fmu_has_a_check(version):
     from fmpy import read_model_description
 
-    params = {v.name for v in read_model_description(str(CONTROLLER)).modelVariables
-              if v.causality == "parameter"}
-    assert params == set(CHECKS)
+    params = {v.name for v in read_model_description(str(PAIRS[version][0])).modelVariables
+              if v.causality in ("parameter", "structuralParameter")}
+    assert params == set(BY_VERSION[version])
 
 
-@pytest.mark.parametrize("name", list(CHECKS))
-def test_parameter_changes_behaviour(name):
-    CHECKS[name]()
+@pytest.mark.parametrize("version, name", [(v, n) for v, c in BY_VERSION.items() for n in c])
+def test_parameter_changes_behaviour(version, name):
+    VERSION["current"] = version
+    try:
+        BY_VERSION[version][name]()
+    finally:
+        VERSION["current"] = "fmi2"
 
 
-def test_moving_the_sphere_moves_the_path():
-    check_sphere_moves_the_path()
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_moving_the_sphere_moves_the_path(version):
+    VERSION["current"] = version
+    try:
+        check_sphere_moves_the_path()
+    finally:
+        VERSION["current"] = "fmi2"

@@ -22,6 +22,19 @@
 //! - Outputs read in initialization mode or right after `fmi2ExitInitializationMode`
 //!   are a preview of sample 0 with the current inputs (the governor does not move).
 //! - The quaternion input is normalized; a zero quaternion is an error.
+//! - `hold_until_measured` (Integer 0/1, default 0): masters without initial value
+//!   propagation (fmpy's `simulate_ssp` sets every connector to 0 and steps before
+//!   any connection is applied) hand the controller the all-zero measured state on
+//!   their first step(s). With 1, a communication step *before the first valid
+//!   measurement* whose 13 state inputs (p, v, q, omega) are all exactly 0 means "no
+//!   measurement has arrived" (q = 0 is not a rotation, so it cannot be a
+//!   measurement): its samples are consumed, the governor holds w, theta, and the
+//!   command is zero (T = 0, tau = 0, Delta_w = Delta_theta = 0,
+//!   `active_constraint` = 0). Any other invalid input (a zero quaternion with a
+//!   non-zero p, NaN, ...) and the all-zero state after a valid measurement (a lost
+//!   sensor in flight, not a late start) stay errors. With 0 (the default) the
+//!   all-zero state is an error as any zero quaternion. The SSP's paper parameter
+//!   set turns it on ([`SSP_PARAMETERS`]).
 
 use crate::common::{inertia, params_key};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -144,11 +157,32 @@ variables! {
 variables! {
     /// The Integer variables of the controller.
     pub enum I: Int32 {
-        ACTIVE = V::int_output("active_constraint", "Which margin is the minimum in Delta_w: 1 attitude (eq. 33), 2 torque (eq. 38), 3 thrust (eq. 45), 10 + k wall k = 1..9 (eq. 49), 20 + k sphere k = 1..9 (eq. 52); FMI 3.0 beyond 9: 1000 + k wall k, 2000 + k sphere k"),
+        ACTIVE = V::int_output("active_constraint", "Which margin is the minimum in Delta_w (0: no measurement yet, hold_until_measured): 1 attitude (eq. 33), 2 torque (eq. 38), 3 thrust (eq. 45), 10 + k wall k = 1..9 (eq. 49), 20 + k sphere k = 1..9 (eq. 52); FMI 3.0 beyond 9: 1000 + k wall k, 2000 + k sphere k"),
         N_WALLS = V::int_param("n_walls", 1, "Number of walls (FMI 2.0: wall1..wall4 used; FMI 3.0: the length of wall_c, wall_d)").range(0.0, 4.0).structural(MAX_CONSTRAINTS),
         N_SPHERES = V::int_param("n_spheres", 1, "Number of spheres (FMI 2.0: sphere1..sphere4 used; FMI 3.0: the length of sphere_center, sphere_R)").range(0.0, 4.0).structural(MAX_CONSTRAINTS),
+        HOLD_UNTIL_MEASURED = V::int_param("hold_until_measured", 0, "1: before the first valid measurement, a step whose measured state (p, v, q, omega) is all zero (no measurement yet: q = 0 is not a rotation) holds the governor and outputs a zero command (active_constraint = 0) instead of failing, for masters without initial value propagation (fmpy simulate_ssp); 0: such a step is an error").range(0.0, 1.0),
     }
 }
+
+/// The SSP's paper parameter set: the table's start values except these (name, value).
+pub const SSP_PARAMETERS: &[(&str, f64)] = &[(I::TABLE[I::HOLD_UNTIL_MEASURED as usize].name, 1.0)];
+
+/// The state inputs p, v, q, omega.
+const STATE_INPUTS: [R; 13] = [
+    R::P_X,
+    R::P_Y,
+    R::P_Z,
+    R::V_X,
+    R::V_Y,
+    R::V_Z,
+    R::Q_W,
+    R::Q_X,
+    R::Q_Y,
+    R::Q_Z,
+    R::OMEGA_X,
+    R::OMEGA_Y,
+    R::OMEGA_Z,
+];
 
 /// The largest `n_walls` / `n_spheres` of the FMI 3.0 controller (the arrays are
 /// allocated in Configuration Mode; each constraint costs one margin per sample).
@@ -260,6 +294,27 @@ pub fn active_code(a: Active) -> i32 {
     }
 }
 
+/// The outputs of a sample without a measurement (`hold_until_measured`): zero
+/// command, the held w and theta, no margin, no active constraint (0).
+fn write_no_measurement(v: &mut Values, gov: &Governor) {
+    for r in [
+        R::T,
+        R::TAU_X,
+        R::TAU_Y,
+        R::TAU_Z,
+        R::DELTA_W,
+        R::DELTA_THETA,
+        R::ALPHA_ERR_DEG,
+    ] {
+        v[r] = 0.0;
+    }
+    v[R::W_X] = gov.w.x;
+    v[R::W_Y] = gov.w.y;
+    v[R::W_Z] = gov.w.z;
+    v[R::THETA] = gov.theta;
+    v[I::ACTIVE] = 0;
+}
+
 fn write_outputs(v: &mut Values, o: &StepOutput) {
     v[R::T] = o.thrust;
     v[R::TAU_X] = o.torque.x;
@@ -351,6 +406,8 @@ pub struct Controller {
     /// Index of the next sample (at `t0 + next * erg_step`).
     next: u64,
     t0: f64,
+    /// A valid measured state has been stepped on (`hold_until_measured` ends).
+    measured: bool,
     /// The parameter values the design was built from (for reuse on load).
     key: Vec<u64>,
 }
@@ -396,24 +453,36 @@ impl Model for Controller {
             gov,
             next: 0,
             t0: start_time,
+            measured: false,
             key: params_key(values, R::TABLE, I::TABLE),
         })
     }
 
-    fn do_step(
-        &mut self,
-        values: &mut Values,
-        t: f64,
-        h: f64,
-        _log: &Logger,
-    ) -> Result<(), String> {
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String> {
         let dt = self.design.params.erg.erg_step;
         let end = t + h;
         let tol = 1e-6 * dt;
         if self.t0 + self.next as f64 * dt >= end - tol {
             return Ok(());
         }
+        if !self.measured
+            && values[I::HOLD_UNTIL_MEASURED] == 1
+            && STATE_INPUTS.iter().all(|&i| values[i] == 0.0)
+        {
+            while self.t0 + self.next as f64 * dt < end - tol {
+                self.next += 1;
+            }
+            write_no_measurement(values, &self.gov);
+            log.debug(
+                EVENTS,
+                &format!(
+                    "t = {t}: no measurement yet (all-zero state): governor held, zero command"
+                ),
+            );
+            return Ok(());
+        }
         let x = state_from(values)?;
+        self.measured = true;
         let r = reference_from(values);
         while self.t0 + self.next as f64 * dt < end - tol {
             let out = self.gov.step(&self.design, &x, &r);
@@ -434,6 +503,7 @@ impl Model for Controller {
             bytes::put_f64(out, x);
         }
         bytes::put_u64(out, self.next);
+        bytes::put_u64(out, self.measured as u64);
     }
 
     fn load(
@@ -447,6 +517,7 @@ impl Model for Controller {
         let theta = r.f64()?;
         let t0 = r.f64()?;
         let next = r.u64()?;
+        let measured = r.u64()? != 0;
         r.finish()?;
         let key = params_key(values, R::TABLE, I::TABLE);
         let design = match current {
@@ -458,6 +529,7 @@ impl Model for Controller {
             gov: Governor::at(w, theta),
             next,
             t0,
+            measured,
             key,
         })
     }

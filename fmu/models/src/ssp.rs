@@ -8,8 +8,15 @@
 //!   controller input (the measured state p, v, q, omega) and every controller output
 //!   that is a plant input (T, tau). The guidance reference r, phi stays unconnected
 //!   (its start values are the paper's goal).
+//! - Connectors: every output, and the inputs that are connected. An unconnected
+//!   input (r, phi) is no connector: a master that drives every input connector
+//!   (fmpy's `simulate_ssp` sets unconnected ones to 0.0 each step) would otherwise
+//!   overwrite the goal with r = 0; it keeps its start value and can be set like a
+//!   parameter in a parameter set (`.ssv`).
 //! - The paper scenario is every parameter at its table start value (the tables'
-//!   defaults are the paper scenario, `tests/tables.rs`). One `.ssv` per component,
+//!   defaults are the paper scenario, `tests/tables.rs`), except a model's named
+//!   overrides (the controller's `hold_until_measured = 1`, for masters without
+//!   initial value propagation such as fmpy's `simulate_ssp`). One `.ssv` per component,
 //!   bound in the component (`ssd:ParameterBindings`), with the variable names as the
 //!   parameter names: the form libcosim reads; fmpy's `simulate_ssp` takes a
 //!   parameter set whose names are prefixed by the component (`controller.kp`).
@@ -27,13 +34,17 @@ pub struct Element {
     pub name: &'static str,
     pub identifier: &'static str,
     pub variables: Vec<&'static Variable>,
+    /// Parameters whose paper value is not the table's start value: (name, value).
+    pub overrides: &'static [(&'static str, f64)],
 }
 
-/// The element of model `M` named `name` (FMI 2.0 view of its table).
-pub fn element<M: Model>(name: &'static str) -> Element {
+/// The element of model `M` named `name` (FMI 2.0 view of its table), with the
+/// parameter `overrides` of the paper set.
+pub fn element<M: Model>(name: &'static str, overrides: &'static [(&'static str, f64)]) -> Element {
     Element {
         name,
         identifier: M::INFO.identifier,
+        overrides,
         variables: M::REALS
             .iter()
             .chain(M::INTEGERS)
@@ -71,6 +82,17 @@ fn ssc_type(v: &Variable) -> &'static str {
     }
 }
 
+/// The paper parameter set of an element: (variable, value) of every parameter.
+fn paper_values(e: &Element) -> impl Iterator<Item = (&'static Variable, f64)> + '_ {
+    e.variables
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter)
+        .filter_map(|v| {
+            let o = e.overrides.iter().find(|(n, _)| *n == v.name).map(|o| o.1);
+            o.or(v.start).map(|s| (*v, s))
+        })
+}
+
 /// The file name of an element's parameter set inside the SSP.
 pub fn ssv_name(e: &Element) -> String {
     format!("resources/{}.paper.ssv", e.identifier)
@@ -89,6 +111,10 @@ pub fn ssd(name: &str, elements: &[Element], stop: f64, step: f64) -> String {
     );
     let _ = writeln!(w, r#"  <ssd:System name="{}">"#, escape(name));
     let _ = writeln!(w, "    <ssd:Elements>");
+    let wired: Vec<(&str, &str)> = connections(elements)
+        .into_iter()
+        .map(|(_, c, b)| (b, c))
+        .collect();
     for e in elements {
         let _ = writeln!(
             w,
@@ -98,9 +124,9 @@ pub fn ssd(name: &str, elements: &[Element], stop: f64, step: f64) -> String {
         let _ = writeln!(w, "        <ssd:Connectors>");
         for v in &e.variables {
             let kind = match v.causality {
-                Causality::Input => "input",
+                Causality::Input if wired.contains(&(e.name, v.name)) => "input",
                 Causality::Output => "output",
-                Causality::Parameter => continue,
+                Causality::Input | Causality::Parameter => continue,
             };
             let _ = writeln!(
                 w,
@@ -144,7 +170,7 @@ pub fn ssd(name: &str, elements: &[Element], stop: f64, step: f64) -> String {
     x
 }
 
-/// The paper-scenario parameter set of an element: every parameter at its start value.
+/// The paper-scenario parameter set of an element (`.ssv`).
 pub fn ssv(e: &Element) -> String {
     let mut x = String::new();
     let w = &mut x;
@@ -154,12 +180,7 @@ pub fn ssv(e: &Element) -> String {
         r#"<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="paper">"#
     );
     let _ = writeln!(w, "  <ssv:Parameters>");
-    for v in e
-        .variables
-        .iter()
-        .filter(|v| v.causality == Causality::Parameter)
-    {
-        let Some(s) = v.start else { continue };
+    for (v, s) in paper_values(e) {
         let value = match v.kind {
             Kind::Float64 => format!(r#"<ssv:Real value="{s:?}"/>"#),
             Kind::Int32 => format!(r#"<ssv:Integer value="{}"/>"#, s as i64),
@@ -197,12 +218,7 @@ pub fn osp_system_structure(elements: &[Element], step: f64) -> String {
             e.name, e.identifier
         );
         let _ = writeln!(w, "      <InitialValues>");
-        for v in e
-            .variables
-            .iter()
-            .filter(|v| v.causality == Causality::Parameter)
-        {
-            let Some(s) = v.start else { continue };
+        for (v, s) in paper_values(e) {
             let value = match v.kind {
                 Kind::Float64 => format!(r#"<Real value="{s:?}"/>"#),
                 Kind::Int32 => format!(r#"<Integer value="{}"/>"#, s as i64),

@@ -15,7 +15,8 @@ use std::io::Write;
 use std::path::Path;
 use std::process::ExitCode;
 use uav_erg_fmu_common::Standard;
-use uav_erg_fmu_models::{controller::Controller, package, plant::Plant, reference, ssp};
+use uav_erg_fmu_models::controller::{self, Controller};
+use uav_erg_fmu_models::{package, plant::Plant, reference, ssp};
 
 fn run(args: &[String]) -> Result<(), String> {
     match args {
@@ -32,8 +33,8 @@ fn run(args: &[String]) -> Result<(), String> {
         }
         [cmd, dir] if cmd == "ssp" => {
             let elements = [
-                ssp::element::<Controller>("controller"),
-                ssp::element::<Plant>("plant"),
+                ssp::element::<Controller>("controller", controller::SSP_PARAMETERS),
+                ssp::element::<Plant>("plant", &[]),
             ];
             let e = <Controller as uav_erg_fmu_common::Model>::INFO.experiment;
             ssp::write_dir(Path::new(dir), "uav_erg_closed_loop", &elements, e.stop, e.step)?;
