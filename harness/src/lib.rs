@@ -3,6 +3,7 @@ pub mod bench;
 pub mod campaign;
 pub mod cli;
 pub mod collision;
+pub mod disturbance;
 pub mod error;
 pub mod figures;
 pub mod mpc;
@@ -11,5 +12,6 @@ pub mod quad;
 pub mod rapier_plant;
 pub mod record;
 pub mod report;
+pub mod robustness;
 
 pub use error::HarnessError;
