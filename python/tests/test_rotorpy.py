@@ -34,20 +34,22 @@ def flight():
 
 
 def test_first_seconds_follow_the_ideal_plant():
-    """3 s in RotorPy against the same 3 s on the core's ideal plant (eq. 2, no drag, no
-    motor lag): the frames, signs and units of the conversion are right if the two
-    paths agree to centimetres (they differ by RotorPy's drag and 1 ms motor lag)."""
+    """3 s in RotorPy without aerodynamics (aero=False: rigid body + 1 ms motor lag)
+    against the same 3 s on the core's ideal plant (eq. 2): the frames, signs and units
+    of the conversion are right if the two paths agree to centimetres. (With RotorPy's
+    drag on, the vehicle lags the ideal one by ~1.3 m after 3 s.)"""
     s = uav_erg.Scenario.from_file(PAPER)
-    res = urp.fly(s, t_final=3.0)
+    res = urp.fly(s, t_final=3.0, aero=False)
     x = np.array([frames.vec(p) for p in res["state"]["x"]])
     ideal = uav_erg.fly(s)["trajectory"]
-    n = len(x)
-    assert n == 3001
+    n = 3001  # RotorPy's clock adds 1 ms steps in floating point: 3001 or 3002 samples
+    assert len(x) >= n
+    x = x[:n]
     p_ideal = np.column_stack([ideal["p_x"][:n], ideal["p_y"][:n], ideal["p_z"][:n]])
     dev = np.linalg.norm(x - p_ideal, axis=1)
     assert p_ideal[-1, 1] > 0.3  # it has moved towards the goal (+y) ...
     assert dev.max() < 0.05, dev.max()  # ... along the same path
-    yaw = np.array([frames.quat_from_rotorpy(q) for q in res["state"]["q"]])
+    yaw = np.array([frames.quat_from_rotorpy(q) for q in res["state"]["q"][:n]])
     q_ideal = np.column_stack([ideal[c][:n] for c in ("q_w", "q_x", "q_y", "q_z")])
     assert np.abs(np.abs(np.sum(yaw * q_ideal, axis=1)) - 1).max() < 1e-3  # same attitude
 

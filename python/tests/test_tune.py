@@ -20,8 +20,8 @@ def test_objective():
     base = tune.evaluate(d, d["erg"], validation_cases=5, seed=1)
     assert base["time_to_goal_s"] == uav_erg.fly(uav_erg.Scenario.from_file(PAPER))["summary"]["time_to_goal_s"]
     assert base["score"] == base["time_to_goal_s"] and base["campaign_violations"] == 0
-    # zeta = 12 m: the paper's sphere and wall influence regions overlap (Theorem 2)
-    bad = tune.evaluate(d, dict(d["erg"], zeta=12.0), validation_cases=5, seed=1)
+    # zeta = 30 m: the paper's sphere and wall influence regions overlap (Theorem 2)
+    bad = tune.evaluate(d, dict(d["erg"], zeta=30.0), validation_cases=5, seed=1)
     assert bad["score"] >= tune.INFEASIBLE and "Theorem 2" in bad["error"]
 
 

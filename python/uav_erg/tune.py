@@ -2,7 +2,7 @@
 
 The paper gives no ERG tuning. This searches ``kappa_w, kappa_theta, kappa_tau,
 kappa_t, kappa_wall, kappa_obs`` (log-uniform, 0.2x to 5x the scenario's), ``zeta``
-(2 to 8 m), ``delta`` (0.2 to 2 m, so delta < zeta) and ``eta_w`` (0.2 to 3 m), the
+(2 to 12 m), ``delta`` (0.2 to 2 m, so delta < zeta) and ``eta_w`` (0.2 to 3 m), the
 other ``[erg]`` keys kept, for the shortest time to goal on SCENARIO (ideal plant),
 subject to zero violations of every kind (thrust, torque, wall, sphere, attitude) in
 the scenario's flight and in a validation campaign (``--validation-cases`` random
@@ -68,7 +68,7 @@ def search_space(base: dict) -> dict:
     from ray import tune
 
     space = {k: tune.loguniform(base[k] / 5, base[k] * 5) for k in SEARCHED[:6]}
-    space.update(zeta=tune.uniform(2.0, 8.0), delta=tune.uniform(0.2, 2.0), eta_w=tune.uniform(0.2, 3.0))
+    space.update(zeta=tune.uniform(2.0, 12.0), delta=tune.uniform(0.2, 2.0), eta_w=tune.uniform(0.2, 3.0))
     return space
 
 
