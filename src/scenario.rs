@@ -6,6 +6,7 @@
 //! by that radius and its spheres grown by it, so that keeping the centre p admissible
 //! keeps the whole shape clear.
 
+use crate::disturbance::{FaultSpec, MismatchSpec, SensingSpec, WindSpec};
 use crate::erg::Reference;
 use crate::error::ParamError;
 use crate::model::{yaw_quaternion, State};
@@ -47,6 +48,18 @@ pub struct Scenario {
     /// Motor-level rotor data for the harness's quadrotor plant (SPEC section 12).
     #[serde(default)]
     pub rotors: Option<crate::rotors::RotorsSpec>,
+    /// `[wind]`: constant wind and Dryden turbulence (none by default).
+    #[serde(default)]
+    pub wind: Option<WindSpec>,
+    /// `[sensing]`: measurement noise and delay (exact by default).
+    #[serde(default)]
+    pub sensing: SensingSpec,
+    /// `[mismatch]`: plant parameters scaled against the controller's (none by default).
+    #[serde(default)]
+    pub mismatch: MismatchSpec,
+    /// `[[faults]]`: rotor efficiency drops (none by default).
+    #[serde(default)]
+    pub faults: Vec<FaultSpec>,
 }
 
 fn default_tol() -> f64 {
@@ -181,10 +194,26 @@ impl Default for SimSpec {
     }
 }
 
+/// A TOML error on one line: "line L, column C: message" (the parser's own text spans
+/// several lines with the source excerpt).
+pub fn one_line(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!("TOML line {line}, column {col}: {}", msg.trim())
+        }
+        None => msg.trim().to_string(),
+    }
+}
+
 impl Scenario {
     /// Parse TOML text.
     pub fn from_toml(text: &str) -> Result<Scenario, ParamError> {
-        let s: Scenario = toml::from_str(text).map_err(|e| ParamError::Scenario(e.to_string()))?;
+        let s: Scenario =
+            toml::from_str(text).map_err(|e| ParamError::Scenario(one_line(text, &e)))?;
         s.check()?;
         Ok(s)
     }
@@ -288,6 +317,7 @@ impl Scenario {
                 "must be finite",
             ));
         }
+        crate::disturbance::validate(&self.wind, &self.sensing, &self.mismatch, &self.faults)?;
         Ok(())
     }
 

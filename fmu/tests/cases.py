@@ -36,7 +36,7 @@ def attempt(f) -> int:
 def report(fmu: cl.Fmu, status: int, **extra) -> dict:
     # the instance survives the error: outputs can be read, and it can be freed
     try:
-        fmu.slave.getReal([0])
+        fmu.get_reals([fmu.vr["p_x"]])
         readable = True
     except FMICallException:
         readable = False
@@ -136,7 +136,9 @@ def start_inside_a_sphere():
 
 @case
 def start_beyond_a_wall():
-    return init_error(CONTROLLER, {"wall1_d": -1.0, "n_spheres": 0})  # c^T p + d < 0 at p = 0
+    fmi3 = read_model_description(CONTROLLER).fmiVersion.startswith("3")
+    wall = {"wall_d": [-1.0]} if fmi3 else {"wall1_d": -1.0}  # the array / its scalar view
+    return init_error(CONTROLLER, {**wall, "n_spheres": 0})  # c^T p + d < 0 at p = 0
 
 
 @case
@@ -146,11 +148,18 @@ def do_step_before_initialization():
     return report(f, st)
 
 
+def enter_initialization_mode(f: cl.Fmu):
+    if f.fmi3:
+        f.slave.enterInitializationMode(startTime=0.0)
+    else:
+        f.slave.setupExperiment(startTime=0.0)
+        f.slave.enterInitializationMode()
+
+
 @case
 def do_step_in_initialization_mode():
     f = cl.Fmu(CONTROLLER, "case")
-    f.slave.setupExperiment(startTime=0.0)
-    f.slave.enterInitializationMode()
+    enter_initialization_mode(f)
     st = attempt(lambda: f.slave.doStep(0.0, 1e-3))
     return report(f, st)
 
@@ -203,14 +212,17 @@ def do_step_negative_size():
 @case
 def unknown_value_reference():
     f, st = started()
-    st = attempt(lambda: f.slave.getReal([100000]))
+    st = attempt(lambda: f.get_reals([100000]))
     return report(f, st)
 
 
 @case
 def unsupported_function():
     f, st = started()
-    st = attempt(lambda: f.slave.getRealOutputDerivatives([0], [1]))
+    if f.fmi3:
+        st = attempt(lambda: f.slave.getOutputDerivatives([f.vr["T"]], [1]))
+    else:
+        st = attempt(lambda: f.slave.getRealOutputDerivatives([0], [1]))
     return report(f, st)
 
 
@@ -319,6 +331,59 @@ def null_resource_and_memory_callbacks_plant():
 @case
 def null_callback_struct():
     return raw(CONTROLLER, callbacks_null=True)
+
+
+@case
+def fmi3_null_pointers():
+    """The FMI 3.0 controller through ctypes with NULL everywhere the API allows one
+    (resource path, log callback, doStep's out-pointers) and where it does not."""
+    path = str(Path(CONTROLLER).parent / "fmi3" / Path(CONTROLLER).name)
+    md = read_model_description(path)
+    unzipped = extract(path)
+    atexit.register(shutil.rmtree, unzipped, True)
+    so = Path(unzipped) / "binaries" / "x86_64-linux" / f"{md.coSimulation.modelIdentifier}.so"
+    lib = ctypes.CDLL(str(so))
+    P, B, D, S = ctypes.c_void_p, ctypes.c_bool, ctypes.c_double, ctypes.c_size_t
+    lib.fmi3InstantiateCoSimulation.restype = P
+    lib.fmi3InstantiateCoSimulation.argtypes = [ctypes.c_char_p, ctypes.c_char_p, ctypes.c_char_p,
+                                                B, B, B, B, P, S, P, P, P]
+    for fn in ("fmi3EnterInitializationMode", "fmi3ExitInitializationMode", "fmi3DoStep",
+               "fmi3GetFloat64", "fmi3SetFMUState", "fmi3GetFMUState", "fmi3FreeFMUState",
+               "fmi3Terminate"):
+        getattr(lib, fn).restype = ctypes.c_int
+    lib.fmi3EnterInitializationMode.argtypes = [P, B, D, D, B, D]
+    lib.fmi3ExitInitializationMode.argtypes = [P]
+    lib.fmi3Terminate.argtypes = [P]
+    lib.fmi3DoStep.argtypes = [P, D, D, B, P, P, P, P]
+    lib.fmi3GetFloat64.argtypes = [P, P, S, P, S]
+    lib.fmi3SetFMUState.argtypes = [P, P]
+    lib.fmi3GetFMUState.argtypes = [P, P]
+    lib.fmi3FreeFMUState.argtypes = [P, P]
+    lib.fmi3FreeInstance.argtypes = [P]
+    lib.fmi3FreeInstance.restype = None
+    tok = md.guid.encode()
+    st = {}
+    st["instantiate_null_name"] = bool(lib.fmi3InstantiateCoSimulation(
+        None, tok, None, False, False, False, False, None, 0, None, None, None))
+    st["instantiate_bad_token"] = bool(lib.fmi3InstantiateCoSimulation(
+        b"raw", b"{nope}", None, False, False, False, False, None, 0, None, None, None))
+    c = lib.fmi3InstantiateCoSimulation(b"raw", tok, None, False, False, False, False,
+                                        None, 0, None, None, None)
+    st["instantiated"] = bool(c)
+    st["step_null_instance"] = lib.fmi3DoStep(None, 0.0, 1e-3, False, None, None, None, None)
+    st["enter"] = lib.fmi3EnterInitializationMode(c, False, 0.0, 0.0, False, 0.0)
+    st["exit"] = lib.fmi3ExitInitializationMode(c)
+    st["step_null_outs"] = lib.fmi3DoStep(c, 0.0, 1e-3, False, None, None, None, None)
+    out = (ctypes.c_double * 2)()
+    vr = (ctypes.c_uint32 * 2)(0, 1)
+    st["get"] = lib.fmi3GetFloat64(c, vr, 2, out, 2)
+    st["time"] = out[0]
+    st["get_state_null"] = lib.fmi3GetFMUState(c, None)
+    st["set_state_null"] = lib.fmi3SetFMUState(c, None)
+    st["get_null_array"] = lib.fmi3GetFloat64(c, None, 2, out, 2)
+    lib.fmi3FreeInstance(None)
+    lib.fmi3FreeInstance(c)
+    return {"statuses": st}
 
 
 if __name__ == "__main__":

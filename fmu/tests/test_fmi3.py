@@ -4,7 +4,7 @@ Configuration Mode, fmi3DoStep's flags, FMU state, reset and several instances."
 
 import numpy as np
 import pytest
-from conftest import CONTROLLER, CONTROLLER3, MEASURED, PAIRS, PLANT3
+from conftest import CONTROLLER, CONTROLLER3, MEASURED, PAIRS, PLANT3, run_case
 
 import closed_loop as cl
 from fmpy.fmi1 import FMICallException
@@ -88,6 +88,8 @@ def test_structural_parameters_only_in_configuration_mode_and_bounded():
     # the arrays follow the structural parameter
     f = cl.Fmu(CONTROLLER3, "cfg3")
     try:
+        assert f.slave.getFloat64([f.vr["sphere_R"]], 1) == [8.0]  # Instantiated: start values
+        assert f.slave.getUInt64([f.vr["n_spheres"]]) == [1]
         f.slave.enterConfigurationMode()
         f.slave.setUInt64([f.vr["n_spheres"]], [3])
         f.slave.exitConfigurationMode()
@@ -168,3 +170,110 @@ def test_same_typed_error_as_fmi2():
             f.close()
     assert msgs["fmi2"] == msgs["fmi3"], msgs
     assert "T_max" in msgs["fmi3"]
+
+
+#: every function of the FMI 3.0 API (fmi3FunctionTypes.h), without the "fmi3" prefix
+FMI3_API = [
+    "ActivateModelPartition", "CompletedIntegratorStep", "DeserializeFMUState", "DoStep",
+    "EnterConfigurationMode", "EnterContinuousTimeMode", "EnterEventMode",
+    "EnterInitializationMode", "EnterStepMode", "EvaluateDiscreteStates",
+    "ExitConfigurationMode", "ExitInitializationMode", "FreeFMUState", "FreeInstance",
+    "GetAdjointDerivative", "GetBinary", "GetBoolean", "GetClock",
+    "GetContinuousStateDerivatives", "GetContinuousStates", "GetDirectionalDerivative",
+    "GetEventIndicators", "GetFMUState", "GetFloat32", "GetFloat64", "GetInt16",
+    "GetInt32", "GetInt64", "GetInt8", "GetIntervalDecimal", "GetIntervalFraction",
+    "GetNominalsOfContinuousStates", "GetNumberOfContinuousStates",
+    "GetNumberOfEventIndicators", "GetNumberOfVariableDependencies",
+    "GetOutputDerivatives", "GetShiftDecimal", "GetShiftFraction", "GetString",
+    "GetUInt16", "GetUInt32", "GetUInt64", "GetUInt8", "GetVariableDependencies",
+    "GetVersion", "InstantiateCoSimulation", "InstantiateModelExchange",
+    "InstantiateScheduledExecution", "Reset", "SerializeFMUState",
+    "SerializedFMUStateSize", "SetBinary", "SetBoolean", "SetClock", "SetContinuousStates",
+    "SetDebugLogging", "SetFMUState", "SetFloat32", "SetFloat64", "SetInt16", "SetInt32",
+    "SetInt64", "SetInt8", "SetIntervalDecimal", "SetIntervalFraction", "SetShiftDecimal",
+    "SetShiftFraction", "SetString", "SetTime", "SetUInt16", "SetUInt32", "SetUInt64",
+    "SetUInt8", "Terminate", "UpdateDiscreteStates",
+]
+
+
+@pytest.mark.parametrize("version", ["fmi3"])
+def test_all_75_fmi3_functions_exported_and_documentation_present(version):
+    import ctypes
+    import shutil
+    import zipfile
+    from pathlib import Path
+
+    from fmpy import extract, read_model_description
+
+    assert len(FMI3_API) == 75
+    for path in PAIRS[version]:
+        md = read_model_description(str(path))
+        d = extract(str(path))
+        try:
+            lib = ctypes.CDLL(str(Path(d) / "binaries" / "x86_64-linux"
+                                  / f"{md.coSimulation.modelIdentifier}.so"))
+            assert [n for n in FMI3_API if not hasattr(lib, "fmi3" + n)] == []
+        finally:
+            shutil.rmtree(d, ignore_errors=True)
+        with zipfile.ZipFile(path) as z:
+            doc = z.read("documentation/index.html").decode()
+        assert "FMI 3.0 co-simulation" in doc
+        for v in md.modelVariables:
+            if v.name != "time":
+                assert f"<code>{v.name}</code>" in doc
+
+
+def test_unsupported_fmi3_function_fails_and_logs_why():
+    f = start3()
+    try:
+        with pytest.raises(FMICallException):
+            f.slave.enterEventMode()
+        assert "fmi3EnterEventMode is not supported: hasEventMode is false" in f.log.errors()[-1]
+    finally:
+        f.close()
+
+
+def test_fmi3_model_description_units_and_display_units():
+    from fmpy import read_model_description
+
+    md = read_model_description(str(CONTROLLER3))
+    by_name = {v.name: v for v in md.modelVariables}
+    assert by_name["phi"].unit == "rad" and by_name["phi"].displayUnit == "deg"
+    assert by_name["dalpha_deg"].unit == "deg"
+    rad = {u.name: u for u in md.unitDefinitions}["rad"]
+    assert [d.name for d in rad.displayUnits] == ["deg"]
+    assert by_name["n_walls"].type == "UInt64" and by_name["n_walls"].causality == "structuralParameter"
+    assert [d.variable.name for d in by_name["wall_c"].dimensions if d.variable] == ["n_walls"]
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    assert "wall1_c_x" not in by_name
+
+
+def test_fmi3_entry_points_are_null_safe():
+    """Run in its own interpreter (a crash fails the test): NULL instance, name,
+    arrays and FMU state are errors (or NULL), NULL resource path, log callback and
+    doStep out-pointers are fine."""
+    st = run_case("fmi3_null_pointers")["statuses"]
+    assert st["instantiate_null_name"] is False and st["instantiate_bad_token"] is False
+    assert st["instantiated"] is True
+    assert st["step_null_instance"] == 3
+    assert st["enter"] == st["exit"] == st["step_null_outs"] == st["get"] == 0
+    assert st["time"] == 1e-3
+    assert st["get_state_null"] == st["set_state_null"] == st["get_null_array"] == 3
+
+
+def test_fmi3_outputs_in_initialization_mode_are_calculated_and_categories_filter():
+    log = cl.Log()
+    c = cl.Fmu(CONTROLLER3, "init3", log)
+    try:
+        c.slave.enterInitializationMode(startTime=0.0)
+        c.set({"m": 3.0})
+        assert c.get(["T"]) == [pytest.approx(3.0 * 9.81)]
+        assert c.get_ints([c.vr["active_constraint"]]) == [2]
+        c.slave.setDebugLogging(True, ["logEvents"])
+        c.slave.exitInitializationMode()
+        c.do_step(0.0, 1e-3)
+    finally:
+        c.close()
+    cats = {m[2] for m in log.messages}
+    assert cats == {"logEvents", "logStatusWarning"}, cats
+    assert any("eq37" in m[3] for m in log.messages if m[1] == "WARNING")

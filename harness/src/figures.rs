@@ -9,6 +9,9 @@
 //! - `constraints.png`: thrust, torque norm, attitude error and the distance to each
 //!   wall and sphere over time, each against its limit (dashed red line).
 //! - `tracking.png`: p against w (and r) per axis, and yaw against theta (and phi).
+//! - `rotors.png` (quadrotor plant only): the four rotor speeds against [w_min, w_max],
+//!   the mixer's speed commands, and the wrench the rotors could not produce
+//!   (demanded - achieved: thrust and torque norm).
 //!
 //! Fonts: plotters' `ab_glyph` backend with DejaVu Sans embedded from the `dejavu`
 //! crate, registered once as "sans-serif". No system fonts, fontconfig or freetype are
@@ -52,7 +55,7 @@ const PALETTE: [RGBColor; 6] = [
 const MAX_BUCKETS: usize = 1500;
 
 /// Register DejaVu Sans as "sans-serif" once per process.
-fn fonts() -> Result<(), HarnessError> {
+pub(crate) fn fonts() -> Result<(), HarnessError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular()).is_ok()
@@ -81,7 +84,11 @@ pub fn draw_all(
         ("tracking.png", tracking),
     ];
     let mut out = Vec::new();
-    for (name, draw) in figs {
+    let quad: Option<(&str, DrawFn)> = flight
+        .rotors
+        .as_ref()
+        .map(|_| ("rotors.png", rotors as DrawFn));
+    for (name, draw) in figs.into_iter().chain(quad) {
         let path = dir.join(name);
         draw(&path, &data).map_err(|e| HarnessError::Figure {
             path: path.clone(),
@@ -508,6 +515,80 @@ fn tracking(path: &Path, d: &Data) -> DrawResult<()> {
     draw_panels(path, &d.title("Tracking"), &panels, d.duration())
 }
 
+fn rotors(path: &Path, d: &Data) -> DrawResult<()> {
+    let Some(r) = d.flight.rotors.as_ref() else {
+        return Ok(());
+    };
+    let t: Vec<f64> = r.samples.iter().map(|s| s.t).collect();
+    let line = |label: String, y: Vec<f64>, color, dash| Series {
+        label,
+        points: envelope(&t, &y),
+        color,
+        width: 2,
+        dash,
+    };
+    let names = crate::quad::params::QUAD_X;
+    let limits = vec![
+        (r.w_max, format!("w_max = {} rad/s", r.w_max)),
+        (r.w_min, format!("w_min = {} rad/s", r.w_min)),
+    ];
+    let speeds = |cmd: bool| {
+        (0..4)
+            .map(|i| {
+                line(
+                    format!("{} {}", if cmd { "w_cmd" } else { "w" }, names[i].number),
+                    r.samples
+                        .iter()
+                        .map(|s| if cmd { s.w_cmd[i] } else { s.w[i] })
+                        .collect(),
+                    PALETTE[i],
+                    Dash::Solid,
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let panels = [
+        Panel {
+            ylabel: "rotor speed w [rad/s]".into(),
+            series: speeds(false),
+            limits: limits.clone(),
+            empty_note: None,
+        },
+        Panel {
+            ylabel: "mixer command w_cmd [rad/s]".into(),
+            series: speeds(true),
+            limits,
+            empty_note: None,
+        },
+        Panel {
+            ylabel: "not produced (demand - achieved)".into(),
+            series: vec![
+                line(
+                    "thrust [N]".into(),
+                    r.samples
+                        .iter()
+                        .map(|s| s.demanded[0] - s.achieved[0])
+                        .collect(),
+                    BLUE_P,
+                    Dash::Solid,
+                ),
+                line(
+                    "|torque| [N m]".into(),
+                    r.samples
+                        .iter()
+                        .map(|s| (s.demanded - s.achieved).fixed_rows::<3>(1).norm())
+                        .collect(),
+                    ORANGE_W,
+                    Dash::Dashed,
+                ),
+            ],
+            limits: vec![],
+            empty_note: None,
+        },
+    ];
+    draw_panels(path, &d.title("Rotors"), &panels, d.duration())
+}
+
 /// Points of a circle in the x-y plane.
 fn circle(cx: f64, cy: f64, r: f64) -> Vec<(f64, f64)> {
     (0..=180)
@@ -906,4 +987,90 @@ mod tests {
             .iter()
             .all(|&(x, y)| w.distance(&Vector3::new(x, y, 0.0)) <= 1e-9));
     }
+}
+
+/// `robustness.png` (`uav-erg campaign --robustness`): one row per disturbance class,
+/// three panels of horizontal bars, without (orange) and with (blue) the robust margin:
+/// the cases that touched a wall or a sphere, the cases with a thrust or attitude-error
+/// violation, and the cases that reached r*, in per cent of the cases flown.
+pub fn robustness(path: &Path, r: &crate::robustness::Report) -> Result<(), HarnessError> {
+    fonts()?;
+    let fig = |e: String| HarnessError::Figure {
+        path: path.to_path_buf(),
+        reason: e,
+    };
+    let n = r.classes.len();
+    let height = 140 + 34 * n as u32;
+    let root = BitMapBackend::new(path, (1500, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| fig(e.to_string()))?;
+    let title = format!(
+        "Robustness on {} ({} cases per class; robust margin: d_max = {} m/s^2, b = {:.2} m)",
+        r.plant, r.cases_per_class, r.robust_margin_accel, r.robust_margin_m
+    );
+    let root = root
+        .titled(&title, (FONT, 22))
+        .map_err(|e| fig(e.to_string()))?;
+    let (left, rest) = root.split_horizontally(260);
+    let panels = rest.split_evenly((1, 3));
+    let pct = |k: u64, c: u64| 100.0 * k as f64 / c.max(1) as f64;
+    type Pick = fn(&crate::robustness::Stats) -> f64;
+    let series: [(&str, Pick); 3] = [
+        ("cases touching a wall or sphere [%]", |s| {
+            100.0 * (s.violating_cases.wall.max(s.violating_cases.sphere)) as f64
+                / s.cases.max(1) as f64
+        }),
+        ("cases with a thrust or attitude violation [%]", |s| {
+            100.0 * (s.violating_cases.thrust.max(s.violating_cases.attitude)) as f64
+                / s.cases.max(1) as f64
+        }),
+        ("cases reached [%]", |s| 100.0 * s.reached_fraction),
+    ];
+    let _ = pct;
+    // class names on the left
+    for (i, c) in r.classes.iter().enumerate() {
+        let y = 60 + 34 * i as i32 + 10;
+        left.draw(&Text::new(c.name.clone(), (10, y), (FONT, 16).into_font()))
+            .map_err(|e| fig(e.to_string()))?;
+    }
+    for (panel, (label, pick)) in panels.iter().zip(series) {
+        let mut chart = ChartBuilder::on(panel)
+            .margin(10)
+            .x_label_area_size(40)
+            .caption(label, (FONT, 16))
+            .build_cartesian_2d(0f64..100f64, 0f64..n as f64)
+            .map_err(|e| fig(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .disable_y_mesh()
+            .disable_y_axis()
+            .x_labels(6)
+            .label_style((FONT, 14))
+            .draw()
+            .map_err(|e| fig(e.to_string()))?;
+        for (i, c) in r.classes.iter().enumerate() {
+            let y0 = (n - 1 - i) as f64;
+            for (k, (st, color)) in [(&c.without_margin, ORANGE_W), (&c.with_margin, BLUE_P)]
+                .into_iter()
+                .enumerate()
+            {
+                let v = pick(st);
+                let (a, b) = (y0 + 0.1 + 0.4 * k as f64, y0 + 0.45 + 0.4 * k as f64);
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(0.0, a), (v.max(0.4), b)],
+                        color.filled(),
+                    )))
+                    .map_err(|e| fig(e.to_string()))?;
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        format!("{v:.0}"),
+                        ((v + 1.5).min(92.0), b),
+                        (FONT, 12).into_font(),
+                    )))
+                    .map_err(|e| fig(e.to_string()))?;
+            }
+        }
+    }
+    root.present().map_err(|e| fig(e.to_string()))?;
+    Ok(())
 }
