@@ -112,6 +112,10 @@ pub struct Report {
     pub quick: bool,
     pub erg_batch: usize,
     pub flight_s: f64,
+    /// Instructions, code size and stack of one step (harness/src/footprint.rs); null
+    /// when valgrind, nm or objdump is missing (the reason is in `footprint_note`).
+    pub footprint: Option<crate::footprint::Footprint>,
+    pub footprint_note: String,
 }
 
 /// One recorded sample of the ERG flight.
@@ -310,6 +314,17 @@ pub fn run(out: &Path, opts: BenchOptions) -> Result<Report, BenchError> {
         design_ms.push(t0.elapsed().as_secs_f64() * 1e3);
     }
 
+    let (footprint, footprint_note) = match std::env::current_exe()
+        .map_err(|e| e.to_string())
+        .and_then(|exe| crate::footprint::measure(&exe))
+    {
+        Ok(f) => (
+            Some(f),
+            "callgrind --toggle-collect, nm, objdump, painted stack".into(),
+        ),
+        Err(e) => (None, e),
+    };
+
     let erg_med = quantile(&erg, 0.5);
     let mpc_med = quantile(&mpc, 0.5);
     let report = Report {
@@ -339,6 +354,8 @@ pub fn run(out: &Path, opts: BenchOptions) -> Result<Report, BenchError> {
         quick: opts.quick,
         erg_batch: ERG_BATCH,
         flight_s: s.duration_s,
+        footprint,
+        footprint_note,
     };
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).map_err(|source| BenchError::Io {
@@ -395,6 +412,17 @@ impl Report {
             self.mpc_flight_solve_ns_median,
             self.mpc_flight_solve_ns_p99,
             self.mpc_flight_solves,
-        )
+        ) + &match &self.footprint {
+            Some(f) => format!(
+                "step_instructions    = {:.0}  (callgrind, mean over {} steps of the paper flight)\nstep_code_bytes      = {} ({} with the callees in the executable: {})\nstep_stack_bytes     = {}\n",
+                f.step_instructions,
+                f.steps,
+                f.step_code_bytes,
+                f.step_code_bytes_with_callees,
+                f.step_callees.iter().map(|(n, s)| match s { Some(s) => format!("{n} {s}"), None => n.clone() }).collect::<Vec<_>>().join(", "),
+                f.step_stack_bytes.map_or("null".into(), |b| b.to_string()),
+            ),
+            None => format!("footprint            = null ({})\n", self.footprint_note),
+        }
     }
 }

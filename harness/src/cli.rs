@@ -35,6 +35,10 @@ pub enum Command {
     /// Fly scenarios with the ERG and with the MPC reference governor (ideal plant):
     /// a markdown table, compare.json and a PNG top view of both paths.
     Compare(CompareArgs),
+    /// The paper flight through the step probe of `bench`'s footprint (run by it
+    /// under valgrind; see harness/src/footprint.rs).
+    #[command(hide = true)]
+    FootprintProbe,
 }
 
 impl Command {
@@ -45,6 +49,11 @@ impl Command {
             Command::Bench(a) => bench(&a),
             Command::Campaign(a) => campaign(&a),
             Command::Compare(a) => compare(&a),
+            Command::FootprintProbe => {
+                let (steps, _) = crate::footprint::probe(false)?;
+                println!("steps {steps}");
+                Ok(())
+            }
         }
     }
 }

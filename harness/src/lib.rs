@@ -5,6 +5,7 @@ pub mod cli;
 pub mod collision;
 pub mod error;
 pub mod figures;
+pub mod footprint;
 pub mod mpc;
 pub mod plant;
 pub mod quad;
