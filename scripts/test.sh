@@ -6,10 +6,25 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
+cargo fmt --manifest-path nostd-check/Cargo.toml -- --check
 echo "== cargo clippy -D warnings"
 cargo clippy --workspace --all-targets --release -- -D warnings
 echo "== cargo test --workspace"
 cargo test --workspace --release
+echo "== no_std core: a design blob from the CLI flown without std (nostd-check), bare-metal build"
+cargo build --release -p uav-erg --no-default-features
+cargo clippy --release -p uav-erg --no-default-features -- -D warnings
+cargo run --release -q --bin uav-erg -- design scenarios/paper.toml --emit bin --out target/paper.design.bin
+UAV_ERG_DESIGN_BLOB="$PWD/target/paper.design.bin" CARGO_TARGET_DIR=target/nostd \
+  cargo test --release --manifest-path nostd-check/Cargo.toml
+CARGO_TARGET_DIR=target/nostd cargo clippy --release --manifest-path nostd-check/Cargo.toml --all-targets -- -D warnings
+if rustup target add thumbv7em-none-eabihf >/dev/null 2>&1; then
+  CARGO_TARGET_DIR=target/nostd cargo build --release --manifest-path nostd-check/Cargo.toml --target thumbv7em-none-eabihf
+else
+  echo "(thumbv7em-none-eabihf not installable here: bare-metal build skipped)"
+fi
+echo "== cargo doc -D warnings"
+RUSTDOCFLAGS="-D warnings" cargo doc --release --no-deps --workspace
 if [ -f scripts/test-fmu.sh ]; then
   echo "== FMU tests (fmpy)"
   bash scripts/test-fmu.sh

@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 /// What the cascade computes in one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CascadeOutput {
-    /// T = |u| [N] (eq. 10, A.1).
+    /// T = |u| \[N\] (eq. 10, A.1).
     pub thrust: f64,
     /// tau = -hp q~_I - hd omega [N m] (eq. 14).
     pub torque: Vector3<f64>,
@@ -19,7 +19,7 @@ pub struct CascadeOutput {
     pub q_c: UnitQuaternion<f64>,
     /// Body-frame attitude error q~ = q_C^* (x) q with q~_R >= 0 (E8).
     pub q_err: Quaternion<f64>,
-    /// alpha~ = 2 acos(q~_R) [rad].
+    /// alpha~ = 2 acos(q~_R) \[rad\].
     pub alpha_err: f64,
 }
 
@@ -38,7 +38,7 @@ pub fn thrust_vectoring(u: &Vector3<f64>, theta: f64) -> (f64, UnitQuaternion<f6
     thrust_vectoring_yaw(u, &yaw_quaternion(theta))
 }
 
-/// [`thrust_vectoring`] with q_theta = [`yaw_quaternion`](theta) given (a caller that
+/// [`thrust_vectoring`] with q_theta = [`yaw_quaternion`]`(theta)` given (a caller that
 /// holds theta constant over many samples computes it once).
 #[inline(always)]
 pub fn thrust_vectoring_yaw(
@@ -210,7 +210,7 @@ pub fn cascade(
     cascade_yaw(veh, gains, x, w, &yaw_quaternion(theta))
 }
 
-/// [`cascade`] with q_theta = [`yaw_quaternion`](theta) given.
+/// [`cascade`] with q_theta = [`yaw_quaternion`]`(theta)` given.
 #[inline(always)]
 pub fn cascade_yaw(
     veh: &Vehicle,

@@ -11,7 +11,7 @@ pub const E3: Vector3<f64> = Vector3::new(0.0, 0.0, 1.0);
 /// The state x = [p, p', q, omega] of Problem 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct State {
-    /// Position p [m], world frame.
+    /// Position p \[m\], world frame.
     pub p: Vector3<f64>,
     /// Velocity p' [m/s], world frame.
     pub v: Vector3<f64>,
@@ -22,7 +22,7 @@ pub struct State {
 }
 
 impl State {
-    /// At rest at `p` with yaw `yaw` [rad] (rotation about e3).
+    /// At rest at `p` with yaw `yaw` \[rad\] (rotation about e3).
     pub fn at_rest(p: Vector3<f64>, yaw: f64) -> Self {
         State {
             p,
@@ -156,13 +156,13 @@ impl YawBand {
     }
 }
 
-/// [v]x, the cross-product matrix.
+/// \[v\]x, the cross-product matrix.
 #[inline]
 pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
-/// R(q) = I + 2 q_R [q_I]x + 2 [q_I]x^2 (eq. 1).
+/// R(q) = I + 2 q_R \[q_I\]x + 2 \[q_I\]x^2 (eq. 1).
 #[inline]
 pub fn rotation(q: &Quaternion<f64>) -> Matrix3<f64> {
     let s = skew(&q.imag());
@@ -170,7 +170,7 @@ pub fn rotation(q: &Quaternion<f64>) -> Matrix3<f64> {
 }
 
 /// b3 = R(q) e3, the third column of eq. 1: (2 h_x, 2 h_y, 1 - 2 h_z) with
-/// h = [`third_column_parts`](q).
+/// h = [`third_column_parts`]`(q)`.
 #[inline]
 pub fn third_column(q: &Quaternion<f64>) -> Vector3<f64> {
     let h = third_column_parts(q);
@@ -199,7 +199,7 @@ pub fn wrap_angle(a: f64) -> f64 {
     x
 }
 
-/// Actuator command: thrust T >= 0 along -b3 [N] and body torque tau [N m].
+/// Actuator command: thrust T >= 0 along -b3 \[N\] and body torque tau [N m].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Command {
     pub thrust: f64,
@@ -364,7 +364,7 @@ fn unit_scale(n2: f64) -> f64 {
 pub struct IdealPlant {
     pub dynamics: Dynamics,
     pub state: State,
-    /// Internal RK4 step [s]; `advance(dt)` takes ceil(dt / max_step) equal sub-steps.
+    /// Internal RK4 step \[s\]; `advance(dt)` takes ceil(dt / max_step) equal sub-steps.
     pub max_step: f64,
 }
 

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 /// Rigid-body parameters of eq. 2.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Vehicle {
-    /// Mass m [kg].
+    /// Mass m \[kg\].
     pub m: f64,
     /// Inertia J [kg m^2], body frame, symmetric positive definite.
     pub j: Matrix3<f64>,
@@ -31,11 +31,11 @@ pub struct Gains {
 /// Input and attitude-error limits (eq. 4a, 4b, 19).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Limits {
-    /// T_max [N] (> m g).
+    /// T_max \[N\] (> m g).
     pub t_max: f64,
     /// tau_max [N m].
     pub tau_max: f64,
-    /// Delta-alpha [rad]: the largest attitude error the ERG allows.
+    /// Delta-alpha \[rad\]: the largest attitude error the ERG allows.
     pub dalpha: f64,
 }
 
@@ -86,21 +86,21 @@ pub struct ErgTuning {
     pub kappa_wall: f64,
     /// kappa_obs of eq. 52.
     pub kappa_obs: f64,
-    /// Delta Gamma_In of eq. 33 [rad].
+    /// Delta Gamma_In of eq. 33 \[rad\].
     pub dgamma_in: f64,
     /// Delta Gamma_Out of eq. 34.
     pub dgamma_out: f64,
-    /// eta_w of eq. 31a [m].
+    /// eta_w of eq. 31a \[m\].
     pub eta_w: f64,
-    /// eta_theta of eq. 31b [rad].
+    /// eta_theta of eq. 31b \[rad\].
     pub eta_theta: f64,
-    /// zeta: influence distance of walls and spheres, eq. 50, 53 [m].
+    /// zeta: influence distance of walls and spheres, eq. 50, 53 \[m\].
     pub zeta: f64,
-    /// delta: static safety margin, eq. 50, 53 [m] (0 < delta < zeta).
+    /// delta: static safety margin, eq. 50, 53 \[m\] (0 < delta < zeta).
     pub delta: f64,
     /// a in [0, 1] of eq. 55: mix of the two kernel vectors in the circulation term.
     pub circulation_a: f64,
-    /// Sample period of the controller and the ERG integration [s].
+    /// Sample period of the controller and the ERG integration \[s\].
     pub erg_step: f64,
 }
 

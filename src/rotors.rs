@@ -5,9 +5,9 @@
 //! RotorPy's `Multirotor` parameter names are given beside each field.
 
 use crate::error::ParamError;
-use serde::{Deserialize, Serialize};
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
+use serde::{Deserialize, Serialize};
 
 /// How the mixer resolves a demand the rotors cannot produce.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -26,7 +26,7 @@ pub enum MixerPriority {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RotorsSpec {
-    /// Distance from the centre of mass to each rotor hub [m] (RotorPy: |rotor_pos[i]|).
+    /// Distance from the centre of mass to each rotor hub \[m\] (RotorPy: `|rotor_pos[i]|`).
     pub arm_m: f64,
     /// Thrust coefficient k_f, f_i = k_f w_i^2 [N/(rad/s)^2] (RotorPy: k_eta).
     pub k_f: f64,
@@ -36,7 +36,7 @@ pub struct RotorsSpec {
     pub w_min: f64,
     /// Highest rotor speed [rad/s] (RotorPy: rotor_speed_max).
     pub w_max: f64,
-    /// Motor time constant [s], w' = (w_cmd - w) / tau_m; 0 = ideal motors (RotorPy: tau_m).
+    /// Motor time constant \[s\], w' = (w_cmd - w) / tau_m; 0 = ideal motors (RotorPy: tau_m).
     pub tau_m: f64,
     /// Rotor drag (H-force) coefficient: -k_d w_i times the airspeed in the rotor plane
     /// [N/(rad/s * m/s)] (RotorPy: k_d, with k_z = 0).

@@ -17,12 +17,12 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     pub name: String,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration_s: f64,
-    /// Position tolerance for "reached" [m].
+    /// Position tolerance for "reached" \[m\].
     #[serde(default = "default_tol")]
     pub tolerance_m: f64,
-    /// Yaw tolerance for "reached" [deg]: the yaw within it of theta and theta within it
+    /// Yaw tolerance for "reached" \[deg\]: the yaw within it of theta and theta within it
     /// of the final phi (a yaw-only manoeuvre is not reached at t = 0).
     #[serde(default = "default_tol_yaw")]
     pub tolerance_yaw_deg: f64,
@@ -79,9 +79,9 @@ fn default_g() -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum ShapeSpec {
-    /// A ball of the given radius [m].
+    /// A ball of the given radius \[m\].
     Ball { radius: f64 },
-    /// A box of the given half extents [m] (body frame), e.g. a quadrotor frame.
+    /// A box of the given half extents \[m\] (body frame), e.g. a quadrotor frame.
     Cuboid { half_extents: [f64; 3] },
 }
 
@@ -144,7 +144,7 @@ pub struct InitialSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReferenceSpec {
-    /// Start time of this reference [s].
+    /// Start time of this reference \[s\].
     pub t: f64,
     pub r: [f64; 3],
     #[serde(default)]
@@ -154,7 +154,7 @@ pub struct ReferenceSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimSpec {
-    /// Step of the ideal plant's RK4 and of the rapier physics [s] (the controller
+    /// Step of the ideal plant's RK4 and of the rapier physics \[s\] (the controller
     /// runs at `erg.erg_step`, which must be a multiple of it).
     #[serde(default = "default_plant_step")]
     pub plant_step_s: f64,

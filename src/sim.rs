@@ -19,7 +19,7 @@ pub struct Sample {
     pub x: State,
     pub reference: Reference,
     pub out: StepOutput,
-    /// Smallest signed distance of the vehicle shape to any wall / sphere [m] (+inf if none).
+    /// Smallest signed distance of the vehicle shape to any wall / sphere \[m\] (+inf if none).
     pub wall_dist_min: f64,
     pub obstacle_dist_min: f64,
 }

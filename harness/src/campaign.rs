@@ -39,7 +39,7 @@ use uav_erg::rng::SplitMix64;
 use uav_erg::scenario::{ReferenceSpec, Scenario, SphereSpec, WallSpec};
 use uav_erg::sim::{fly, BallGeometry, Summary, Violations};
 
-/// Simulated time after the last reference switch [s].
+/// Simulated time after the last reference switch \[s\].
 pub const SETTLE_S: f64 = 28.0;
 /// Two walls with n_i . n_j below this form a wedge the field may not converge in.
 pub const WEDGE_MIN_COS: f64 = -0.4;
@@ -78,7 +78,7 @@ pub struct CaseLine {
     pub time_to_goal_s: Option<f64>,
     pub r_star: [f64; 3],
     pub final_position: [f64; 3],
-    /// Smallest distance of the vehicle shape to any wall / sphere [m] (null: none).
+    /// Smallest distance of the vehicle shape to any wall / sphere \[m\] (null: none).
     pub min_wall_distance_m: Option<f64>,
     pub min_obstacle_distance_m: Option<f64>,
     #[serde(rename = "max_thrust_N")]

@@ -93,7 +93,7 @@ pub struct FlyArgs {
     /// The plant to fly on.
     #[arg(long, value_enum, default_value_t = PlantKind::Ideal)]
     pub plant: PlantKind,
-    /// Output directory [default: out/<scenario>-<plant>, with -no-erg for --no-erg].
+    /// Output directory (default: `out/<scenario>-<plant>`, with `-no-erg` for --no-erg).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Turn the ERG off (w = r, theta = phi) to see what it prevents.

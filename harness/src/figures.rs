@@ -99,10 +99,10 @@ struct Data<'a> {
     t: Vec<f64>,
     walls: Vec<Wall>,
     spheres: Vec<Sphere>,
-    /// The vehicle shape's bounding radius [m].
+    /// The vehicle shape's bounding radius \[m\].
     radius: f64,
     zeta: f64,
-    /// Altitude of the top view's section [m].
+    /// Altitude of the top view's section \[m\].
     z0: f64,
 }
 
@@ -204,7 +204,7 @@ fn envelope(t: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
     out
 }
 
-/// Unwrap an angle sequence [rad] into a continuous one, in degrees.
+/// Unwrap an angle sequence \[rad\] into a continuous one, in degrees.
 fn unwrap_deg(a: &[f64]) -> Vec<f64> {
     let mut out = Vec::with_capacity(a.len());
     let mut offset = 0.0;

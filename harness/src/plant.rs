@@ -121,7 +121,7 @@ pub struct FlyOptions {
     pub erg: bool,
     /// Keep every sample (for trajectory.csv and the figures).
     pub record: bool,
-    /// Progress lines on stderr (see [`Progress`]).
+    /// Progress lines on stderr (see `Progress`).
     pub progress: bool,
 }
 

@@ -91,7 +91,7 @@ impl EventHandler for EventCounter {
 pub struct RapierSetup {
     pub vehicle: Vehicle,
     pub initial: State,
-    /// Physics step [s].
+    /// Physics step \[s\].
     pub dt: f64,
     /// Integration sub-steps per physics step (rapier's `num_solver_iterations`).
     pub substeps: usize,
@@ -108,7 +108,7 @@ pub struct RapierPlant {
     body: RigidBodyHandle,
     events: EventCounter,
     dt: f64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     t: f64,
     steps: u64,
     first_event: Option<f64>,
@@ -254,12 +254,12 @@ impl RapierPlant {
         (n, dt / n as f64)
     }
 
-    /// Physics step [s].
+    /// Physics step \[s\].
     pub fn dt(&self) -> f64 {
         self.dt
     }
 
-    /// Simulated time [s] since construction.
+    /// Simulated time \[s\] since construction.
     pub fn time(&self) -> f64 {
         self.t
     }

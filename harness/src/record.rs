@@ -49,8 +49,8 @@ pub const SPEC_COLUMNS: [&str; 31] = [
 
 /// Extra columns after the SPEC ones: the active constraint code of Delta_w
 /// (`uav_erg::erg::Active::code`: 1 attitude, 2 torque, 3 thrust, 11+i wall i,
-/// 21+j sphere j), the vehicle's yaw [rad], |tau| [N m], and the Lyapunov values
-/// V_Out, V_In, phi_In(V_In) [deg], V_T, V_W.
+/// 21+j sphere j), the vehicle's yaw \[rad\], |tau| [N m], and the Lyapunov values
+/// V_Out, V_In, phi_In(V_In) \[deg\], V_T, V_W.
 pub const EXTRA_COLUMNS: [&str; 8] = [
     "active_constraint",
     "yaw",

@@ -91,13 +91,13 @@ impl Scenario {
         state_to_vec(&self.inner.initial_state())
     }
 
-    /// The reference (r, phi [rad]) that holds at time t.
+    /// The reference (r, phi \[rad\]) that holds at time t.
     fn reference_at(&self, t: f64) -> ([f64; 3], f64) {
         let r = self.inner.reference_at(t);
         (r.r.into(), r.phi)
     }
 
-    /// The vehicle's bounding radius [m] (walls and spheres are inflated by it).
+    /// The vehicle's bounding radius \[m\] (walls and spheres are inflated by it).
     #[getter]
     fn bounding_radius(&self) -> f64 {
         self.inner.vehicle.shape.bounding_radius()
@@ -267,22 +267,22 @@ fn active_name(a: Active) -> String {
 /// One ERG sample: the command for now, the applied reference it used, the margins.
 #[pyclass(module = "uav_erg", frozen, get_all)]
 pub struct StepOutput {
-    /// Thrust T [N] and body torque tau [N m] (FRD) to apply now.
+    /// Thrust T \[N\] and body torque tau [N m] (FRD) to apply now.
     pub thrust: f64,
     pub torque: (f64, f64, f64),
-    /// The applied reference (w [m], theta [rad]) this sample's control used.
+    /// The applied reference (w \[m\], theta \[rad\]) this sample's control used.
     pub w: (f64, f64, f64),
     pub theta: f64,
     /// Delta_w, Delta_theta (eq. 30), >= 0.
     pub delta_w: f64,
     pub delta_theta: f64,
-    /// The attitude error alpha~ [rad].
+    /// The attitude error alpha~ \[rad\].
     pub alpha_err: f64,
     /// The margin that is the minimum in Delta_w: code (1 attitude, 2 torque,
     /// 3 thrust, 11+i wall i, 21+j sphere j; the CSV's `active_constraint`) and name.
     pub active: i32,
     pub active_name: String,
-    /// Lyapunov values V_Out, V_In, phi_In(V_In) [rad], V_T, V_W.
+    /// Lyapunov values V_Out, V_In, phi_In(V_In) \[rad\], V_T, V_W.
     pub v_out: f64,
     pub v_in: f64,
     pub phi_in: f64,
@@ -370,7 +370,7 @@ impl Governor {
         })
     }
 
-    /// One sample at state `state` with guidance reference (r [m], phi [rad]).
+    /// One sample at state `state` with guidance reference (r \[m\], phi \[rad\]).
     fn step(
         &mut self,
         state: &Bound<'_, PyAny>,
@@ -397,7 +397,7 @@ impl Governor {
         ))
     }
 
-    /// The applied reference w [m] and theta [rad] for the next sample.
+    /// The applied reference w \[m\] and theta \[rad\] for the next sample.
     #[getter]
     fn w(&self) -> (f64, f64, f64) {
         tuple(&self.inner.w)

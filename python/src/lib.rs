@@ -1,9 +1,9 @@
 //! `uav_erg._native`: the Python extension module of uav-erg (PyO3).
 //!
-//! A thin layer over the core (`uav-erg`: [`Scenario`](classes::Scenario),
-//! [`Design`](classes::Design), [`Governor`](classes::Governor)) and the harness
+//! A thin layer over the core (`uav-erg`: `Scenario`,
+//! `Design`, `Governor`) and the harness
 //! (`uav-erg-harness`: `fly_scenario`, `campaign::run_range`): no algorithm here,
-//! only conversions. Errors become the Python exceptions of [`error`] with the CLI's
+//! only conversions. Errors become the Python exceptions of `error` with the CLI's
 //! messages; no panic crosses into Python (PyO3 turns one into `PanicException`, and
 //! nothing here unwraps user input). Flights and campaigns release the GIL.
 //! The Python package `uav_erg` (python/uav_erg) re-exports this module.

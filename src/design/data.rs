@@ -348,7 +348,7 @@ impl DesignData {
     /// report and without the design checks ([`Design::from_data`] does both).
     /// Errors: counts above the capacity, non-zero unused slots, parameters that
     /// [`Params::validated`] refuses or that it would change (wall normals not unit).
-    pub(crate) fn to_design_unchecked(&self) -> Result<Design, ParamError> {
+    pub(crate) fn design_unchecked(&self) -> Result<Design, ParamError> {
         let (nw, ns) = (self.n_walls as usize, self.n_spheres as usize);
         if nw > MAX_WALLS {
             return Err(ParamError::invalid(
@@ -645,7 +645,7 @@ impl DesignData {
         );
         let _ = writeln!(
             s,
-            "pub const DESIGN: uav_erg::design::data::DesignData = uav_erg::design::data::DesignData {{"
+            "#[allow(clippy::approx_constant, clippy::excessive_precision)]\npub const DESIGN: uav_erg::design::data::DesignData = uav_erg::design::data::DesignData {{"
         );
         for (name, v) in self.items(Lang::Rust) {
             let _ = writeln!(s, "    {name}: {v},");
@@ -745,7 +745,7 @@ pub(crate) fn check_design(d: &Design) -> Result<(), ParamError> {
     let err = (d.params.vehicle.j * d.j_inv - Matrix3::identity())
         .abs()
         .max();
-    if !(err < 1e-9) {
+    if err.is_nan() || err >= 1e-9 {
         return Err(ParamError::invalid("j_inv", err, "J j_inv must be I"));
     }
     Ok(())

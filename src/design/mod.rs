@@ -36,7 +36,7 @@ pub struct Design {
     pub j_inv: Matrix3<f64>,
     /// epsilon of eq. 11.
     pub epsilon: f64,
-    /// The admissible Delta-alpha for this epsilon (corrected Q_Out, E1) [rad].
+    /// The admissible Delta-alpha for this epsilon (corrected Q_Out, E1) \[rad\].
     pub dalpha_max: f64,
     /// Gamma_dalpha = chi_Out(Delta-alpha) (eq. 32).
     pub gamma_dalpha: f64,
@@ -48,7 +48,7 @@ pub struct Design {
     /// Gamma_tau (eq. 35) and the largest level set inside |tau| <= tau_max.
     pub gamma_tau: f64,
     pub gamma_tau_level: f64,
-    /// phi_In(Gamma_tau) [rad]: restriction (37) asks Delta-alpha below it.
+    /// phi_In(Gamma_tau) \[rad\]: restriction (37) asks Delta-alpha below it.
     pub phi_in_gamma_tau: f64,
     /// P_W (eq. 47) and P_T (eq. 42), 2x2 (the 6x6 forms are these (x) I3).
     pub p_w: Matrix2<f64>,
@@ -57,7 +57,7 @@ pub struct Design {
     pub cw_pinv_cw: f64,
     /// Gamma_T (eq. 44).
     pub gamma_t: f64,
-    /// chi_Out(alpha) at 0.5 deg steps from 0 to Delta-alpha: (alpha [rad], chi).
+    /// chi_Out(alpha) at 0.5 deg steps from 0 to Delta-alpha: (alpha \[rad\], chi).
     pub chi_table: Vec<(f64, f64)>,
     /// The theory report.
     pub conditions: Vec<Condition>,
@@ -194,7 +194,7 @@ impl Design {
     /// The values are checked as [`Design::new`] checks its own results; an error names
     /// the field and the rule.
     pub fn from_data(data: &data::DesignData) -> Result<Design, ParamError> {
-        let d = data.to_design_unchecked()?;
+        let d = data.design_unchecked()?;
         data::check_design(&d)?;
         let chi_table = chi_table(&d.params, d.epsilon);
         Design { chi_table, ..d }.report_and_check()

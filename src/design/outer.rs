@@ -10,7 +10,7 @@ use nalgebra::{Matrix2, Vector2};
 /// s = sqrt(((kp + eps kd^2)(1 - cos a))^2 + ((kp - eps kd^2) sin a)^2).
 ///
 /// Derivation (from B.1-B.2): with R = R(q~) a rotation by a about n,
-/// Q21 = (kp + eps kd^2)(cos a - 1)(I - n n^T) + (kp - eps kd^2) sin a [n]x, whose
+/// Q21 = (kp + eps kd^2)(cos a - 1)(I - n n^T) + (kp - eps kd^2) sin a \[n\]x, whose
 /// operator norm is s; R + R^T has smallest eigenvalue 2 cos a.
 pub fn q_out(kp: f64, kd: f64, eps: f64, a: f64) -> Matrix2<f64> {
     let (sa, ca) = a.sin_cos();
@@ -109,7 +109,7 @@ pub fn best_epsilon(kp: f64, kd: f64) -> (f64, f64) {
 }
 
 /// The paper's restriction (19) with E7's sign: cos(Delta-alpha) > (b - sqrt(b^2 - ac))/a.
-/// Returns the bound on Delta-alpha [rad], or None where the formula has no real value.
+/// Returns the bound on Delta-alpha \[rad\], or None where the formula has no real value.
 pub fn eq19_paper_bound(kp: f64, kd: f64, eps: f64) -> Option<f64> {
     let a = (kp - eps * kd * kd).powi(2);
     let b = kp * kp + 2.0 * eps * kp * kd * kd * (1.0 - eps) + eps * eps * kd.powi(4);

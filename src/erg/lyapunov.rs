@@ -7,17 +7,17 @@ use crate::control::{cascade_yaw, v_in, v_out, CascadeOutput};
 use crate::design::{inner::phi_in, Design};
 use crate::error::ParamError;
 use crate::model::State;
-use crate::params::{Sphere, Wall};
-use nalgebra::{Matrix2, UnitQuaternion, Vector3};
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
+use crate::params::{Sphere, Wall};
+use nalgebra::{Matrix2, UnitQuaternion, Vector3};
 
 /// Raw (unclamped) Lyapunov quantities of one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lyapunov {
     pub v_out: f64,
     pub v_in: f64,
-    /// phi_In(V_In) [rad] (eq. 20).
+    /// phi_In(V_In) \[rad\] (eq. 20).
     pub phi_in: f64,
     pub v_t: f64,
     pub v_w: f64,

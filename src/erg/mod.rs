@@ -14,15 +14,15 @@ use crate::control::CascadeOutput;
 use crate::design::Design;
 use crate::error::ParamError;
 use crate::model::{wrap_angle, yaw_of, yaw_quaternion, State};
-use nalgebra::{UnitQuaternion, Vector3};
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
+use nalgebra::{UnitQuaternion, Vector3};
 
 /// The guidance reference (r, phi).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reference {
     pub r: Vector3<f64>,
-    /// Desired yaw [rad].
+    /// Desired yaw \[rad\].
     pub phi: f64,
 }
 
@@ -75,7 +75,7 @@ pub struct Margins {
 /// Everything one step produces.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOutput {
-    /// Thrust T [N] and body torque tau [N m] to apply now.
+    /// Thrust T \[N\] and body torque tau [N m] to apply now.
     pub thrust: f64,
     pub torque: Vector3<f64>,
     /// The applied reference used for this sample's control.
@@ -84,7 +84,7 @@ pub struct StepOutput {
     /// Delta_w, Delta_theta (eq. 30) of this sample (>= 0).
     pub delta_w: f64,
     pub delta_theta: f64,
-    /// Attitude error alpha~ [rad].
+    /// Attitude error alpha~ \[rad\].
     pub alpha_err: f64,
     pub active: Active,
     pub lyapunov: Lyapunov,

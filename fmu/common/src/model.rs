@@ -8,7 +8,7 @@ use crate::variable::{Values, Variable};
 pub struct Experiment {
     pub start: f64,
     pub stop: f64,
-    /// Suggested communication step [s].
+    /// Suggested communication step \[s\].
     pub step: f64,
 }
 

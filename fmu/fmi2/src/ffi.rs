@@ -204,7 +204,7 @@ pub unsafe fn instantiate<M: Model>(
 }
 
 /// # Safety
-/// `c` as [`instance`]; it must not be used afterwards.
+/// `c` as `instance`; it must not be used afterwards.
 pub unsafe fn free_instance<M: Model>(c: Component) {
     if let Some(inst) = instance::<M>(c) {
         let _ = catch_unwind(AssertUnwindSafe(|| {

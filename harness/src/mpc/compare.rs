@@ -20,9 +20,9 @@ pub struct Row {
     pub scenario: String,
     pub governor: &'static str,
     pub summary: Summary,
-    /// Length of the path flown by p [m].
+    /// Length of the path flown by p \[m\].
     pub path_length_m: f64,
-    /// Wall clock of the flight [s] (the MPC's includes its QP solves).
+    /// Wall clock of the flight \[s\] (the MPC's includes its QP solves).
     pub wall_clock_s: f64,
     /// The MPC's solver counters (None for the ERG).
     pub mpc: Option<MpcStats>,

@@ -85,7 +85,7 @@ pub enum MpcError {
 pub struct MpcConfig {
     /// Number of knots N (>= 3).
     pub horizon: usize,
-    /// Knot spacing [s], a whole multiple of the controller period.
+    /// Knot spacing \[s\], a whole multiple of the controller period.
     pub knot_s: f64,
     /// Weights of |w_k - r|^2, of the terminal |w_N - r|^2 and of |w_k - w_{k-1}|^2.
     pub weight_track: f64,
@@ -109,7 +109,7 @@ impl Default for MpcConfig {
 }
 
 impl MpcConfig {
-    /// Horizon length [s].
+    /// Horizon length \[s\].
     pub fn horizon_s(&self) -> f64 {
         self.horizon as f64 * self.knot_s
     }
@@ -124,7 +124,7 @@ pub struct Limits {
     /// beta'_max = Delta-alpha hp / (4 hd), the tilt rate whose ramp-tracking attitude
     /// error 2 hd beta' / hp is half of Delta-alpha (half left for transients).
     pub jerk_step: f64,
-    /// Bound on |w_{k+1} - 2 w_k + w_{k-1}|_inf [m]: knot_s dw'_max / sqrt 3 with
+    /// Bound on |w_{k+1} - 2 w_k + w_{k-1}|_inf \[m\]: knot_s dw'_max / sqrt 3 with
     /// dw'_max = tau_max g / (hd kp), the reference-slope change whose torque kick
     /// hd kp dw' / g (hover, small tilt) is tau_max.
     pub slope_step: f64,
@@ -152,7 +152,7 @@ pub struct MpcStats {
     /// Solves that failed (infeasible, iteration cap): the shifted previous plan was used.
     pub fallbacks: u64,
     pub iterations: u64,
-    /// Solves whose wall/sphere slack was above 1 mm, and the largest slack [m].
+    /// Solves whose wall/sphere slack was above 1 mm, and the largest slack \[m\].
     pub softened: u64,
     pub max_slack: f64,
 }

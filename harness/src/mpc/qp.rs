@@ -60,7 +60,7 @@ pub struct QpInput<'a> {
 pub struct QpStats {
     pub iterations: u32,
     pub solved: bool,
-    /// The wall/sphere slack sigma of the solution [m] (0 when the hard problem is feasible).
+    /// The wall/sphere slack sigma of the solution \[m\] (0 when the hard problem is feasible).
     pub slack: f64,
     pub status: SolverStatus,
 }

@@ -17,11 +17,11 @@ use uav_erg::model::E3;
 /// What the plant applies for one physics step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyForces {
-    /// Force of rotor i at its hub r_i (thrust + H-force), body frame [N].
+    /// Force of rotor i at its hub r_i (thrust + H-force), body frame \[N\].
     pub rotor: [Vector3<f64>; 4],
     /// Reaction torques, body frame [N m].
     pub torque: Vector3<f64>,
-    /// Parasitic drag at the centre of mass, body frame [N].
+    /// Parasitic drag at the centre of mass, body frame \[N\].
     pub drag: Vector3<f64>,
 }
 

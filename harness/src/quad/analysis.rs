@@ -30,7 +30,7 @@ use serde::Serialize;
 use uav_erg::params::Params;
 use uav_erg::scenario::Scenario;
 
-/// The report warns when an axis's phase margin is below this [deg].
+/// The report warns when an axis's phase margin is below this \[deg\].
 pub const PHASE_MARGIN_WARN_DEG: f64 = 45.0;
 
 /// One failing corner of the ERG's box.
@@ -40,12 +40,12 @@ pub struct CornerFailure {
     pub rotor: u8,
     /// "f_max" or "f_min".
     pub limit: &'static str,
-    /// The corner's thrust [N] (0 or T_max).
+    /// The corner's thrust \[N\] (0 or T_max).
     #[serde(rename = "T_N")]
     pub t: f64,
     /// The corner's torque (|tau| = tau_max) [N m].
     pub tau_nm: [f64; 3],
-    /// How far the rotor's thrust leaves its range there [N].
+    /// How far the rotor's thrust leaves its range there \[N\].
     pub excess_n: f64,
 }
 
@@ -56,7 +56,7 @@ pub struct AllocationCheck {
     pub holds: bool,
     pub f_min_n: f64,
     pub f_max_n: f64,
-    /// 4 f_max vs the scenario's T_max [N].
+    /// 4 f_max vs the scenario's T_max \[N\].
     pub rotor_thrust_max_n: f64,
     #[serde(rename = "T_max_N")]
     pub t_max: f64,
@@ -76,7 +76,7 @@ pub struct AxisMargin {
     pub j: f64,
     pub crossover_rad_s: f64,
     pub phase_margin_deg: f64,
-    /// The extra delay that would bring the margin to 0: PM / w_c [s].
+    /// The extra delay that would bring the margin to 0: PM / w_c \[s\].
     pub delay_margin_s: f64,
     pub warning: bool,
 }
@@ -87,7 +87,7 @@ pub struct InnerLoopMargins {
     pub hp: f64,
     pub hd: f64,
     pub tau_m_s: f64,
-    /// Total delay T_d = zoh_delay_s + sensing_delay_s [s].
+    /// Total delay T_d = zoh_delay_s + sensing_delay_s \[s\].
     pub delay_s: f64,
     pub zoh_delay_s: f64,
     pub sensing_delay_s: f64,
@@ -98,13 +98,13 @@ pub struct InnerLoopMargins {
 /// The quadrotor part of the design report.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct QuadAnalysis {
-    /// The scenario's own [rotors] (false: scenarios/paper.toml's).
+    /// The scenario's own `[rotors]` table (false: scenarios/paper.toml's).
     pub rotors_from_scenario: bool,
     pub allocation: AllocationCheck,
     pub inner_loop: InnerLoopMargins,
 }
 
-/// The sensing delay of the scenario's controller [s] (none yet: the hook for a
+/// The sensing delay of the scenario's controller \[s\] (none yet: the hook for a
 /// disturbance model's measurement delay).
 pub fn sensing_delay_s(_scenario: &Scenario) -> f64 {
     0.0
@@ -204,7 +204,7 @@ fn loop_gain(j: f64, hp: f64, hd: f64, tau_m: f64, w: f64) -> f64 {
     (hd * hd * w * w + 0.25 * hp * hp).sqrt() / (j * w * w * (1.0 + tau_m * tau_m * w * w).sqrt())
 }
 
-/// Crossover [rad/s] and phase margin [deg] of L(s) (module doc).
+/// Crossover [rad/s] and phase margin \[deg\] of L(s) (module doc).
 pub fn crossover_and_margin(j: f64, hp: f64, hd: f64, tau_m: f64, delay: f64) -> (f64, f64) {
     let (mut lo, mut hi) = (1e-6f64.ln(), 1e9f64.ln());
     for _ in 0..200 {

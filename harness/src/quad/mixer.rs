@@ -39,9 +39,9 @@ pub struct Mixer {
 /// One allocation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Allocation {
-    /// Rotor thrusts after the priority and clipping, in [f_min, f_max] [N].
+    /// Rotor thrusts after the priority and clipping, in [f_min, f_max] \[N\].
     pub f: [f64; 4],
-    /// A^-1 (T, tau): what the demand needs, before any limit [N].
+    /// A^-1 (T, tau): what the demand needs, before any limit \[N\].
     pub f_demanded: [f64; 4],
     /// A f: the wrench the rotors produce (T, tau_x, tau_y, tau_z).
     pub achieved: Vector4<f64>,

@@ -76,7 +76,7 @@ pub fn table_markdown(arm_m: f64) -> String {
 /// The `[rotors]` data as the physics uses it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rotors {
-    /// Hub positions r_i, body frame [m].
+    /// Hub positions r_i, body frame \[m\].
     pub r: [Vector3<f64>; 4],
     /// Spin senses s_i (+-1).
     pub spin: [f64; 4],
@@ -120,7 +120,7 @@ impl Rotors {
         })
     }
 
-    /// Lowest and highest rotor thrust [N].
+    /// Lowest and highest rotor thrust \[N\].
     pub fn f_min(&self) -> f64 {
         self.k_f * self.w_min * self.w_min
     }
