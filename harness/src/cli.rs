@@ -35,6 +35,10 @@ pub enum Command {
     /// Fly scenarios with the ERG and with the MPC reference governor (ideal plant):
     /// a markdown table, compare.json and a PNG top view of both paths.
     Compare(CompareArgs),
+    /// The paper flight through the step probe of `bench`'s footprint (run by it
+    /// under valgrind; see harness/src/footprint.rs).
+    #[command(hide = true)]
+    FootprintProbe,
 }
 
 impl Command {
@@ -45,6 +49,11 @@ impl Command {
             Command::Bench(a) => bench(&a),
             Command::Campaign(a) => campaign(&a),
             Command::Compare(a) => compare(&a),
+            Command::FootprintProbe => {
+                let (steps, _) = crate::footprint::probe(false)?;
+                println!("steps {steps}");
+                Ok(())
+            }
         }
     }
 }
@@ -84,7 +93,7 @@ pub struct FlyArgs {
     /// The plant to fly on.
     #[arg(long, value_enum, default_value_t = PlantKind::Ideal)]
     pub plant: PlantKind,
-    /// Output directory [default: out/<scenario>-<plant>, with -no-erg for --no-erg].
+    /// Output directory (default: `out/<scenario>-<plant>`, with `-no-erg` for --no-erg).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Turn the ERG off (w = r, theta = phi) to see what it prevents.

@@ -6,6 +6,7 @@ pub mod collision;
 pub mod disturbance;
 pub mod error;
 pub mod figures;
+pub mod footprint;
 pub mod mpc;
 pub mod plant;
 pub mod quad;
