@@ -158,13 +158,13 @@ impl WindSpec {
             finite(format!("wind.mean[{}] ({})", k, AXES[k]), *x)?;
         }
         if let Some(t) = &self.turbulence {
-            for k in 0..3 {
+            for (k, axis) in UVW.iter().enumerate() {
                 non_negative(
-                    format!("wind.turbulence.sigma[{k}] (sigma_{})", UVW[k]),
+                    format!("wind.turbulence.sigma[{k}] (sigma_{axis})"),
                     t.sigma[k],
                 )?;
                 positive(
-                    format!("wind.turbulence.length[{k}] (L_{})", UVW[k]),
+                    format!("wind.turbulence.length[{k}] (L_{axis})"),
                     t.length[k],
                 )?;
             }

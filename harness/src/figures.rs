@@ -860,6 +860,95 @@ fn top_view(path: &Path, d: &Data) -> DrawResult<()> {
     Ok(())
 }
 
+/// `robustness.png` (`uav-erg campaign --robustness`): one row per disturbance class,
+/// three panels of horizontal bars, without (orange) and with (blue) the robust margin:
+/// the cases that touched a wall or a sphere, the cases with a thrust or attitude-error
+/// violation, and the cases that reached r*, in per cent of the cases flown.
+pub fn robustness(path: &Path, r: &crate::robustness::Report) -> Result<(), HarnessError> {
+    fonts()?;
+    let fig = |e: String| HarnessError::Figure {
+        path: path.to_path_buf(),
+        reason: e,
+    };
+    let n = r.classes.len();
+    let height = 140 + 34 * n as u32;
+    let root = BitMapBackend::new(path, (1500, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| fig(e.to_string()))?;
+    let title = format!(
+        "Robustness on {} ({} cases per class; robust margin: d_max = {} m/s^2, b = {:.2} m)",
+        r.plant, r.cases_per_class, r.robust_margin_accel, r.robust_margin_m
+    );
+    let root = root
+        .titled(&title, (FONT, 22))
+        .map_err(|e| fig(e.to_string()))?;
+    let (left, rest) = root.split_horizontally(260);
+    let panels = rest.split_evenly((1, 3));
+    type Pick = fn(&crate::robustness::Stats) -> f64;
+    let series: [(&str, Pick); 3] = [
+        ("cases touching a wall or sphere [%]", |s| {
+            100.0 * (s.violating_cases.wall.max(s.violating_cases.sphere)) as f64
+                / s.cases.max(1) as f64
+        }),
+        ("cases with a thrust or attitude violation [%]", |s| {
+            100.0 * (s.violating_cases.thrust.max(s.violating_cases.attitude)) as f64
+                / s.cases.max(1) as f64
+        }),
+        ("cases reached [%]", |s| 100.0 * s.reached_fraction),
+    ];
+    for (pi, (panel, (label, pick))) in panels.iter().zip(series).enumerate() {
+        let mut chart = ChartBuilder::on(panel)
+            .margin(10)
+            .x_label_area_size(40)
+            .caption(label, (FONT, 16))
+            .build_cartesian_2d(0f64..100f64, 0f64..n as f64)
+            .map_err(|e| fig(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .disable_y_mesh()
+            .disable_y_axis()
+            .x_labels(6)
+            .label_style((FONT, 14))
+            .draw()
+            .map_err(|e| fig(e.to_string()))?;
+        for (i, c) in r.classes.iter().enumerate() {
+            let y0 = (n - 1 - i) as f64;
+            if pi == 0 {
+                // the class name on the left, level with its bars
+                let (_, py) = chart.backend_coord(&(0.0, y0 + 0.5));
+                let (_, base) = left.get_base_pixel();
+                left.draw(&Text::new(
+                    c.name.clone(),
+                    (10, py - base - 8),
+                    (FONT, 16).into_font(),
+                ))
+                .map_err(|e| fig(e.to_string()))?;
+            }
+            for (k, (st, color)) in [(&c.without_margin, ORANGE_W), (&c.with_margin, BLUE_P)]
+                .into_iter()
+                .enumerate()
+            {
+                let v = pick(st);
+                let (a, b) = (y0 + 0.1 + 0.4 * k as f64, y0 + 0.45 + 0.4 * k as f64);
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(0.0, a), (v.max(0.4), b)],
+                        color.filled(),
+                    )))
+                    .map_err(|e| fig(e.to_string()))?;
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        format!("{v:.0}"),
+                        ((v + 1.5).min(92.0), b),
+                        (FONT, 12).into_font(),
+                    )))
+                    .map_err(|e| fig(e.to_string()))?;
+            }
+        }
+    }
+    root.present().map_err(|e| fig(e.to_string()))?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -906,90 +995,4 @@ mod tests {
             .iter()
             .all(|&(x, y)| w.distance(&Vector3::new(x, y, 0.0)) <= 1e-9));
     }
-}
-
-/// `robustness.png` (`uav-erg campaign --robustness`): one row per disturbance class,
-/// three panels of horizontal bars, without (orange) and with (blue) the robust margin:
-/// the cases that touched a wall or a sphere, the cases with a thrust or attitude-error
-/// violation, and the cases that reached r*, in per cent of the cases flown.
-pub fn robustness(path: &Path, r: &crate::robustness::Report) -> Result<(), HarnessError> {
-    fonts()?;
-    let fig = |e: String| HarnessError::Figure {
-        path: path.to_path_buf(),
-        reason: e,
-    };
-    let n = r.classes.len();
-    let height = 140 + 34 * n as u32;
-    let root = BitMapBackend::new(path, (1500, height)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| fig(e.to_string()))?;
-    let title = format!(
-        "Robustness on {} ({} cases per class; robust margin: d_max = {} m/s^2, b = {:.2} m)",
-        r.plant, r.cases_per_class, r.robust_margin_accel, r.robust_margin_m
-    );
-    let root = root
-        .titled(&title, (FONT, 22))
-        .map_err(|e| fig(e.to_string()))?;
-    let (left, rest) = root.split_horizontally(260);
-    let panels = rest.split_evenly((1, 3));
-    let pct = |k: u64, c: u64| 100.0 * k as f64 / c.max(1) as f64;
-    type Pick = fn(&crate::robustness::Stats) -> f64;
-    let series: [(&str, Pick); 3] = [
-        ("cases touching a wall or sphere [%]", |s| {
-            100.0 * (s.violating_cases.wall.max(s.violating_cases.sphere)) as f64
-                / s.cases.max(1) as f64
-        }),
-        ("cases with a thrust or attitude violation [%]", |s| {
-            100.0 * (s.violating_cases.thrust.max(s.violating_cases.attitude)) as f64
-                / s.cases.max(1) as f64
-        }),
-        ("cases reached [%]", |s| 100.0 * s.reached_fraction),
-    ];
-    let _ = pct;
-    // class names on the left
-    for (i, c) in r.classes.iter().enumerate() {
-        let y = 60 + 34 * i as i32 + 10;
-        left.draw(&Text::new(c.name.clone(), (10, y), (FONT, 16).into_font()))
-            .map_err(|e| fig(e.to_string()))?;
-    }
-    for (panel, (label, pick)) in panels.iter().zip(series) {
-        let mut chart = ChartBuilder::on(panel)
-            .margin(10)
-            .x_label_area_size(40)
-            .caption(label, (FONT, 16))
-            .build_cartesian_2d(0f64..100f64, 0f64..n as f64)
-            .map_err(|e| fig(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .disable_y_mesh()
-            .disable_y_axis()
-            .x_labels(6)
-            .label_style((FONT, 14))
-            .draw()
-            .map_err(|e| fig(e.to_string()))?;
-        for (i, c) in r.classes.iter().enumerate() {
-            let y0 = (n - 1 - i) as f64;
-            for (k, (st, color)) in [(&c.without_margin, ORANGE_W), (&c.with_margin, BLUE_P)]
-                .into_iter()
-                .enumerate()
-            {
-                let v = pick(st);
-                let (a, b) = (y0 + 0.1 + 0.4 * k as f64, y0 + 0.45 + 0.4 * k as f64);
-                chart
-                    .draw_series(std::iter::once(Rectangle::new(
-                        [(0.0, a), (v.max(0.4), b)],
-                        color.filled(),
-                    )))
-                    .map_err(|e| fig(e.to_string()))?;
-                chart
-                    .draw_series(std::iter::once(Text::new(
-                        format!("{v:.0}"),
-                        ((v + 1.5).min(92.0), b),
-                        (FONT, 12).into_font(),
-                    )))
-                    .map_err(|e| fig(e.to_string()))?;
-            }
-        }
-    }
-    root.present().map_err(|e| fig(e.to_string()))?;
-    Ok(())
 }

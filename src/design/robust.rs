@@ -80,7 +80,7 @@ pub fn design(kp: f64, kd: f64, dalpha: f64, d_max: f64) -> Result<RobustMargin,
         }
     };
     let hi = abscissa(0.0).min(abscissa(dalpha));
-    if !(hi > 0.0) {
+    if hi.is_nan() || hi <= 0.0 {
         return Err(ParamError::Solver {
             problem: "robust margin",
             reason: format!("A(a) has no positive decay rate (abscissa {hi})"),
@@ -91,7 +91,7 @@ pub fn design(kp: f64, kd: f64, dalpha: f64, d_max: f64) -> Result<RobustMargin,
         let lm = lmi::solve_with_decay("P_W (robust)", kp, kd, dalpha, cw, lambda).ok()?;
         // the solver's P meets its LMIs to its tolerance: use the decay P really has
         let lam = decay_rate(&lm.p, kp, kd, dalpha).min(lambda);
-        if !(lam > 0.0) {
+        if lam.is_nan() || lam <= 0.0 {
             return None;
         }
         let (_, b) = bound_of(&lm.p, &lm.q, lam, 1.0);
