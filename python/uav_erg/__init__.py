@@ -13,7 +13,8 @@ SI units.
 
 Errors are :class:`UavErgError` subclasses carrying the CLI's messages.
 Submodules: :mod:`uav_erg.frames` (RotorPy <-> uav-erg frames),
-:mod:`uav_erg.rotorpy` (a RotorPy controller), :mod:`uav_erg.distributed` (Ray).
+:mod:`uav_erg.rotorpy` (a RotorPy controller), :mod:`uav_erg.distributed` (campaigns on
+Ray), :mod:`uav_erg.tune` (ERG tuning on Ray Tune).
 """
 
 from ._native import (
