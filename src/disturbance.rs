@@ -6,6 +6,8 @@
 //! the core's controller.
 
 use crate::error::ParamError;
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use serde::{Deserialize, Serialize};
 
 /// Number of rotors of the quadrotor plant (faults name rotors 1..=ROTORS, PX4 quad-X).

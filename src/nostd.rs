@@ -8,10 +8,11 @@
 //!
 //! Numerics: `sqrt` is correctly rounded in both builds (IEEE 754), `powi` is the same
 //! binary powering as the compiler's `__powidf2`, `floor`/`ceil` are exact;
-//! `sin`, `cos`, `atan`, `atan2`, `acos`, `ln` are within one ulp of the platform's and
+//! `sin`, `cos`, `atan`, `atan2`, `acos`, `ln`, `exp` are within one ulp of the platform's and
 //! may differ from it in the last bit. The per-sample path uses only `sqrt` and the
 //! crate's own kernels ([`crate::control::acos`], [`crate::model::sin_cos`] for half a
-//! wrapped yaw), so a no_std flight is the std flight bit for bit (`nostd-check/tests/paper.rs`).
+//! wrapped yaw), so a no_std flight is the std flight bit for bit (with the disturbance observer
+//! on, its `exp` per sample may differ in the last bit) (`nostd-check/tests/paper.rs`).
 
 pub use alloc::string::{String, ToString};
 pub use alloc::vec::Vec;
@@ -28,6 +29,7 @@ pub trait Float: Sized {
     fn atan2(self, x: Self) -> Self;
     fn acos(self) -> Self;
     fn ln(self) -> Self;
+    fn exp(self) -> Self;
     fn floor(self) -> Self;
     fn ceil(self) -> Self;
     fn rem_euclid(self, rhs: Self) -> Self;
@@ -85,6 +87,10 @@ impl Float for f64 {
     #[inline]
     fn ln(self) -> f64 {
         libm::log(self)
+    }
+    #[inline]
+    fn exp(self) -> f64 {
+        libm::exp(self)
     }
     #[inline]
     fn floor(self) -> f64 {

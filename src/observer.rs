@@ -17,6 +17,8 @@
 use crate::design::Design;
 use crate::erg::{Governor, Navigator, Reference, StepOutput};
 use crate::model::{third_column, State};
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use nalgebra::Vector3;
 
 /// The observer's state.

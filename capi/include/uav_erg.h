@@ -29,7 +29,7 @@
 /**
  * The length of a design blob in bytes (`uav_erg::design::data::BLOB_LEN`).
  */
-#define UAV_ERG_BLOB_LEN 1040
+#define UAV_ERG_BLOB_LEN 1160
 
 /**
  * The result of every call.
@@ -148,6 +148,8 @@ typedef struct UavErgDesignData {
   double delta;
   double circulation_a;
   double erg_step;
+  double disturbance_accel_max;
+  double observer_bandwidth;
   /**
    * Walls (c_x, c_y, c_z, d), |c| = 1, admissible where c^T p + d >= 0 (eq. 4c).
    */
@@ -179,6 +181,18 @@ typedef struct UavErgDesignData {
   double p_t[4];
   double cw_pinv_cw;
   double gamma_t;
+  /**
+   * The robust margin (`design::robust`; all zero when `disturbance_accel_max` is 0):
+   * d_max (m/s^2), decay rate lambda (1/s), its P and Q = P^-1 (row-major), the
+   * solver's iteration count, the level s_d and the bound b (m).
+   */
+  double robust_d_max;
+  double robust_lambda;
+  double robust_p[4];
+  double robust_q[4];
+  double robust_iterations;
+  double robust_level;
+  double robust_bound;
 } UavErgDesignData;
 
 /**

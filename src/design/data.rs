@@ -41,6 +41,8 @@
 //! assert!(DesignData::from_bytes(&bad).is_err());
 //! ```
 
+use super::lmi::LyapunovMatrix;
+use super::robust::RobustMargin;
 use super::Design;
 use crate::error::ParamError;
 #[cfg(not(feature = "std"))]
@@ -116,6 +118,8 @@ pub struct DesignData {
     pub delta: f64,
     pub circulation_a: f64,
     pub erg_step: f64,
+    pub disturbance_accel_max: f64,
+    pub observer_bandwidth: f64,
     /// Walls (c_x, c_y, c_z, d), |c| = 1, admissible where c^T p + d >= 0 (eq. 4c).
     pub walls: [[f64; 4]; MAX_WALLS],
     /// Spheres (x, y, z, R), admissible where |p - p0| >= R (eq. 4d).
@@ -137,6 +141,16 @@ pub struct DesignData {
     pub p_t: [f64; 4],
     pub cw_pinv_cw: f64,
     pub gamma_t: f64,
+    /// The robust margin (`design::robust`; all zero when `disturbance_accel_max` is 0):
+    /// d_max (m/s^2), decay rate lambda (1/s), its P and Q = P^-1 (row-major), the
+    /// solver's iteration count, the level s_d and the bound b (m).
+    pub robust_d_max: f64,
+    pub robust_lambda: f64,
+    pub robust_p: [f64; 4],
+    pub robust_q: [f64; 4],
+    pub robust_iterations: f64,
+    pub robust_level: f64,
+    pub robust_bound: f64,
 }
 
 /// Equal bit for bit (a NaN equals the same NaN, 0 differs from -0).
@@ -240,6 +254,8 @@ impl DesignData {
             ("delta", &mut s.delta),
             ("circulation_a", &mut s.circulation_a),
             ("erg_step", &mut s.erg_step),
+            ("disturbance_accel_max", &mut s.disturbance_accel_max),
+            ("observer_bandwidth", &mut s.observer_bandwidth),
         ] {
             f(name, core::slice::from_mut(x), Scalar);
         }
@@ -267,6 +283,25 @@ impl DesignData {
             Scalar,
         );
         f("gamma_t", core::slice::from_mut(&mut s.gamma_t), Scalar);
+        f(
+            "robust_d_max",
+            core::slice::from_mut(&mut s.robust_d_max),
+            Scalar,
+        );
+        f(
+            "robust_lambda",
+            core::slice::from_mut(&mut s.robust_lambda),
+            Scalar,
+        );
+        f("robust_p", &mut s.robust_p, Array);
+        f("robust_q", &mut s.robust_q, Array);
+        for (name, x) in [
+            ("robust_iterations", &mut s.robust_iterations),
+            ("robust_level", &mut s.robust_level),
+            ("robust_bound", &mut s.robust_bound),
+        ] {
+            f(name, core::slice::from_mut(x), Scalar);
+        }
     }
 
     /// The data of a design. Errors if it has more walls or spheres than fit
@@ -325,6 +360,8 @@ impl DesignData {
             delta: e.delta,
             circulation_a: e.circulation_a,
             erg_step: e.erg_step,
+            disturbance_accel_max: e.disturbance_accel_max,
+            observer_bandwidth: e.observer_bandwidth,
             walls,
             spheres,
             j_inv: rows3(&d.j_inv),
@@ -341,6 +378,13 @@ impl DesignData {
             p_t: rows2(&d.p_t),
             cw_pinv_cw: d.cw_pinv_cw,
             gamma_t: d.gamma_t,
+            robust_d_max: d.robust.map_or(0.0, |r| r.d_max),
+            robust_lambda: d.robust.map_or(0.0, |r| r.lambda),
+            robust_p: d.robust.map_or([0.0; 4], |r| rows2(&r.lyap.p)),
+            robust_q: d.robust.map_or([0.0; 4], |r| rows2(&r.lyap.q)),
+            robust_iterations: d.robust.map_or(0.0, |r| f64::from(r.lyap.iterations)),
+            robust_level: d.robust.map_or(0.0, |r| r.level),
+            robust_bound: d.robust.map_or(0.0, |r| r.bound),
         })
     }
 
@@ -414,6 +458,8 @@ impl DesignData {
                 delta: self.delta,
                 circulation_a: self.circulation_a,
                 erg_step: self.erg_step,
+                disturbance_accel_max: self.disturbance_accel_max,
+                observer_bandwidth: self.observer_bandwidth,
             },
             walls: self.walls[..nw]
                 .iter()
@@ -461,7 +507,62 @@ impl DesignData {
             gamma_t: self.gamma_t,
             chi_table: Vec::new(),
             conditions: Vec::new(),
+            robust: self.robust()?,
         })
+    }
+
+    /// The robust margin these values carry: present iff `disturbance_accel_max` > 0
+    /// (as `Design::new` makes it), its fields all zero otherwise.
+    fn robust(&self) -> Result<Option<RobustMargin>, ParamError> {
+        let words = [
+            self.robust_d_max,
+            self.robust_lambda,
+            self.robust_iterations,
+            self.robust_level,
+            self.robust_bound,
+        ];
+        let all = words.iter().chain(&self.robust_p).chain(&self.robust_q);
+        if self.disturbance_accel_max.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) {
+            if all.clone().any(|x| x.to_bits() != 0) {
+                return Err(ParamError::invalid(
+                    "robust_*",
+                    "non-zero",
+                    "the robust margin's fields must be zero when disturbance_accel_max is 0",
+                ));
+            }
+            return Ok(None);
+        }
+        let it = self.robust_iterations;
+        let ok = all.clone().all(|x| x.is_finite())
+            && self.robust_d_max == self.disturbance_accel_max
+            && self.robust_lambda > 0.0
+            && self.robust_bound >= 0.0
+            && it >= 0.0
+            && it <= f64::from(u32::MAX)
+            && it == (it as u32) as f64
+            && self.robust_p == self.p_w;
+        if !ok {
+            return Err(ParamError::invalid(
+                "robust_*",
+                format!(
+                    "d_max {}, lambda {}, bound {}",
+                    self.robust_d_max, self.robust_lambda, self.robust_bound
+                ),
+                "a robust margin needs d_max = disturbance_accel_max, lambda > 0, bound >= 0, P = p_w (design::robust)",
+            ));
+        }
+        let m2 = |a: &[f64; 4]| Matrix2::from_fn(|i, k| a[2 * i + k]);
+        Ok(Some(RobustMargin {
+            d_max: self.robust_d_max,
+            lambda: self.robust_lambda,
+            lyap: LyapunovMatrix {
+                p: m2(&self.robust_p),
+                q: m2(&self.robust_q),
+                iterations: it as u32,
+            },
+            level: self.robust_level,
+            bound: self.robust_bound,
+        }))
     }
 
     /// The versioned little-endian blob (layout in the module docs). No allocation.
@@ -572,6 +673,8 @@ impl DesignData {
             delta: 0.0,
             circulation_a: 0.0,
             erg_step: 0.0,
+            disturbance_accel_max: 0.0,
+            observer_bandwidth: 0.0,
             walls: [[0.0; 4]; MAX_WALLS],
             spheres: [[0.0; 4]; MAX_SPHERES],
             j_inv: [0.0; 9],
@@ -588,6 +691,13 @@ impl DesignData {
             p_t: [0.0; 4],
             cw_pinv_cw: 0.0,
             gamma_t: 0.0,
+            robust_d_max: 0.0,
+            robust_lambda: 0.0,
+            robust_p: [0.0; 4],
+            robust_q: [0.0; 4],
+            robust_iterations: 0.0,
+            robust_level: 0.0,
+            robust_bound: 0.0,
         }
     }
 

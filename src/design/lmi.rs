@@ -6,12 +6,19 @@
 //! N >= 0 is the cone (n11 + n22, n11 - n22, 2 n12) in SOC(3), and t <= sqrt(det Q) is
 //! (q11 + q22, q11 - q22, 2 q12, 2 t) in SOC(4); maximizing t maximizes log det Q.
 
+#[cfg(feature = "std")]
 use crate::error::ParamError;
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
+#[cfg(feature = "std")]
 use clarabel::algebra::CscMatrix;
+#[cfg(feature = "std")]
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::Matrix2;
+#[cfg(feature = "std")]
+use nalgebra::Vector2;
 
 /// A(a) of eq. 43 with the signs of E2.
 pub fn a_matrix(kp: f64, kd: f64, a: f64) -> Matrix2<f64> {
@@ -27,6 +34,7 @@ pub struct LyapunovMatrix {
     pub iterations: u32,
 }
 
+#[cfg(feature = "std")]
 fn dense_to_csc(rows: &[[f64; 4]]) -> CscMatrix<f64> {
     let m = rows.len();
     let (mut colptr, mut rowval, mut nzval) = (vec![0usize], Vec::new(), Vec::new());
@@ -42,6 +50,7 @@ fn dense_to_csc(rows: &[[f64; 4]]) -> CscMatrix<f64> {
     CscMatrix::new(m, 4, colptr, rowval, nzval)
 }
 
+#[cfg(feature = "std")]
 /// Solve max log det Q s.t. the Lyapunov inequalities at a in {0, dalpha} and
 /// c^T Q c <= 1; return P = Q^-1 (so that P >= c c^T and A^T P + P A <= 0).
 pub fn solve(
@@ -54,6 +63,7 @@ pub fn solve(
     solve_with_decay(problem, kp, kd, dalpha, c, 0.0)
 }
 
+#[cfg(feature = "std")]
 /// [`solve`] with a guaranteed decay rate `lambda` >= 0: the Lyapunov inequalities
 /// become A(a) Q + Q A(a)^T + 2 lambda Q <= 0 (in P: A^T P + P A <= -2 lambda P, so
 /// V = x^T P x decays at least as e^{-2 lambda t}); `lambda` = 0 is [`solve`]'s problem,

@@ -4,7 +4,6 @@
 
 pub mod data;
 pub mod inner;
-#[cfg(feature = "std")]
 pub mod lmi;
 pub mod outer;
 pub mod robust;
@@ -201,6 +200,7 @@ impl Design {
     }
 
     /// Walls moved and spheres grown by the robust margin's bound (none without it).
+    #[cfg(feature = "std")]
     fn tightened(mut self) -> Design {
         if let Some(r) = &self.robust {
             for w in &mut self.params.walls {

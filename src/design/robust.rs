@@ -16,8 +16,13 @@
 //! eq. 47 with the decay (`lmi::solve_with_decay`); the search over lambda is 1-D.
 
 use super::lmi::{self, LyapunovMatrix};
+#[cfg(feature = "std")]
 use crate::error::ParamError;
-use nalgebra::{Matrix2, Vector2};
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
+use nalgebra::Matrix2;
+#[cfg(feature = "std")]
+use nalgebra::Vector2;
 
 /// The robust design for a disturbance bound.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -64,6 +69,7 @@ pub fn bound_of(p: &Matrix2<f64>, q: &Matrix2<f64>, lambda: f64, d_max: f64) -> 
     (level, q[(0, 0)].sqrt() * level)
 }
 
+#[cfg(feature = "std")]
 /// The smallest bound over lambda in (0, lambda_hi), lambda_hi the slowest vertex's
 /// stability abscissa: golden-section search on log lambda (the bound is +inf where the
 /// decay LMIs are infeasible). Deterministic.
