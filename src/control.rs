@@ -1,6 +1,18 @@
 //! The control layer (Problem 1): outer PD loop with thrust vectoring (eq. 10,
 //! App. A), body-frame quaternion PD inner loop (eq. 12-14, E8), and the Lyapunov
 //! functions V_Out (eq. 11) and V_In (eq. 15).
+//!
+//! # Example
+//!
+//! At hover (w = p, at rest) the cascade asks for T = m g and no torque:
+//! ```
+//! use uav_erg::{control::cascade, model::State, params::Params};
+//! let p = Params::paper();
+//! let x = State::at_rest(nalgebra::Vector3::new(1.0, 2.0, -3.0), 0.0);
+//! let c = cascade(&p.vehicle, &p.gains, &x, &x.p, 0.0);
+//! assert!((c.thrust - p.vehicle.m * p.vehicle.g).abs() < 1e-12);
+//! assert!(c.torque.norm() < 1e-12 && c.alpha_err == 0.0);
+//! ```
 
 use crate::model::{yaw_quaternion, State};
 #[cfg(not(feature = "std"))]

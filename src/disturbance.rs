@@ -4,6 +4,15 @@
 //! in the harness (`harness/src/disturbance/`): the wind and the mismatch and faults
 //! act in the plant, the sensing between the plant and the controller, never inside
 //! the core's controller.
+//!
+//! # Example
+//! ```
+//! use uav_erg::disturbance::SensingSpec;
+//! let exact = SensingSpec::default();
+//! assert!(exact.is_exact() && exact.validate().is_ok());
+//! let bad = SensingSpec { sigma_v: -1.0, ..exact };
+//! assert!(bad.validate().unwrap_err().to_string().contains("sensing.sigma_v"));
+//! ```
 
 use crate::error::ParamError;
 #[cfg(not(feature = "std"))]

@@ -1,4 +1,14 @@
 //! Typed errors: every one names the offending field, its value and the rule it breaks.
+//!
+//! # Example
+//! ```
+//! use uav_erg::params::Params;
+//! let mut p = Params::paper();
+//! p.limits.t_max = 19.0; // below m g
+//! let e = p.validated().unwrap_err();
+//! assert_eq!(e.field(), "T_max");
+//! assert_eq!(e.to_string(), "invalid `T_max` = 19: T_max must exceed m g (eq. 4a)");
+//! ```
 
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;

@@ -1,4 +1,20 @@
 //! The VTOL model of eq. 2 (z down, thrust along -b3) and the ideal RK4 plant.
+//!
+//! # Example
+//!
+//! The ideal plant holds a hover under T = m g:
+//! ```
+//! use uav_erg::model::{Command, IdealPlant, Plant, State};
+//! use uav_erg::params::Vehicle;
+//! let v = Vehicle::paper();
+//! let x0 = State::at_rest(nalgebra::Vector3::new(0.0, 0.0, -5.0), 0.3);
+//! let mut plant = IdealPlant::new(&v, x0, 1e-3);
+//! let hover = Command { thrust: v.m * v.g, torque: nalgebra::Vector3::zeros() };
+//! for _ in 0..1000 {
+//!     plant.advance(&hover, 1e-3);
+//! }
+//! assert!((plant.state().p - x0.p).norm() < 1e-9);
+//! ```
 
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;

@@ -13,6 +13,16 @@
 //! nominal one, so the paper's margins hold again; what is left is the estimation error
 //! d - d^ (transients of the filter, sensor noise L n_v, motor lag), which is what the
 //! robust margin must cover (`disturbance_accel_max` bounds |d - d^|).
+//!
+//! # Example
+//!
+//! Without a command yet, the estimate starts at zero:
+//! ```
+//! use uav_erg::observer::DisturbanceObserver;
+//! let obs = DisturbanceObserver::new(5.0);
+//! assert_eq!(obs.estimate(), nalgebra::Vector3::zeros());
+//! assert_eq!(DisturbanceObserver::from_array(5.0, &obs.to_array()), obs);
+//! ```
 
 use crate::design::Design;
 use crate::erg::{Governor, Navigator, Reference, StepOutput};

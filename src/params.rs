@@ -1,6 +1,15 @@
 //! Parameters of the vehicle, the cascade controller, the constraints and the ERG,
 //! with their validation. Defaults are the paper's section 6 example, plus the ERG
 //! tuning this project chose for it (the paper gives none; see `ErgTuning::paper`).
+//!
+//! # Example
+//! ```
+//! use uav_erg::params::{Params, Wall};
+//! let mut p = Params::paper();
+//! p.walls.push(Wall { c: nalgebra::Vector3::new(0.0, 3.0, 4.0), d: 10.0 });
+//! let v = p.validated().unwrap(); // normals normalized (eq. 50)
+//! assert!((v.walls[1].c.norm() - 1.0).abs() < 1e-15 && v.walls[1].d == 2.0);
+//! ```
 
 use crate::error::ParamError;
 #[cfg(not(feature = "std"))]

@@ -1,5 +1,13 @@
 //! A small deterministic generator (SplitMix64) for the offline design's sampling
 //! searches, so that the design is bit-for-bit reproducible without a `rand` dependency.
+//!
+//! # Example
+//! ```
+//! use uav_erg::rng::SplitMix64;
+//! let (mut a, mut b) = (SplitMix64::new(7), SplitMix64::new(7));
+//! let x = a.uniform();
+//! assert!((0.0..1.0).contains(&x) && x == b.uniform()); // same seed, same numbers
+//! ```
 
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;

@@ -3,6 +3,18 @@
 //! (mixer, motors, aerodynamics, the rapier body) lives in the harness (`harness/src/quad/`).
 //!
 //! RotorPy's `Multirotor` parameter names are given beside each field.
+//!
+//! # Example
+//! ```
+//! use uav_erg::rotors::{MixerPriority, RotorsSpec};
+//! let r = RotorsSpec {
+//!     arm_m: 0.17, k_f: 5.57e-6, k_m: 1.36e-7, w_min: 0.0, w_max: 1500.0, tau_m: 0.005,
+//!     k_d: 0.0, c_d: [0.0; 3], spin: None, priority: MixerPriority::default(),
+//! };
+//! assert!(r.check().is_ok());
+//! let e = RotorsSpec { w_max: -1.0, ..r }.check().unwrap_err();
+//! assert_eq!(e.field(), "rotors.w_max");
+//! ```
 
 use crate::error::ParamError;
 #[cfg(not(feature = "std"))]

@@ -5,6 +5,17 @@
 //! `vehicle.radius`; the constraints handed to the ERG are the scenario's walls moved
 //! by that radius and its spheres grown by it, so that keeping the centre p admissible
 //! keeps the whole shape clear.
+//!
+//! # Example
+//! ```
+//! use uav_erg::scenario::Scenario;
+//! let s = Scenario::paper(); // scenarios/paper.toml
+//! assert_eq!(s.reference_at(10.0).r, nalgebra::Vector3::new(0.0, 80.0, 0.0));
+//! // the sphere handed to the ERG is grown by the vehicle's radius (0.25 m)
+//! assert_eq!(s.params().spheres[0].radius, 8.25);
+//! let e = Scenario::from_toml("name = 1").unwrap_err();
+//! assert!(e.to_string().starts_with("scenario:"));
+//! ```
 
 use crate::disturbance::{FaultSpec, MismatchSpec, SensingSpec, WindSpec};
 use crate::erg::Reference;

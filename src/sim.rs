@@ -1,6 +1,22 @@
 //! The closed loop (guidance schedule -> ERG -> cascade -> plant) over any
 //! [`Plant`], with the per-sample metrics of SPEC section 8. No I/O: samples go to a
 //! callback; the harness writes them out.
+//!
+//! # Example
+//!
+//! The first 2 s of the paper's flight on the ideal plant:
+//! ```
+//! use uav_erg::{design::Design, model::IdealPlant, scenario::Scenario};
+//! use uav_erg::sim::{fly, BallGeometry};
+//! let mut s = Scenario::paper();
+//! s.duration_s = 2.0;
+//! let d = Design::new(&s.params()).unwrap();
+//! let mut plant = IdealPlant::new(&d.params.vehicle, s.initial_state(), s.sim.plant_step_s);
+//! let mut geo = BallGeometry::for_scenario(&s);
+//! let sum = fly(&s, &d, &mut plant, &mut geo, true, "ideal", |_sample| {}).unwrap();
+//! assert_eq!(sum.samples, 2001);
+//! assert_eq!(sum.violations.safety(), 0);
+//! ```
 
 use crate::control::{attitude_error, error_angle_of};
 use crate::design::Design;

@@ -1,5 +1,16 @@
 //! Inner-loop offline design: eta_bar (Prop. 2), eta, phi_In (eq. 20) and Gamma_tau
 //! (eq. 35, Lemma 1, with the true torque norm of E3).
+//!
+//! # Example
+//!
+//! phi_In (eq. 20) is 0 at V_In = 0 and grows with V_In up to pi:
+//! ```
+//! use uav_erg::design::inner::phi_in;
+//! let k = 59.0;
+//! assert_eq!(phi_in(0.0, k), 0.0);
+//! assert!(phi_in(1.0, k) > 0.0 && phi_in(1.0, k) < phi_in(2.0, k));
+//! assert_eq!(phi_in(1e9, k), std::f64::consts::PI);
+//! ```
 
 use crate::control::{attitude_pd, v_in};
 #[cfg(not(feature = "std"))]

@@ -5,6 +5,16 @@
 //! A(a) = [[0, 1], [-kp cos a, -kd cos a]] (E2). With 2x2 matrices, a PSD constraint
 //! N >= 0 is the cone (n11 + n22, n11 - n22, 2 n12) in SOC(3), and t <= sqrt(det Q) is
 //! (q11 + q22, q11 - q22, 2 q12, 2 t) in SOC(4); maximizing t maximizes log det Q.
+//!
+//! # Example
+//! ```
+//! use nalgebra::Vector2;
+//! use uav_erg::design::lmi::solve;
+//! let (kp, kd, dalpha) = (1.0966, 1.4661, 35f64.to_radians());
+//! let pw = solve("P_W", kp, kd, dalpha, Vector2::new(1.0, 0.0)).unwrap(); // eq. 47
+//! assert!(pw.p[(0, 0)] > 0.0 && pw.p.determinant() > 0.0);
+//! assert!(pw.q[(0, 0)] <= 1.0 + 1e-7); // c^T Q c <= 1
+//! ```
 
 #[cfg(feature = "std")]
 use crate::error::ParamError;

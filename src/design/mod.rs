@@ -1,6 +1,17 @@
 //! The offline design (SPEC section 4): everything that depends only on the
 //! parameters, computed once into an immutable [`Design`] that the per-sample code
 //! borrows. Deterministic: the same parameters give the same design, bit for bit.
+//!
+//! # Example
+//! ```
+//! use uav_erg::{design::Design, params::Params};
+//! let d = Design::new(&Params::paper()).unwrap();
+//! assert!(d.epsilon > 0.0 && d.epsilon < 1.0);
+//! assert!(d.params.limits.dalpha < d.dalpha_max); // eq. 19 (E1)
+//! for c in &d.conditions {
+//!     println!("{}: {} ({})", c.name, c.value, if c.holds { "holds" } else { "fails" });
+//! }
+//! ```
 
 pub mod data;
 pub mod inner;

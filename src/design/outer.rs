@@ -1,5 +1,13 @@
 //! Outer-loop offline design: Q_Out and d of the ISS bound (eq. 27, 22 as corrected
 //! by E1), the admissible Delta-alpha (eq. 19), epsilon, and chi_Out (eq. 21).
+//!
+//! # Example
+//! ```
+//! use uav_erg::design::outer::best_epsilon;
+//! let (eps, dalpha_max) = best_epsilon(1.0966, 1.4661);
+//! assert!(eps > 0.0 && eps < 1.0);
+//! assert!(dalpha_max > 35f64.to_radians()); // the paper's 35 deg is admissible
+//! ```
 
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;

@@ -14,6 +14,16 @@
 //! With c_W^T P^-1 c_W = q11 <= 1 active and P_22 = q11 / det Q, b / d_max =
 //! q11 / (lambda sqrt(det Q)): for a given lambda the best P is the max log det Q of
 //! eq. 47 with the decay (`lmi::solve_with_decay`); the search over lambda is 1-D.
+//!
+//! # Example
+//! ```
+//! use uav_erg::design::robust::design;
+//! let (kp, kd, dalpha) = (1.0966, 1.4661, 35f64.to_radians());
+//! let small = design(kp, kd, dalpha, 0.1).unwrap();
+//! let large = design(kp, kd, dalpha, 0.5).unwrap();
+//! assert!(small.lambda > 0.0 && small.bound > 0.0);
+//! assert!(large.bound > small.bound); // a larger disturbance, a larger margin
+//! ```
 
 use super::lmi::{self, LyapunovMatrix};
 #[cfg(feature = "std")]

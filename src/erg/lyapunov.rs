@@ -1,6 +1,19 @@
 //! The paper's dynamic safety margins (section 5): the Lyapunov level sets of the
 //! pre-stabilized loop for the applied reference (w, theta), against each constraint's
 //! threshold (eq. 33, 34, 38, 45, 49, 52), and eq. 56's initial check.
+//!
+//! # Example
+//!
+//! Gamma_W (eq. 48) is zero on a wall and grows with the squared distance from it:
+//! ```
+//! use uav_erg::{design::Design, erg::gamma_wall, params::Params};
+//! let d = Design::new(&Params::paper()).unwrap();
+//! let wall = d.params.walls[0];
+//! let on = -wall.d * wall.c; // the point of the plane nearest the origin
+//! assert!(gamma_wall(&d, &wall, &on).abs() < 1e-9);
+//! let off = on + 2.0 * wall.c;
+//! assert!((gamma_wall(&d, &wall, &off) - 4.0 / d.cw_pinv_cw).abs() < 1e-9);
+//! ```
 
 use super::{Active, Margins};
 use crate::control::{cascade_yaw, cascade_yaw_ff, v_in, v_out, CascadeOutput};

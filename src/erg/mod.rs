@@ -3,6 +3,20 @@
 //! w' = Delta_w rho_w, theta' = Delta_theta rho_theta (eq. 29), integrated by
 //! explicit Euler at the controller's sample period. Every margin factor is clamped
 //! at zero before it is used (E4), and thresholds use the clamped signed distance (E9).
+//!
+//! # Example
+//!
+//! From rest, the applied reference w moves toward r = (0, 80, 0) at the rate the
+//! margins allow:
+//! ```
+//! use uav_erg::{design::Design, erg::{Governor, Reference}, model::State, params::Params};
+//! let d = Design::new(&Params::paper()).unwrap();
+//! let x = State::at_rest(nalgebra::Vector3::zeros(), 0.0);
+//! let mut gov = Governor::new(&d, &x, None).unwrap(); // eq. 56 checked
+//! let out = gov.step(&d, &x, &Reference::new([0.0, 80.0, 0.0], 0.0));
+//! assert!(out.delta_w > 0.0 && gov.w.y > 0.0 && gov.w.y < 0.01);
+//! assert!((out.thrust - 2.0 * 9.81).abs() < 1e-9); // this sample's control used w = p
+//! ```
 
 //! The margins are computed in their own modules: [`lyapunov`] (the paper's, section 5).
 
