@@ -287,6 +287,14 @@ impl DesignData {
                 "at most MAX_SPHERES = 8 spheres fit a design blob",
             ));
         }
+        // blob v1 holds the nominal design only (no robust margin, no observer)
+        if d.robust.is_some() || p.erg.observer_bandwidth != 0.0 {
+            return Err(ParamError::invalid(
+                "erg.disturbance_accel_max / erg.observer_bandwidth",
+                p.erg.disturbance_accel_max.max(p.erg.observer_bandwidth),
+                "a design blob (v1) holds the nominal design: both must be 0",
+            ));
+        }
         let mut walls = [[0.0; 4]; MAX_WALLS];
         for (slot, w) in walls.iter_mut().zip(&p.walls) {
             *slot = [w.c.x, w.c.y, w.c.z, w.d];
@@ -414,6 +422,9 @@ impl DesignData {
                 delta: self.delta,
                 circulation_a: self.circulation_a,
                 erg_step: self.erg_step,
+                // blob v1: the nominal design (from_design refuses the others)
+                disturbance_accel_max: 0.0,
+                observer_bandwidth: 0.0,
             },
             walls: self.walls[..nw]
                 .iter()
@@ -458,6 +469,7 @@ impl DesignData {
             p_w: m2(&self.p_w),
             p_t: m2(&self.p_t),
             cw_pinv_cw: self.cw_pinv_cw,
+            robust: None,
             gamma_t: self.gamma_t,
             chi_table: Vec::new(),
             conditions: Vec::new(),
