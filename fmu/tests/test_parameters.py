@@ -440,7 +440,29 @@ def check_hold_until_measured():
         first({"hold_until_measured": 0}, step=zero)
 
 
+def check_observer_bandwidth():
+    # a plant 10 % heavier than the controller's m: a constant disturbance force that
+    # leaves a steady position offset under eq. 10; the disturbance observer's
+    # estimate, fed forward, removes it
+    kw = {"plant_params": {"m": 2.2}, "reference": (0.0, 0.0, 0.0, 0.0)}
+    off = abs(cl.col(fly(10.0, **kw), "p_z")[-1])
+    on = abs(cl.col(fly(10.0, controller_params={"observer_bandwidth": 5.0}, **kw), "p_z")[-1])
+    assert off > 0.1 and on < 0.01 * off, (off, on)
+
+
+def check_disturbance_accel_max():
+    # the robust margin tightens the walls by its bound b (logDesign report): beyond
+    # the wall y <= 3, w rests delta from the tightened wall y <= 3 - b (as check_delta)
+    log = design_log({**NEAR_WALL, "disturbance_accel_max": 0.5})
+    b = float(re.search(r"tightened by b \[m\]: value = ([0-9.eE+-]+)", log).group(1))
+    assert 0.0 < b < 2.0, b
+    rows = fly(10.0, controller_params={**NEAR_WALL, "disturbance_accel_max": 0.5})
+    assert cl.col(rows, "w_y")[-1] == pytest.approx(3.0 - b - DEFAULTS["delta"], abs=0.01)
+
+
 CHECKS["hold_until_measured"] = check_hold_until_measured
+CHECKS["disturbance_accel_max"] = check_disturbance_accel_max
+CHECKS["observer_bandwidth"] = check_observer_bandwidth
 
 #: the FMI 3.0 controller's parameters: the arrays are checked by the slot checks of
 #: their elements (the FMI 2.0 scalars wall1_c_x .. sphere4_R are FMI 2.0 only)
