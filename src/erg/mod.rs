@@ -3,6 +3,20 @@
 //! w' = Delta_w rho_w, theta' = Delta_theta rho_theta (eq. 29), integrated by
 //! explicit Euler at the controller's sample period. Every margin factor is clamped
 //! at zero before it is used (E4), and thresholds use the clamped signed distance (E9).
+//!
+//! # Example
+//!
+//! From rest, the applied reference w moves toward r = (0, 80, 0) at the rate the
+//! margins allow:
+//! ```
+//! use uav_erg::{design::Design, erg::{Governor, Reference}, model::State, params::Params};
+//! let d = Design::new(&Params::paper()).unwrap();
+//! let x = State::at_rest(nalgebra::Vector3::zeros(), 0.0);
+//! let mut gov = Governor::new(&d, &x, None).unwrap(); // eq. 56 checked
+//! let out = gov.step(&d, &x, &Reference::new([0.0, 80.0, 0.0], 0.0));
+//! assert!(out.delta_w > 0.0 && gov.w.y > 0.0 && gov.w.y < 0.01);
+//! assert!((out.thrust - 2.0 * 9.81).abs() < 1e-9); // this sample's control used w = p
+//! ```
 
 //! The margins are computed in their own modules: [`lyapunov`] (the paper's, section 5)
 //! and [`trajectory`] (along the predicted closed loop, with the Lyapunov set as
@@ -26,7 +40,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reference {
     pub r: Vector3<f64>,
-    /// Desired yaw [rad].
+    /// Desired yaw \[rad\].
     pub phi: f64,
 }
 
@@ -84,7 +98,7 @@ pub struct Margins {
 /// Everything one step produces.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOutput {
-    /// Thrust T [N] and body torque tau [N m] to apply now.
+    /// Thrust T \[N\] and body torque tau [N m] to apply now.
     pub thrust: f64,
     pub torque: Vector3<f64>,
     /// The applied reference used for this sample's control.
@@ -93,7 +107,7 @@ pub struct StepOutput {
     /// Delta_w, Delta_theta (eq. 30) of this sample (>= 0).
     pub delta_w: f64,
     pub delta_theta: f64,
-    /// Attitude error alpha~ [rad].
+    /// Attitude error alpha~ \[rad\].
     pub alpha_err: f64,
     pub active: Active,
     pub lyapunov: Lyapunov,

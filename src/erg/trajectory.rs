@@ -30,6 +30,8 @@ use crate::control::{
 use crate::design::Design;
 use crate::error::ParamError;
 use crate::model::{third_column, State};
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use nalgebra::{Matrix2, Matrix3, Quaternion, UnitQuaternion, Vector2, Vector3};
 
 /// The prediction's grid step [s].
