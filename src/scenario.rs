@@ -181,14 +181,16 @@ impl Default for SimSpec {
     }
 }
 
-/// A TOML error on one line: `line N: message` (toml's own text spans several lines
-/// with a source excerpt).
+/// A TOML error on one line: ``line N `source line`: message`` (toml's own text spans
+/// several lines with a source excerpt).
 fn toml_error(e: &toml::de::Error, text: &str) -> ParamError {
     let at = e
         .span()
         .map(|r| {
-            let line = text[..r.start.min(text.len())].matches('\n').count() + 1;
-            format!("line {line}: ")
+            let start = r.start.min(text.len());
+            let line = text[..start].matches('\n').count() + 1;
+            let source = text.lines().nth(line - 1).unwrap_or("").trim();
+            format!("line {line} `{source}`: ")
         })
         .unwrap_or_default();
     let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
