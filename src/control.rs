@@ -1,6 +1,18 @@
 //! The control layer (Problem 1): outer PD loop with thrust vectoring (eq. 10,
 //! App. A), body-frame quaternion PD inner loop (eq. 12-14, E8), and the Lyapunov
 //! functions V_Out (eq. 11) and V_In (eq. 15).
+//!
+//! # Example
+//!
+//! At hover (w = p, at rest) the cascade asks for T = m g and no torque:
+//! ```
+//! use uav_erg::{control::cascade, model::State, params::Params};
+//! let p = Params::paper();
+//! let x = State::at_rest(nalgebra::Vector3::new(1.0, 2.0, -3.0), 0.0);
+//! let c = cascade(&p.vehicle, &p.gains, &x, &x.p, 0.0);
+//! assert!((c.thrust - p.vehicle.m * p.vehicle.g).abs() < 1e-12);
+//! assert!(c.torque.norm() < 1e-12 && c.alpha_err == 0.0);
+//! ```
 
 use crate::model::{yaw_quaternion, State};
 #[cfg(not(feature = "std"))]
@@ -11,7 +23,7 @@ use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 /// What the cascade computes in one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CascadeOutput {
-    /// T = |u| [N] (eq. 10, A.1).
+    /// T = |u| \[N\] (eq. 10, A.1).
     pub thrust: f64,
     /// tau = -hp q~_I - hd omega [N m] (eq. 14).
     pub torque: Vector3<f64>,
@@ -19,7 +31,7 @@ pub struct CascadeOutput {
     pub q_c: UnitQuaternion<f64>,
     /// Body-frame attitude error q~ = q_C^* (x) q with q~_R >= 0 (E8).
     pub q_err: Quaternion<f64>,
-    /// alpha~ = 2 acos(q~_R) [rad].
+    /// alpha~ = 2 acos(q~_R) \[rad\].
     pub alpha_err: f64,
 }
 
@@ -38,7 +50,7 @@ pub fn thrust_vectoring(u: &Vector3<f64>, theta: f64) -> (f64, UnitQuaternion<f6
     thrust_vectoring_yaw(u, &yaw_quaternion(theta))
 }
 
-/// [`thrust_vectoring`] with q_theta = [`yaw_quaternion`](theta) given (a caller that
+/// [`thrust_vectoring`] with q_theta = [`yaw_quaternion`]`(theta)` given (a caller that
 /// holds theta constant over many samples computes it once).
 #[inline(always)]
 pub fn thrust_vectoring_yaw(
@@ -210,7 +222,7 @@ pub fn cascade(
     cascade_yaw(veh, gains, x, w, &yaw_quaternion(theta))
 }
 
-/// [`cascade`] with q_theta = [`yaw_quaternion`](theta) given.
+/// [`cascade`] with q_theta = [`yaw_quaternion`]`(theta)` given.
 #[inline(always)]
 pub fn cascade_yaw(
     veh: &Vehicle,
@@ -219,8 +231,35 @@ pub fn cascade_yaw(
     w: &Vector3<f64>,
     q_theta: &UnitQuaternion<f64>,
 ) -> CascadeOutput {
-    let u = thrust_vector(veh, gains, x, w);
-    let (thrust, q_c, s) = thrust_vectoring_parts(&u, q_theta);
+    cascade_of_u(gains, x, &thrust_vector(veh, gains, x, w), q_theta)
+}
+
+/// [`cascade_yaw`] with an acceleration `a_ff` fed forward in u of eq. 10:
+/// u = m (kp (p - w) + kd p' + g e3 + a_ff) (the disturbance observer's estimate of the
+/// external acceleration, `crate::observer`; with a_ff the true disturbance d,
+/// p'' = g e3 - u/m + d is the nominal outer loop again).
+#[inline(always)]
+pub fn cascade_yaw_ff(
+    veh: &Vehicle,
+    gains: &Gains,
+    x: &State,
+    w: &Vector3<f64>,
+    q_theta: &UnitQuaternion<f64>,
+    a_ff: &Vector3<f64>,
+) -> CascadeOutput {
+    let u = thrust_vector(veh, gains, x, w) + veh.m * a_ff;
+    cascade_of_u(gains, x, &u, q_theta)
+}
+
+/// Thrust vectoring and the inner loop for the thrust vector u.
+#[inline(always)]
+fn cascade_of_u(
+    gains: &Gains,
+    x: &State,
+    u: &Vector3<f64>,
+    q_theta: &UnitQuaternion<f64>,
+) -> CascadeOutput {
+    let (thrust, q_c, s) = thrust_vectoring_parts(u, q_theta);
     // q~ with q_C's normalization applied after the products (a shorter dependency chain)
     let q_err = attitude_error_scaled(&q_c, s, &x.q);
     let q_c = UnitQuaternion::new_unchecked(q_c * s);

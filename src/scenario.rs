@@ -5,7 +5,19 @@
 //! `vehicle.radius`; the constraints handed to the ERG are the scenario's walls moved
 //! by that radius and its spheres grown by it, so that keeping the centre p admissible
 //! keeps the whole shape clear.
+//!
+//! # Example
+//! ```
+//! use uav_erg::scenario::Scenario;
+//! let s = Scenario::paper(); // scenarios/paper.toml
+//! assert_eq!(s.reference_at(10.0).r, nalgebra::Vector3::new(0.0, 80.0, 0.0));
+//! // the sphere handed to the ERG is grown by the vehicle's radius (0.25 m)
+//! assert_eq!(s.params().spheres[0].radius, 8.25);
+//! let e = Scenario::from_toml("name = 1").unwrap_err();
+//! assert!(e.to_string().starts_with("scenario:"));
+//! ```
 
+use crate::disturbance::{FaultSpec, MismatchSpec, SensingSpec, WindSpec};
 use crate::erg::Reference;
 use crate::error::ParamError;
 use crate::model::{yaw_quaternion, State};
@@ -17,12 +29,12 @@ use serde::{Deserialize, Serialize};
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     pub name: String,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration_s: f64,
-    /// Position tolerance for "reached" [m].
+    /// Position tolerance for "reached" \[m\].
     #[serde(default = "default_tol")]
     pub tolerance_m: f64,
-    /// Yaw tolerance for "reached" [deg]: the yaw within it of theta and theta within it
+    /// Yaw tolerance for "reached" \[deg\]: the yaw within it of theta and theta within it
     /// of the final phi (a yaw-only manoeuvre is not reached at t = 0).
     #[serde(default = "default_tol_yaw")]
     pub tolerance_yaw_deg: f64,
@@ -47,6 +59,18 @@ pub struct Scenario {
     /// Motor-level rotor data for the harness's quadrotor plant (SPEC section 12).
     #[serde(default)]
     pub rotors: Option<crate::rotors::RotorsSpec>,
+    /// `[wind]`: constant wind and Dryden turbulence (none by default).
+    #[serde(default)]
+    pub wind: Option<WindSpec>,
+    /// `[sensing]`: measurement noise and delay (exact by default).
+    #[serde(default)]
+    pub sensing: SensingSpec,
+    /// `[mismatch]`: plant parameters scaled against the controller's (none by default).
+    #[serde(default)]
+    pub mismatch: MismatchSpec,
+    /// `[[faults]]`: rotor efficiency drops (none by default).
+    #[serde(default)]
+    pub faults: Vec<FaultSpec>,
 }
 
 fn default_tol() -> f64 {
@@ -79,9 +103,9 @@ fn default_g() -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
 pub enum ShapeSpec {
-    /// A ball of the given radius [m].
+    /// A ball of the given radius \[m\].
     Ball { radius: f64 },
-    /// A box of the given half extents [m] (body frame), e.g. a quadrotor frame.
+    /// A box of the given half extents \[m\] (body frame), e.g. a quadrotor frame.
     Cuboid { half_extents: [f64; 3] },
 }
 
@@ -144,7 +168,7 @@ pub struct InitialSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ReferenceSpec {
-    /// Start time of this reference [s].
+    /// Start time of this reference \[s\].
     pub t: f64,
     pub r: [f64; 3],
     #[serde(default)]
@@ -154,7 +178,7 @@ pub struct ReferenceSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimSpec {
-    /// Step of the ideal plant's RK4 and of the rapier physics [s] (the controller
+    /// Step of the ideal plant's RK4 and of the rapier physics \[s\] (the controller
     /// runs at `erg.erg_step`, which must be a multiple of it).
     #[serde(default = "default_plant_step")]
     pub plant_step_s: f64,
@@ -181,26 +205,26 @@ impl Default for SimSpec {
     }
 }
 
-/// A TOML error on one line: ``line N `source line`: message`` (toml's own text spans
-/// several lines with a source excerpt).
-fn toml_error(e: &toml::de::Error, text: &str) -> ParamError {
-    let at = e
-        .span()
-        .map(|r| {
-            let start = r.start.min(text.len());
-            let line = text[..start].matches('\n').count() + 1;
-            let source = text.lines().nth(line - 1).unwrap_or("").trim();
-            format!("line {line} `{source}`: ")
-        })
-        .unwrap_or_default();
-    let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
-    ParamError::Scenario(format!("{at}{msg}"))
+/// A TOML error on one line: "line L, column C: message" (the parser's own text spans
+/// several lines with the source excerpt).
+pub fn one_line(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+            format!("TOML line {line}, column {col}: {}", msg.trim())
+        }
+        None => msg.trim().to_string(),
+    }
 }
 
 impl Scenario {
     /// Parse TOML text.
     pub fn from_toml(text: &str) -> Result<Scenario, ParamError> {
-        let s: Scenario = toml::from_str(text).map_err(|e| toml_error(&e, text))?;
+        let s: Scenario =
+            toml::from_str(text).map_err(|e| ParamError::Scenario(one_line(text, &e)))?;
         s.check()?;
         Ok(s)
     }
@@ -304,6 +328,7 @@ impl Scenario {
                 "must be finite",
             ));
         }
+        crate::disturbance::validate(&self.wind, &self.sensing, &self.mismatch, &self.faults)?;
         Ok(())
     }
 

@@ -35,6 +35,10 @@ pub enum Command {
     /// Fly scenarios with the ERG and with the MPC reference governor (ideal plant):
     /// a markdown table, compare.json and a PNG top view of both paths.
     Compare(CompareArgs),
+    /// The paper flight through the step probe of `bench`'s footprint (run by it
+    /// under valgrind; see harness/src/footprint.rs).
+    #[command(hide = true)]
+    FootprintProbe,
 }
 
 impl Command {
@@ -45,6 +49,11 @@ impl Command {
             Command::Bench(a) => bench(&a),
             Command::Campaign(a) => campaign(&a),
             Command::Compare(a) => compare(&a),
+            Command::FootprintProbe => {
+                let (steps, _) = crate::footprint::probe(false)?;
+                println!("steps {steps}");
+                Ok(())
+            }
         }
     }
 }
@@ -84,7 +93,7 @@ pub struct FlyArgs {
     /// The plant to fly on.
     #[arg(long, value_enum, default_value_t = PlantKind::Ideal)]
     pub plant: PlantKind,
-    /// Output directory [default: out/<scenario>-<plant>, with -no-erg for --no-erg].
+    /// Output directory (default: `out/<scenario>-<plant>`, with `-no-erg` for --no-erg).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Turn the ERG off (w = r, theta = phi) to see what it prevents.
@@ -133,9 +142,23 @@ pub struct CampaignArgs {
     /// No progress bar.
     #[arg(long)]
     pub no_progress: bool,
+    /// A robustness file (e.g. scenarios/robustness.toml): fly every disturbance class
+    /// on the same random geometries, with and without the robust margin; writes
+    /// robustness.json, robustness.md and robustness.png.
+    #[arg(long)]
+    pub robustness: Option<PathBuf>,
 }
 
 fn campaign(a: &CampaignArgs) -> Result<(), HarnessError> {
+    if let Some(file) = &a.robustness {
+        let f = crate::robustness::RobustnessFile::from_file(file)?;
+        let threads = a.threads.map_or(0, |t| t as usize);
+        let r = crate::robustness::run(&f, a.cases, a.seed, a.plant, threads, !a.no_progress)?;
+        crate::robustness::write(&a.out, &r)?;
+        print!("{}", crate::robustness::table(&r));
+        println!("-> {}", a.out.join("robustness.json").display());
+        return Ok(());
+    }
     let opts = crate::campaign::CampaignOptions {
         cases: a.cases,
         plant: a.plant,

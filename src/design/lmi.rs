@@ -5,13 +5,30 @@
 //! A(a) = [[0, 1], [-kp cos a, -kd cos a]] (E2). With 2x2 matrices, a PSD constraint
 //! N >= 0 is the cone (n11 + n22, n11 - n22, 2 n12) in SOC(3), and t <= sqrt(det Q) is
 //! (q11 + q22, q11 - q22, 2 q12, 2 t) in SOC(4); maximizing t maximizes log det Q.
+//!
+//! # Example
+//! ```
+//! use nalgebra::Vector2;
+//! use uav_erg::design::lmi::solve;
+//! let (kp, kd, dalpha) = (1.0966, 1.4661, 35f64.to_radians());
+//! let pw = solve("P_W", kp, kd, dalpha, Vector2::new(1.0, 0.0)).unwrap(); // eq. 47
+//! assert!(pw.p[(0, 0)] > 0.0 && pw.p.determinant() > 0.0);
+//! assert!(pw.q[(0, 0)] <= 1.0 + 1e-7); // c^T Q c <= 1
+//! ```
 
+#[cfg(feature = "std")]
 use crate::error::ParamError;
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
+#[cfg(feature = "std")]
 use clarabel::algebra::CscMatrix;
+#[cfg(feature = "std")]
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::Matrix2;
+#[cfg(feature = "std")]
+use nalgebra::Vector2;
 
 /// A(a) of eq. 43 with the signs of E2.
 pub fn a_matrix(kp: f64, kd: f64, a: f64) -> Matrix2<f64> {
@@ -27,6 +44,7 @@ pub struct LyapunovMatrix {
     pub iterations: u32,
 }
 
+#[cfg(feature = "std")]
 fn dense_to_csc(rows: &[[f64; 4]]) -> CscMatrix<f64> {
     let m = rows.len();
     let (mut colptr, mut rowval, mut nzval) = (vec![0usize], Vec::new(), Vec::new());
@@ -42,6 +60,7 @@ fn dense_to_csc(rows: &[[f64; 4]]) -> CscMatrix<f64> {
     CscMatrix::new(m, 4, colptr, rowval, nzval)
 }
 
+#[cfg(feature = "std")]
 /// Solve max log det Q s.t. the Lyapunov inequalities at a in {0, dalpha} and
 /// c^T Q c <= 1; return P = Q^-1 (so that P >= c c^T and A^T P + P A <= 0).
 pub fn solve(
@@ -50,6 +69,22 @@ pub fn solve(
     kd: f64,
     dalpha: f64,
     c: Vector2<f64>,
+) -> Result<LyapunovMatrix, ParamError> {
+    solve_with_decay(problem, kp, kd, dalpha, c, 0.0)
+}
+
+#[cfg(feature = "std")]
+/// [`solve`] with a guaranteed decay rate `lambda` >= 0: the Lyapunov inequalities
+/// become A(a) Q + Q A(a)^T + 2 lambda Q <= 0 (in P: A^T P + P A <= -2 lambda P, so
+/// V = x^T P x decays at least as e^{-2 lambda t}); `lambda` = 0 is [`solve`]'s problem,
+/// with the same coefficients (the robust margin, `design::robust`, needs lambda > 0).
+pub fn solve_with_decay(
+    problem: &'static str,
+    kp: f64,
+    kd: f64,
+    dalpha: f64,
+    c: Vector2<f64>,
+    lambda: f64,
 ) -> Result<LyapunovMatrix, ParamError> {
     // x = (q11, q12, q22, t); cones use s = b - A x.
     let mut rows: Vec<[f64; 4]> = vec![
@@ -62,9 +97,21 @@ pub fn solve(
         let ca = a.cos();
         // N = -(A Q + Q A^T): n11 = -2 q12, n12 = kp ca q11 + kd ca q12 - q22,
         // n22 = 2 kp ca q12 + 2 kd ca q22
-        let n11 = [0.0, -2.0, 0.0, 0.0];
-        let n12 = [kp * ca, kd * ca, -1.0, 0.0];
-        let n22 = [0.0, 2.0 * kp * ca, 2.0 * kd * ca, 0.0];
+        // (with the decay: N = -(A Q + Q A^T) - 2 lambda Q)
+        let l2 = 2.0 * lambda;
+        let (n11, n12, n22) = if lambda == 0.0 {
+            (
+                [0.0, -2.0, 0.0, 0.0],
+                [kp * ca, kd * ca, -1.0, 0.0],
+                [0.0, 2.0 * kp * ca, 2.0 * kd * ca, 0.0],
+            )
+        } else {
+            (
+                [-l2, -2.0, 0.0, 0.0],
+                [kp * ca, kd * ca - l2, -1.0, 0.0],
+                [0.0, 2.0 * kp * ca, 2.0 * kd * ca - l2, 0.0],
+            )
+        };
         let mut r1 = [0.0; 4];
         let mut r2 = [0.0; 4];
         let mut r3 = [0.0; 4];

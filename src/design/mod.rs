@@ -1,12 +1,23 @@
 //! The offline design (SPEC section 4): everything that depends only on the
 //! parameters, computed once into an immutable [`Design`] that the per-sample code
 //! borrows. Deterministic: the same parameters give the same design, bit for bit.
+//!
+//! # Example
+//! ```
+//! use uav_erg::{design::Design, params::Params};
+//! let d = Design::new(&Params::paper()).unwrap();
+//! assert!(d.epsilon > 0.0 && d.epsilon < 1.0);
+//! assert!(d.params.limits.dalpha < d.dalpha_max); // eq. 19 (E1)
+//! for c in &d.conditions {
+//!     println!("{}: {} ({})", c.name, c.value, if c.holds { "holds" } else { "fails" });
+//! }
+//! ```
 
 pub mod data;
 pub mod inner;
-#[cfg(feature = "std")]
 pub mod lmi;
 pub mod outer;
+pub mod robust;
 
 use crate::error::ParamError;
 #[cfg(not(feature = "std"))]
@@ -36,7 +47,7 @@ pub struct Design {
     pub j_inv: Matrix3<f64>,
     /// epsilon of eq. 11.
     pub epsilon: f64,
-    /// The admissible Delta-alpha for this epsilon (corrected Q_Out, E1) [rad].
+    /// The admissible Delta-alpha for this epsilon (corrected Q_Out, E1) \[rad\].
     pub dalpha_max: f64,
     /// Gamma_dalpha = chi_Out(Delta-alpha) (eq. 32).
     pub gamma_dalpha: f64,
@@ -48,7 +59,7 @@ pub struct Design {
     /// Gamma_tau (eq. 35) and the largest level set inside |tau| <= tau_max.
     pub gamma_tau: f64,
     pub gamma_tau_level: f64,
-    /// phi_In(Gamma_tau) [rad]: restriction (37) asks Delta-alpha below it.
+    /// phi_In(Gamma_tau) \[rad\]: restriction (37) asks Delta-alpha below it.
     pub phi_in_gamma_tau: f64,
     /// P_W (eq. 47) and P_T (eq. 42), 2x2 (the 6x6 forms are these (x) I3).
     pub p_w: Matrix2<f64>,
@@ -57,10 +68,14 @@ pub struct Design {
     pub cw_pinv_cw: f64,
     /// Gamma_T (eq. 44).
     pub gamma_t: f64,
-    /// chi_Out(alpha) at 0.5 deg steps from 0 to Delta-alpha: (alpha [rad], chi).
+    /// chi_Out(alpha) at 0.5 deg steps from 0 to Delta-alpha: (alpha \[rad\], chi).
     pub chi_table: Vec<(f64, f64)>,
     /// The theory report.
     pub conditions: Vec<Condition>,
+    /// The robust margin when `erg.disturbance_accel_max` > 0: then `p_w` and
+    /// `cw_pinv_cw` are its decaying P, and `params`' walls and spheres are tightened
+    /// by its bound (the constraints the ERG enforces).
+    pub robust: Option<robust::RobustMargin>,
 }
 
 /// Resolution of [`Design::chi_table`].
@@ -141,6 +156,11 @@ impl Design {
         let pw = lmi::solve("P_W", kp, kd, lim.dalpha, Vector2::new(1.0, 0.0))?;
         let c_t = Vector2::new(kp, kd);
         let pt = lmi::solve("P_T", kp, kd, lim.dalpha, c_t)?;
+        let rm = match params.erg.disturbance_accel_max {
+            d if d > 0.0 => Some(robust::design(kp, kd, lim.dalpha, d)?),
+            _ => None,
+        };
+        let pw = rm.map_or(pw, |r| r.lyap);
         let cw_pinv_cw = pw.q[(0, 0)];
         let gamma_t =
             (lim.t_max - veh.m * veh.g).powi(2) / (veh.m * veh.m * c_t.dot(&(pt.q * c_t)));
@@ -162,9 +182,10 @@ impl Design {
             gamma_t,
             chi_table,
             conditions: Vec::new(),
+            robust: rm,
             params,
         };
-        d.report_and_check()
+        d.tightened().report_and_check()
     }
 
     /// The design for `params` reusing this one's offline part: when `params` has the
@@ -180,12 +201,27 @@ impl Design {
             || params.gains != p.gains
             || params.limits != p.limits
             || params.choices != p.choices
+            || params.erg.disturbance_accel_max != p.erg.disturbance_accel_max
         {
             return Design::new(params);
         }
         let mut d = self.clone();
         d.params = params.validated()?;
-        d.report_and_check()
+        d.tightened().report_and_check()
+    }
+
+    /// Walls moved and spheres grown by the robust margin's bound (none without it).
+    #[cfg(feature = "std")]
+    fn tightened(mut self) -> Design {
+        if let Some(r) = &self.robust {
+            for w in &mut self.params.walls {
+                w.d -= r.bound; // c^T p + d >= b, |c| = 1 after validation
+            }
+            for s in &mut self.params.spheres {
+                s.radius += r.bound;
+            }
+        }
+        self
     }
 
     /// The design carried as data (see [`data`]): the parameters and every offline
@@ -194,7 +230,7 @@ impl Design {
     /// The values are checked as [`Design::new`] checks its own results; an error names
     /// the field and the rule.
     pub fn from_data(data: &data::DesignData) -> Result<Design, ParamError> {
-        let d = data.to_design_unchecked()?;
+        let d = data.design_unchecked()?;
         data::check_design(&d)?;
         let chi_table = chi_table(&d.params, d.epsilon);
         Design { chi_table, ..d }.report_and_check()
@@ -287,6 +323,17 @@ impl Design {
                 rule: "value > 0".into(),
             },
         ];
+        if let Some(r) = &self.robust {
+            c.push(Condition {
+                name: "robust margin: walls and spheres tightened by b [m]".into(),
+                value: r.bound,
+                holds: r.bound.is_finite() && r.lambda > 0.0,
+                rule: format!(
+                    "b = sqrt(c_W^T P^-1 c_W) sqrt(P_22) d_max / lambda, d_max = {} m/s^2, lambda = {:.4} 1/s (README \"Robust margin\")",
+                    r.d_max, r.lambda
+                ),
+            });
+        }
         let zeta = p.erg.zeta;
         for (i, s) in p.spheres.iter().enumerate() {
             for (k, t) in p.spheres.iter().enumerate().skip(i + 1) {

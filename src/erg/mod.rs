@@ -3,6 +3,20 @@
 //! w' = Delta_w rho_w, theta' = Delta_theta rho_theta (eq. 29), integrated by
 //! explicit Euler at the controller's sample period. Every margin factor is clamped
 //! at zero before it is used (E4), and thresholds use the clamped signed distance (E9).
+//!
+//! # Example
+//!
+//! From rest, the applied reference w moves toward r = (0, 80, 0) at the rate the
+//! margins allow:
+//! ```
+//! use uav_erg::{design::Design, erg::{Governor, Reference}, model::State, params::Params};
+//! let d = Design::new(&Params::paper()).unwrap();
+//! let x = State::at_rest(nalgebra::Vector3::zeros(), 0.0);
+//! let mut gov = Governor::new(&d, &x, None).unwrap(); // eq. 56 checked
+//! let out = gov.step(&d, &x, &Reference::new([0.0, 80.0, 0.0], 0.0));
+//! assert!(out.delta_w > 0.0 && gov.w.y > 0.0 && gov.w.y < 0.01);
+//! assert!((out.thrust - 2.0 * 9.81).abs() < 1e-9); // this sample's control used w = p
+//! ```
 
 //! The margins are computed in their own modules: [`lyapunov`] (the paper's, section 5).
 
@@ -14,15 +28,15 @@ use crate::control::CascadeOutput;
 use crate::design::Design;
 use crate::error::ParamError;
 use crate::model::{wrap_angle, yaw_of, yaw_quaternion, State};
-use nalgebra::{UnitQuaternion, Vector3};
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
+use nalgebra::{UnitQuaternion, Vector3};
 
 /// The guidance reference (r, phi).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Reference {
     pub r: Vector3<f64>,
-    /// Desired yaw [rad].
+    /// Desired yaw \[rad\].
     pub phi: f64,
 }
 
@@ -75,7 +89,7 @@ pub struct Margins {
 /// Everything one step produces.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepOutput {
-    /// Thrust T [N] and body torque tau [N m] to apply now.
+    /// Thrust T \[N\] and body torque tau [N m] to apply now.
     pub thrust: f64,
     pub torque: Vector3<f64>,
     /// The applied reference used for this sample's control.
@@ -84,7 +98,7 @@ pub struct StepOutput {
     /// Delta_w, Delta_theta (eq. 30) of this sample (>= 0).
     pub delta_w: f64,
     pub delta_theta: f64,
-    /// Attitude error alpha~ [rad].
+    /// Attitude error alpha~ \[rad\].
     pub alpha_err: f64,
     pub active: Active,
     pub lyapunov: Lyapunov,
@@ -245,6 +259,39 @@ impl Governor {
             lyapunov: lyap,
             cascade: c,
         }
+    }
+
+    /// [`Governor::step`] with the acceleration `a_ff` fed forward in u of eq. 10 (the
+    /// disturbance observer's estimate, [`crate::observer::Observed`]); the margins are
+    /// those of the compensated cascade.
+    #[inline(always)]
+    pub fn step_ff(
+        &mut self,
+        design: &Design,
+        x: &State,
+        reference: &Reference,
+        a_ff: &Vector3<f64>,
+    ) -> StepOutput {
+        let (c, lyap) = lyapunov::evaluate_ff(design, x, &self.w, &self.q_theta(), a_ff);
+        let Margins {
+            delta_w,
+            delta_theta,
+            active,
+        } = lyapunov::margins(design, &self.w, &c, &lyap);
+        let out = StepOutput {
+            thrust: c.thrust,
+            torque: c.torque,
+            w: self.w,
+            theta: self.theta,
+            delta_w,
+            delta_theta,
+            alpha_err: c.alpha_err,
+            active,
+            lyapunov: lyap,
+            cascade: c,
+        };
+        self.integrate(design, &out, reference);
+        out
     }
 
     /// w' = Delta_w rho_w, theta' = Delta_theta rho_theta (eq. 29), one Euler step.

@@ -22,6 +22,19 @@
 //! - Outputs read in initialization mode or right after `fmi2ExitInitializationMode`
 //!   are a preview of sample 0 with the current inputs (the governor does not move).
 //! - The quaternion input is normalized; a zero quaternion is an error.
+//! - `hold_until_measured` (Integer 0/1, default 0): masters without initial value
+//!   propagation (fmpy's `simulate_ssp` sets every connector to 0 and steps before
+//!   any connection is applied) hand the controller the all-zero measured state on
+//!   their first step(s). With 1, a communication step *before the first valid
+//!   measurement* whose 13 state inputs (p, v, q, omega) are all exactly 0 means "no
+//!   measurement has arrived" (q = 0 is not a rotation, so it cannot be a
+//!   measurement): its samples are consumed, the governor holds w, theta, and the
+//!   command is zero (T = 0, tau = 0, Delta_w = Delta_theta = 0,
+//!   `active_constraint` = 0). Any other invalid input (a zero quaternion with a
+//!   non-zero p, NaN, ...) and the all-zero state after a valid measurement (a lost
+//!   sensor in flight, not a late start) stay errors. With 0 (the default) the
+//!   all-zero state is an error as any zero quaternion. The SSP's paper parameter
+//!   set turns it on ([`SSP_PARAMETERS`]).
 
 use crate::common::{inertia, params_key};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -30,6 +43,7 @@ use std::sync::Arc;
 use uav_erg::design::Design;
 use uav_erg::erg::{Active, Governor, Reference, StepOutput};
 use uav_erg::model::State;
+use uav_erg::observer::DisturbanceObserver;
 use uav_erg::params::{DesignChoices, ErgTuning, Gains, Limits, Params, Sphere, Vehicle, Wall};
 use uav_erg_fmu_common::bytes::{self, Reader};
 use uav_erg_fmu_common::logger::{DESIGN, EVENTS};
@@ -99,6 +113,8 @@ variables! {
         DELTA = V::param("delta", "m", 1.0, "delta: static safety margin, 0 < delta < zeta (eq. 50, 53)"),
         CIRCULATION_A = V::param("circulation_a", "", 1.0, "a of eq. 55: mix of the two circulation directions").range(0.0, 1.0),
         ERG_STEP = V::param("erg_step", "s", 0.001, "Controller sample period and ERG integration step (<= 0.1 s)"),
+        DISTURBANCE_ACCEL_MAX = V::param("disturbance_accel_max", "m/s2", 0.0, "Robust margin: walls and spheres tightened for an external acceleration bounded by this (0 = off)"),
+        OBSERVER_BANDWIDTH = V::param("observer_bandwidth", "rad/s", 0.0, "Disturbance observer bandwidth; its estimate is fed forward in u of eq. 10 (0 = off)"),
 
         WALL1_C_X = V::param("wall1_c_x", "", FRAC_1_SQRT_2, "Wall 1 normal c, x: constraint c^T p + d >= 0 (normalized on use)").element_of(R::WALL_C as u32, 0),
         WALL1_C_Y = V::param("wall1_c_y", "", FRAC_1_SQRT_2, "Wall 1 normal c, y").element_of(R::WALL_C as u32, 1),
@@ -144,11 +160,32 @@ variables! {
 variables! {
     /// The Integer variables of the controller.
     pub enum I: Int32 {
-        ACTIVE = V::int_output("active_constraint", "Which margin is the minimum in Delta_w: 1 attitude (eq. 33), 2 torque (eq. 38), 3 thrust (eq. 45), 10 + k wall k = 1..9 (eq. 49), 20 + k sphere k = 1..9 (eq. 52); FMI 3.0 beyond 9: 1000 + k wall k, 2000 + k sphere k"),
+        ACTIVE = V::int_output("active_constraint", "Which margin is the minimum in Delta_w (0: no measurement yet, hold_until_measured): 1 attitude (eq. 33), 2 torque (eq. 38), 3 thrust (eq. 45), 10 + k wall k = 1..9 (eq. 49), 20 + k sphere k = 1..9 (eq. 52); FMI 3.0 beyond 9: 1000 + k wall k, 2000 + k sphere k"),
         N_WALLS = V::int_param("n_walls", 1, "Number of walls (FMI 2.0: wall1..wall4 used; FMI 3.0: the length of wall_c, wall_d)").range(0.0, 4.0).structural(MAX_CONSTRAINTS),
         N_SPHERES = V::int_param("n_spheres", 1, "Number of spheres (FMI 2.0: sphere1..sphere4 used; FMI 3.0: the length of sphere_center, sphere_R)").range(0.0, 4.0).structural(MAX_CONSTRAINTS),
+        HOLD_UNTIL_MEASURED = V::int_param("hold_until_measured", 0, "1: before the first valid measurement, a step whose measured state (p, v, q, omega) is all zero (no measurement yet: q = 0 is not a rotation) holds the governor and outputs a zero command (active_constraint = 0) instead of failing, for masters without initial value propagation (fmpy simulate_ssp); 0: such a step is an error").range(0.0, 1.0),
     }
 }
+
+/// The SSP's paper parameter set: the table's start values except these (name, value).
+pub const SSP_PARAMETERS: &[(&str, f64)] = &[(I::TABLE[I::HOLD_UNTIL_MEASURED as usize].name, 1.0)];
+
+/// The state inputs p, v, q, omega.
+const STATE_INPUTS: [R; 13] = [
+    R::P_X,
+    R::P_Y,
+    R::P_Z,
+    R::V_X,
+    R::V_Y,
+    R::V_Z,
+    R::Q_W,
+    R::Q_X,
+    R::Q_Y,
+    R::Q_Z,
+    R::OMEGA_X,
+    R::OMEGA_Y,
+    R::OMEGA_Z,
+];
 
 /// The largest `n_walls` / `n_spheres` of the FMI 3.0 controller (the arrays are
 /// allocated in Configuration Mode; each constraint costs one margin per sample).
@@ -212,6 +249,8 @@ pub fn params_from(v: &Values) -> Params {
             delta: v[R::DELTA],
             circulation_a: v[R::CIRCULATION_A],
             erg_step: v[R::ERG_STEP],
+            disturbance_accel_max: v[R::DISTURBANCE_ACCEL_MAX],
+            observer_bandwidth: v[R::OBSERVER_BANDWIDTH],
         },
         walls: (0..n_walls)
             .map(|k| Wall {
@@ -258,6 +297,27 @@ pub fn active_code(a: Active) -> i32 {
         Active::Sphere(j) if j >= 9 => 2001 + j as i32,
         a => a.code(),
     }
+}
+
+/// The outputs of a sample without a measurement (`hold_until_measured`): zero
+/// command, the held w and theta, no margin, no active constraint (0).
+fn write_no_measurement(v: &mut Values, gov: &Governor) {
+    for r in [
+        R::T,
+        R::TAU_X,
+        R::TAU_Y,
+        R::TAU_Z,
+        R::DELTA_W,
+        R::DELTA_THETA,
+        R::ALPHA_ERR_DEG,
+    ] {
+        v[r] = 0.0;
+    }
+    v[R::W_X] = gov.w.x;
+    v[R::W_Y] = gov.w.y;
+    v[R::W_Z] = gov.w.z;
+    v[R::THETA] = gov.theta;
+    v[I::ACTIVE] = 0;
 }
 
 fn write_outputs(v: &mut Values, o: &StepOutput) {
@@ -343,14 +403,23 @@ fn log_design(d: &Design, log: &Logger) {
     }
 }
 
+/// The observer bandwidth parameter.
+fn values_bandwidth(values: &Values) -> f64 {
+    params_from(values).erg.observer_bandwidth
+}
+
 /// The controller model: the immutable design, the governor state and the sample clock.
 #[derive(Debug, Clone)]
 pub struct Controller {
     design: Arc<Design>,
     gov: Governor,
+    /// The disturbance observer when `observer_bandwidth` > 0.
+    obs: Option<DisturbanceObserver>,
     /// Index of the next sample (at `t0 + next * erg_step`).
     next: u64,
     t0: f64,
+    /// A valid measured state has been stepped on (`hold_until_measured` ends).
+    measured: bool,
     /// The parameter values the design was built from (for reuse on load).
     key: Vec<u64>,
 }
@@ -391,32 +460,54 @@ impl Model for Controller {
                 gov.w.x, gov.w.y, gov.w.z, gov.theta
             ),
         );
+        let bw = design.params.erg.observer_bandwidth;
         Ok(Controller {
+            obs: (bw > 0.0).then(|| DisturbanceObserver::new(bw)),
             design: Arc::new(design),
             gov,
             next: 0,
             t0: start_time,
+            measured: false,
             key: params_key(values, R::TABLE, I::TABLE),
         })
     }
 
-    fn do_step(
-        &mut self,
-        values: &mut Values,
-        t: f64,
-        h: f64,
-        _log: &Logger,
-    ) -> Result<(), String> {
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String> {
         let dt = self.design.params.erg.erg_step;
         let end = t + h;
         let tol = 1e-6 * dt;
         if self.t0 + self.next as f64 * dt >= end - tol {
             return Ok(());
         }
+        if !self.measured
+            && values[I::HOLD_UNTIL_MEASURED] == 1
+            && STATE_INPUTS.iter().all(|&i| values[i] == 0.0)
+        {
+            while self.t0 + self.next as f64 * dt < end - tol {
+                self.next += 1;
+            }
+            write_no_measurement(values, &self.gov);
+            log.debug(
+                EVENTS,
+                &format!(
+                    "t = {t}: no measurement yet (all-zero state): governor held, zero command"
+                ),
+            );
+            return Ok(());
+        }
         let x = state_from(values)?;
+        self.measured = true;
         let r = reference_from(values);
         while self.t0 + self.next as f64 * dt < end - tol {
-            let out = self.gov.step(&self.design, &x, &r);
+            let out = match &mut self.obs {
+                None => self.gov.step(&self.design, &x, &r),
+                Some(o) => {
+                    o.update(&x.v, dt);
+                    let out = self.gov.step_ff(&self.design, &x, &r, &o.estimate());
+                    o.commanded(&self.design, out.thrust, &x);
+                    out
+                }
+            };
             write_outputs(values, &out);
             self.next += 1;
         }
@@ -434,6 +525,12 @@ impl Model for Controller {
             bytes::put_f64(out, x);
         }
         bytes::put_u64(out, self.next);
+        bytes::put_u64(out, self.measured as u64);
+        if let Some(o) = &self.obs {
+            for x in o.to_array() {
+                bytes::put_f64(out, x);
+            }
+        }
     }
 
     fn load(
@@ -447,6 +544,17 @@ impl Model for Controller {
         let theta = r.f64()?;
         let t0 = r.f64()?;
         let next = r.u64()?;
+        let measured = r.u64()? != 0;
+        let bw = values_bandwidth(values);
+        let obs = if bw > 0.0 {
+            let mut a = [0.0; 12];
+            for x in &mut a {
+                *x = r.f64()?;
+            }
+            Some(DisturbanceObserver::from_array(bw, &a))
+        } else {
+            None
+        };
         r.finish()?;
         let key = params_key(values, R::TABLE, I::TABLE);
         let design = match current {
@@ -454,10 +562,12 @@ impl Model for Controller {
             _ => Arc::new(Self::design_for(values, log)?),
         };
         Ok(Controller {
+            obs,
             design,
             gov: Governor::at(w, theta),
             next,
             t0,
+            measured,
             key,
         })
     }
