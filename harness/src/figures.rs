@@ -875,7 +875,7 @@ pub fn robustness(path: &Path, r: &crate::robustness::Report) -> Result<(), Harn
     let root = BitMapBackend::new(path, (1500, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fig(e.to_string()))?;
     let title = format!(
-        "Robustness on {} ({} cases per class; robust margin: d_max = {} m/s^2, b = {:.2} m)",
+        "Robustness on {} ({} cases per class): orange without, blue with the robust margin (d_max = {} m/s^2, b = {:.2} m)",
         r.plant, r.cases_per_class, r.robust_margin_accel, r.robust_margin_m
     );
     let root = root

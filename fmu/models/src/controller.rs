@@ -97,8 +97,6 @@ variables! {
         DELTA = V::param("delta", "m", 1.0, "delta: static safety margin, 0 < delta < zeta (eq. 50, 53)"),
         CIRCULATION_A = V::param("circulation_a", "", 1.0, "a of eq. 55: mix of the two circulation directions").range(0.0, 1.0),
         ERG_STEP = V::param("erg_step", "s", 0.001, "Controller sample period and ERG integration step (<= 0.1 s)"),
-        DISTURBANCE_ACCEL_MAX = V::param("disturbance_accel_max", "m/s2", 0.0, "Robust margin: walls and spheres tightened for an external acceleration bounded by this (0 = off)"),
-        OBSERVER_BANDWIDTH = V::param("observer_bandwidth", "rad/s", 0.0, "Disturbance observer bandwidth; its estimate is fed forward in u of eq. 10 (0 = off)"),
 
         WALL1_C_X = V::param("wall1_c_x", "", FRAC_1_SQRT_2, "Wall 1 normal c, x: constraint c^T p + d >= 0 (normalized on use)"),
         WALL1_C_Y = V::param("wall1_c_y", "", FRAC_1_SQRT_2, "Wall 1 normal c, y"),
@@ -133,6 +131,8 @@ variables! {
         SPHERE4_Y = V::param("sphere4_y", "m", 0.0, "Sphere 4 centre y"),
         SPHERE4_Z = V::param("sphere4_z", "m", 0.0, "Sphere 4 centre z"),
         SPHERE4_R = V::param("sphere4_R", "m", 0.0, "Sphere 4 radius R"),
+        DISTURBANCE_ACCEL_MAX = V::param("disturbance_accel_max", "m/s2", 0.0, "Robust margin: walls and spheres tightened for an external acceleration bounded by this (0 = off)"),
+        OBSERVER_BANDWIDTH = V::param("observer_bandwidth", "rad/s", 0.0, "Disturbance observer bandwidth; its estimate is fed forward in u of eq. 10 (0 = off)"),
     }
 }
 

@@ -54,6 +54,7 @@ fn controller_names_are_those_of_spec_section_9() {
     for i in 1..=4 {
         params += &format!(" sphere{i}_x sphere{i}_y sphere{i}_z sphere{i}_R");
     }
+    params += " disturbance_accel_max observer_bandwidth"; // issue 10, appended
     params += " n_walls n_spheres";
     assert_eq!(names::<Controller>(Causality::Parameter).join(" "), params);
     assert_eq!(names::<Plant>(Causality::Output).join(" "), state);
@@ -91,4 +92,20 @@ fn guids_differ_between_models_and_documentation_names_them() {
     assert_eq!(guid::<Controller>().len(), 38);
     let doc = documentation_of::<Controller>();
     assert!(doc.contains(&guid::<Controller>()) && doc.contains("active_constraint"));
+}
+
+#[test]
+fn the_robust_margin_and_the_observer_are_controller_parameters() {
+    let mut v = Values::start(Controller::REALS, Controller::INTEGERS);
+    let set = |v: &mut Values, n: &str, x: f64| {
+        let var = Controller::REALS.iter().find(|r| r.name == n).unwrap();
+        v.real[var.vr as usize] = x;
+    };
+    set(&mut v, "disturbance_accel_max", 0.5);
+    set(&mut v, "observer_bandwidth", 2.0);
+    let p = params_from(&v);
+    assert_eq!(p.erg.disturbance_accel_max, 0.5);
+    assert_eq!(p.erg.observer_bandwidth, 2.0);
+    let d = uav_erg::design::Design::new(&p).unwrap();
+    assert!(d.robust.is_some_and(|r| r.bound > 0.0));
 }
