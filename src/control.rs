@@ -1,15 +1,29 @@
 //! The control layer (Problem 1): outer PD loop with thrust vectoring (eq. 10,
 //! App. A), body-frame quaternion PD inner loop (eq. 12-14, E8), and the Lyapunov
 //! functions V_Out (eq. 11) and V_In (eq. 15).
+//!
+//! # Example
+//!
+//! At hover (w = p, at rest) the cascade asks for T = m g and no torque:
+//! ```
+//! use uav_erg::{control::cascade, model::State, params::Params};
+//! let p = Params::paper();
+//! let x = State::at_rest(nalgebra::Vector3::new(1.0, 2.0, -3.0), 0.0);
+//! let c = cascade(&p.vehicle, &p.gains, &x, &x.p, 0.0);
+//! assert!((c.thrust - p.vehicle.m * p.vehicle.g).abs() < 1e-12);
+//! assert!(c.torque.norm() < 1e-12 && c.alpha_err == 0.0);
+//! ```
 
 use crate::model::{yaw_quaternion, State};
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use crate::params::{Gains, Vehicle};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 /// What the cascade computes in one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CascadeOutput {
-    /// T = |u| [N] (eq. 10, A.1).
+    /// T = |u| \[N\] (eq. 10, A.1).
     pub thrust: f64,
     /// tau = -hp q~_I - hd omega [N m] (eq. 14).
     pub torque: Vector3<f64>,
@@ -17,7 +31,7 @@ pub struct CascadeOutput {
     pub q_c: UnitQuaternion<f64>,
     /// Body-frame attitude error q~ = q_C^* (x) q with q~_R >= 0 (E8).
     pub q_err: Quaternion<f64>,
-    /// alpha~ = 2 acos(q~_R) [rad].
+    /// alpha~ = 2 acos(q~_R) \[rad\].
     pub alpha_err: f64,
 }
 
@@ -36,7 +50,7 @@ pub fn thrust_vectoring(u: &Vector3<f64>, theta: f64) -> (f64, UnitQuaternion<f6
     thrust_vectoring_yaw(u, &yaw_quaternion(theta))
 }
 
-/// [`thrust_vectoring`] with q_theta = [`yaw_quaternion`](theta) given (a caller that
+/// [`thrust_vectoring`] with q_theta = [`yaw_quaternion`]`(theta)` given (a caller that
 /// holds theta constant over many samples computes it once).
 #[inline(always)]
 pub fn thrust_vectoring_yaw(
@@ -208,7 +222,7 @@ pub fn cascade(
     cascade_yaw(veh, gains, x, w, &yaw_quaternion(theta))
 }
 
-/// [`cascade`] with q_theta = [`yaw_quaternion`](theta) given.
+/// [`cascade`] with q_theta = [`yaw_quaternion`]`(theta)` given.
 #[inline(always)]
 pub fn cascade_yaw(
     veh: &Vehicle,

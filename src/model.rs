@@ -1,5 +1,23 @@
 //! The VTOL model of eq. 2 (z down, thrust along -b3) and the ideal RK4 plant.
+//!
+//! # Example
+//!
+//! The ideal plant holds a hover under T = m g:
+//! ```
+//! use uav_erg::model::{Command, IdealPlant, Plant, State};
+//! use uav_erg::params::Vehicle;
+//! let v = Vehicle::paper();
+//! let x0 = State::at_rest(nalgebra::Vector3::new(0.0, 0.0, -5.0), 0.3);
+//! let mut plant = IdealPlant::new(&v, x0, 1e-3);
+//! let hover = Command { thrust: v.m * v.g, torque: nalgebra::Vector3::zeros() };
+//! for _ in 0..1000 {
+//!     plant.advance(&hover, 1e-3);
+//! }
+//! assert!((plant.state().p - x0.p).norm() < 1e-9);
+//! ```
 
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use crate::params::Vehicle;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
@@ -9,7 +27,7 @@ pub const E3: Vector3<f64> = Vector3::new(0.0, 0.0, 1.0);
 /// The state x = [p, p', q, omega] of Problem 1.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct State {
-    /// Position p [m], world frame.
+    /// Position p \[m\], world frame.
     pub p: Vector3<f64>,
     /// Velocity p' [m/s], world frame.
     pub v: Vector3<f64>,
@@ -20,7 +38,7 @@ pub struct State {
 }
 
 impl State {
-    /// At rest at `p` with yaw `yaw` [rad] (rotation about e3).
+    /// At rest at `p` with yaw `yaw` \[rad\] (rotation about e3).
     pub fn at_rest(p: Vector3<f64>, yaw: f64) -> Self {
         State {
             p,
@@ -154,13 +172,13 @@ impl YawBand {
     }
 }
 
-/// [v]x, the cross-product matrix.
+/// \[v\]x, the cross-product matrix.
 #[inline]
 pub fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
 }
 
-/// R(q) = I + 2 q_R [q_I]x + 2 [q_I]x^2 (eq. 1).
+/// R(q) = I + 2 q_R \[q_I\]x + 2 \[q_I\]x^2 (eq. 1).
 #[inline]
 pub fn rotation(q: &Quaternion<f64>) -> Matrix3<f64> {
     let s = skew(&q.imag());
@@ -168,7 +186,7 @@ pub fn rotation(q: &Quaternion<f64>) -> Matrix3<f64> {
 }
 
 /// b3 = R(q) e3, the third column of eq. 1: (2 h_x, 2 h_y, 1 - 2 h_z) with
-/// h = [`third_column_parts`](q).
+/// h = [`third_column_parts`]`(q)`.
 #[inline]
 pub fn third_column(q: &Quaternion<f64>) -> Vector3<f64> {
     let h = third_column_parts(q);
@@ -197,7 +215,7 @@ pub fn wrap_angle(a: f64) -> f64 {
     x
 }
 
-/// Actuator command: thrust T >= 0 along -b3 [N] and body torque tau [N m].
+/// Actuator command: thrust T >= 0 along -b3 \[N\] and body torque tau [N m].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Command {
     pub thrust: f64,
@@ -362,7 +380,7 @@ fn unit_scale(n2: f64) -> f64 {
 pub struct IdealPlant {
     pub dynamics: Dynamics,
     pub state: State,
-    /// Internal RK4 step [s]; `advance(dt)` takes ceil(dt / max_step) equal sub-steps.
+    /// Internal RK4 step \[s\]; `advance(dt)` takes ceil(dt / max_step) equal sub-steps.
     pub max_step: f64,
 }
 

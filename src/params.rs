@@ -1,15 +1,26 @@
 //! Parameters of the vehicle, the cascade controller, the constraints and the ERG,
 //! with their validation. Defaults are the paper's section 6 example, plus the ERG
 //! tuning this project chose for it (the paper gives none; see `ErgTuning::paper`).
+//!
+//! # Example
+//! ```
+//! use uav_erg::params::{Params, Wall};
+//! let mut p = Params::paper();
+//! p.walls.push(Wall { c: nalgebra::Vector3::new(0.0, 3.0, 4.0), d: 10.0 });
+//! let v = p.validated().unwrap(); // normals normalized (eq. 50)
+//! assert!((v.walls[1].c.norm() - 1.0).abs() < 1e-15 && v.walls[1].d == 2.0);
+//! ```
 
 use crate::error::ParamError;
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Rigid-body parameters of eq. 2.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Vehicle {
-    /// Mass m [kg].
+    /// Mass m \[kg\].
     pub m: f64,
     /// Inertia J [kg m^2], body frame, symmetric positive definite.
     pub j: Matrix3<f64>,
@@ -29,11 +40,11 @@ pub struct Gains {
 /// Input and attitude-error limits (eq. 4a, 4b, 19).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Limits {
-    /// T_max [N] (> m g).
+    /// T_max \[N\] (> m g).
     pub t_max: f64,
     /// tau_max [N m].
     pub tau_max: f64,
-    /// Delta-alpha [rad]: the largest attitude error the ERG allows.
+    /// Delta-alpha \[rad\]: the largest attitude error the ERG allows.
     pub dalpha: f64,
 }
 
@@ -84,21 +95,21 @@ pub struct ErgTuning {
     pub kappa_wall: f64,
     /// kappa_obs of eq. 52.
     pub kappa_obs: f64,
-    /// Delta Gamma_In of eq. 33 [rad].
+    /// Delta Gamma_In of eq. 33 \[rad\].
     pub dgamma_in: f64,
     /// Delta Gamma_Out of eq. 34.
     pub dgamma_out: f64,
-    /// eta_w of eq. 31a [m].
+    /// eta_w of eq. 31a \[m\].
     pub eta_w: f64,
-    /// eta_theta of eq. 31b [rad].
+    /// eta_theta of eq. 31b \[rad\].
     pub eta_theta: f64,
-    /// zeta: influence distance of walls and spheres, eq. 50, 53 [m].
+    /// zeta: influence distance of walls and spheres, eq. 50, 53 \[m\].
     pub zeta: f64,
-    /// delta: static safety margin, eq. 50, 53 [m] (0 < delta < zeta).
+    /// delta: static safety margin, eq. 50, 53 \[m\] (0 < delta < zeta).
     pub delta: f64,
     /// a in [0, 1] of eq. 55: mix of the two kernel vectors in the circulation term.
     pub circulation_a: f64,
-    /// Sample period of the controller and the ERG integration [s].
+    /// Sample period of the controller and the ERG integration \[s\].
     pub erg_step: f64,
     /// Robust margin: the bound d_max on an external acceleration [m/s^2] the walls and
     /// spheres are tightened for (`design::robust`; 0: off, the paper's ERG).

@@ -25,6 +25,7 @@
 //!   All timing runs single-threaded.
 
 use crate::mpc::{MpcConfig, MpcError, MpcGovernor};
+use crate::quad::QuadrotorPlant;
 use crate::rapier_plant::RapierPlant;
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -96,6 +97,10 @@ pub struct Report {
     /// null when the rapier plant could not be built (the reason is in `rapier_note`).
     pub rapier_rtf: Option<f64>,
     pub rapier_note: String,
+    /// The motor-level quadrotor plant (`--plant quadrotor`, paper rotors); null when it
+    /// could not be built (the reason is in `quadrotor_note`).
+    pub quadrotor_rtf: Option<f64>,
+    pub quadrotor_note: String,
     pub design_ms: f64,
     pub nproc: usize,
     pub horizon: Horizon,
@@ -112,6 +117,10 @@ pub struct Report {
     pub quick: bool,
     pub erg_batch: usize,
     pub flight_s: f64,
+    /// Instructions, code size and stack of one step (harness/src/footprint.rs); null
+    /// when valgrind, nm or objdump is missing (the reason is in `footprint_note`).
+    pub footprint: Option<crate::footprint::Footprint>,
+    pub footprint_note: String,
 }
 
 /// One recorded sample of the ERG flight.
@@ -302,6 +311,21 @@ pub fn run(out: &Path, opts: BenchOptions) -> Result<Report, BenchError> {
         }
         Err(e) => (None, format!("rapier plant unavailable: {e}")),
     };
+    let (quadrotor_rtf, quadrotor_note) = match QuadrotorPlant::new(&s) {
+        Ok(_) => {
+            let r = rtf(&s, &design, runs, || {
+                QuadrotorPlant::new(&s).map_err(|e| BenchError::Plant(e.to_string()))
+            })?;
+            (
+                Some(r),
+                format!(
+                    "QuadrotorPlant (paper rotors), plant step {} s",
+                    s.sim.plant_step_s
+                ),
+            )
+        }
+        Err(e) => (None, format!("quadrotor plant unavailable: {e}")),
+    };
 
     let mut design_ms = Vec::with_capacity(DESIGN_RUNS);
     for _ in 0..DESIGN_RUNS {
@@ -309,6 +333,17 @@ pub fn run(out: &Path, opts: BenchOptions) -> Result<Report, BenchError> {
         black_box(Design::new(black_box(&params))?);
         design_ms.push(t0.elapsed().as_secs_f64() * 1e3);
     }
+
+    let (footprint, footprint_note) = match std::env::current_exe()
+        .map_err(|e| e.to_string())
+        .and_then(|exe| crate::footprint::measure(&exe))
+    {
+        Ok(f) => (
+            Some(f),
+            "callgrind --toggle-collect, nm, objdump, painted stack".into(),
+        ),
+        Err(e) => (None, e),
+    };
 
     let erg_med = quantile(&erg, 0.5);
     let mpc_med = quantile(&mpc, 0.5);
@@ -321,6 +356,8 @@ pub fn run(out: &Path, opts: BenchOptions) -> Result<Report, BenchError> {
         ideal_rtf,
         rapier_rtf,
         rapier_note,
+        quadrotor_rtf,
+        quadrotor_note,
         design_ms: quantile(&sorted(design_ms), 0.5),
         nproc: std::thread::available_parallelism().map_or(1, |n| n.get()),
         horizon: Horizon {
@@ -339,6 +376,8 @@ pub fn run(out: &Path, opts: BenchOptions) -> Result<Report, BenchError> {
         quick: opts.quick,
         erg_batch: ERG_BATCH,
         flight_s: s.duration_s,
+        footprint,
+        footprint_note,
     };
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).map_err(|source| BenchError::Io {
@@ -377,7 +416,7 @@ impl Report {
     pub fn lines(&self) -> String {
         let r = |x: Option<f64>| x.map_or("null".to_string(), |v| format!("{v:.1}"));
         format!(
-            "erg_step_ns_median   = {:.1}\nerg_step_ns_p99      = {:.1}\nmpc_step_ns_median   = {:.0}\nmpc_step_ns_p99      = {:.0}\nerg_over_mpc_speedup = {:.0}\nideal_rtf            = {:.0}\nrapier_rtf           = {}\ndesign_ms            = {:.2}\n(MPC: {} knots x {} s = {} s horizon, {} QP variables, solved {:.1} % of the ERG states, {:.1} iterations; own flight: median {:.0} ns, p99 {:.0} ns over {} solves)\n",
+            "erg_step_ns_median   = {:.1}\nerg_step_ns_p99      = {:.1}\nmpc_step_ns_median   = {:.0}\nmpc_step_ns_p99      = {:.0}\nerg_over_mpc_speedup = {:.0}\nideal_rtf            = {:.0}\nrapier_rtf           = {}\nquadrotor_rtf        = {}\ndesign_ms            = {:.2}\n(MPC: {} knots x {} s = {} s horizon, {} QP variables, solved {:.1} % of the ERG states, {:.1} iterations; own flight: median {:.0} ns, p99 {:.0} ns over {} solves)\n",
             self.erg_step_ns_median,
             self.erg_step_ns_p99,
             self.mpc_step_ns_median,
@@ -385,6 +424,7 @@ impl Report {
             self.erg_over_mpc_speedup,
             self.ideal_rtf,
             r(self.rapier_rtf),
+            r(self.quadrotor_rtf),
             self.design_ms,
             self.horizon.knots,
             self.horizon.knot_s,
@@ -395,6 +435,17 @@ impl Report {
             self.mpc_flight_solve_ns_median,
             self.mpc_flight_solve_ns_p99,
             self.mpc_flight_solves,
-        )
+        ) + &match &self.footprint {
+            Some(f) => format!(
+                "step_instructions    = {:.0}  (callgrind, mean over {} steps of the paper flight)\nstep_code_bytes      = {} ({} with the callees in the executable: {})\nstep_stack_bytes     = {}\n",
+                f.step_instructions,
+                f.steps,
+                f.step_code_bytes,
+                f.step_code_bytes_with_callees,
+                f.step_callees.iter().map(|(n, s)| match s { Some(s) => format!("{n} {s}"), None => n.clone() }).collect::<Vec<_>>().join(", "),
+                f.step_stack_bytes.map_or("null".into(), |b| b.to_string()),
+            ),
+            None => format!("footprint            = null ({})\n", self.footprint_note),
+        }
     }
 }

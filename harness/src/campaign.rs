@@ -28,18 +28,19 @@ use crate::HarnessError;
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::time::Instant;
 use uav_erg::design::Design;
 use uav_erg::erg::Governor;
+use uav_erg::params::ErgTuning;
 use uav_erg::rng::SplitMix64;
 use uav_erg::scenario::{ReferenceSpec, Scenario, SphereSpec, WallSpec};
 use uav_erg::sim::{fly, BallGeometry, Summary, Violations};
 
-/// Simulated time after the last reference switch [s].
+/// Simulated time after the last reference switch \[s\].
 pub const SETTLE_S: f64 = 28.0;
 /// Two walls with n_i . n_j below this form a wedge the field may not converge in.
 pub const WEDGE_MIN_COS: f64 = -0.4;
@@ -58,8 +59,11 @@ pub struct CampaignOptions {
     pub progress: bool,
 }
 
-/// One case's summary line (`cases.jsonl`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// One case's summary line (`cases.jsonl`). It reads back exactly what it wrote (for
+/// merging campaign shards run elsewhere, e.g. the Python package's Ray campaigns;
+/// parse with serde_json's `float_roundtrip` for exact floats).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CaseLine {
     pub case: u64,
     /// The case's own seed (`case_seed(campaign seed, case)`).
@@ -75,7 +79,7 @@ pub struct CaseLine {
     pub time_to_goal_s: Option<f64>,
     pub r_star: [f64; 3],
     pub final_position: [f64; 3],
-    /// Smallest distance of the vehicle shape to any wall / sphere [m] (null: none).
+    /// Smallest distance of the vehicle shape to any wall / sphere \[m\] (null: none).
     pub min_wall_distance_m: Option<f64>,
     pub min_obstacle_distance_m: Option<f64>,
     #[serde(rename = "max_thrust_N")]
@@ -88,8 +92,30 @@ pub struct CaseLine {
     pub torque_ratio: f64,
     pub attitude_ratio: f64,
     /// Samples violating each constraint.
+    #[serde(deserialize_with = "violations_from")]
     pub violations: Violations,
     pub first_contact_s: Option<f64>,
+}
+
+/// The core's `Violations` (serialized by the core) read back with the same keys.
+fn violations_from<'de, D: Deserializer<'de>>(d: D) -> Result<Violations, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Counts {
+        thrust: u64,
+        torque: u64,
+        wall: u64,
+        obstacle: u64,
+        attitude: u64,
+    }
+    let c = Counts::deserialize(d)?;
+    Ok(Violations {
+        thrust: c.thrust,
+        torque: c.torque,
+        wall: c.wall,
+        obstacle: c.obstacle,
+        attitude: c.attitude,
+    })
 }
 
 /// Counts of cases with at least one violating sample, per kind.
@@ -249,10 +275,23 @@ pub fn admissible(s: &Scenario) -> Option<Design> {
 
 /// The scenario of case `case`: draws from the case's stream until one is admissible.
 pub fn generate(seed: u64, case: u64) -> Result<(Scenario, Design, u32), HarnessError> {
+    generate_tuned(seed, case, None)
+}
+
+/// [`generate`] with the ERG tuning `erg` in every draw instead of the paper's (the
+/// admissibility check then uses it too: zeta enters Theorem 2's non-overlap).
+pub fn generate_tuned(
+    seed: u64,
+    case: u64,
+    erg: Option<&ErgTuning>,
+) -> Result<(Scenario, Design, u32), HarnessError> {
     let cs = case_seed(seed, case);
     let mut rng = SplitMix64::new(cs);
     for attempt in 1..=MAX_ATTEMPTS {
-        let s = draw(&mut rng);
+        let mut s = draw(&mut rng);
+        if let Some(e) = erg {
+            s.erg = *e;
+        }
         if let Some(d) = admissible(&s) {
             return Ok((s, d, attempt));
         }
@@ -270,7 +309,17 @@ fn finite(x: f64) -> Option<f64> {
 
 /// Generate and fly case `case`.
 pub fn run_case(seed: u64, case: u64, plant: PlantKind) -> Result<CaseLine, HarnessError> {
-    let (s, design, attempts) = generate(seed, case)?;
+    run_case_tuned(seed, case, plant, None)
+}
+
+/// [`run_case`] with the ERG tuning `erg` (see [`generate_tuned`]).
+pub fn run_case_tuned(
+    seed: u64,
+    case: u64,
+    plant: PlantKind,
+    erg: Option<&ErgTuning>,
+) -> Result<CaseLine, HarnessError> {
+    let (s, design, attempts) = generate_tuned(seed, case, erg)?;
     let mut p = AnyPlant::new(plant, &s)?;
     let mut geo = BallGeometry::for_scenario(&s);
     let sum: Summary = fly(&s, &design, &mut p, &mut geo, true, plant.name(), |_| {})?;
@@ -399,6 +448,33 @@ pub fn aggregate(
 
 /// Run the campaign on a local rayon pool; the lines in case order and the aggregate.
 pub fn run(opts: &CampaignOptions) -> Result<(Vec<CaseLine>, Aggregate), HarnessError> {
+    run_range(opts, 0)
+}
+
+/// Run cases `first_case .. first_case + opts.cases` of the campaign with seed
+/// `opts.seed` (a shard of a larger campaign: each case keeps its own seed, so the
+/// shards' lines in order are the whole campaign's); the aggregate is over the shard.
+pub fn run_range(
+    opts: &CampaignOptions,
+    first_case: u64,
+) -> Result<(Vec<CaseLine>, Aggregate), HarnessError> {
+    run_range_tuned(opts, first_case, None)
+}
+
+/// [`run_range`] with the ERG tuning `erg` in every case (see [`generate_tuned`]): a
+/// validation campaign of a tuning (the Python package's `tune`).
+pub fn run_range_tuned(
+    opts: &CampaignOptions,
+    first_case: u64,
+    erg: Option<&ErgTuning>,
+) -> Result<(Vec<CaseLine>, Aggregate), HarnessError> {
+    let end = first_case.checked_add(opts.cases).ok_or_else(|| {
+        HarnessError::Param(uav_erg::ParamError::Invalid {
+            field: "first_case".into(),
+            value: format!("{first_case} (+ {} cases)", opts.cases),
+            rule: "the last case index must fit in 64 bits",
+        })
+    })?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
@@ -424,10 +500,10 @@ pub fn run(opts: &CampaignOptions) -> Result<(Vec<CaseLine>, Aggregate), Harness
     );
     let start = Instant::now();
     let lines: Result<Vec<CaseLine>, HarnessError> = pool.install(|| {
-        (0..opts.cases)
+        (first_case..end)
             .into_par_iter()
             .map(|case| {
-                let l = run_case(opts.seed, case, opts.plant);
+                let l = run_case_tuned(opts.seed, case, opts.plant, erg);
                 bar.inc(1);
                 l
             })

@@ -1,15 +1,31 @@
 //! The offline design (SPEC section 4): everything that depends only on the
 //! parameters, computed once into an immutable [`Design`] that the per-sample code
 //! borrows. Deterministic: the same parameters give the same design, bit for bit.
+//!
+//! # Example
+//! ```
+//! use uav_erg::{design::Design, params::Params};
+//! let d = Design::new(&Params::paper()).unwrap();
+//! assert!(d.epsilon > 0.0 && d.epsilon < 1.0);
+//! assert!(d.params.limits.dalpha < d.dalpha_max); // eq. 19 (E1)
+//! for c in &d.conditions {
+//!     println!("{}: {} ({})", c.name, c.value, if c.holds { "holds" } else { "fails" });
+//! }
+//! ```
 
+pub mod data;
 pub mod inner;
 pub mod lmi;
 pub mod outer;
 pub mod robust;
 
 use crate::error::ParamError;
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use crate::params::Params;
-use nalgebra::{Matrix2, Matrix3, Vector2};
+#[cfg(feature = "std")]
+use nalgebra::Vector2;
+use nalgebra::{Matrix2, Matrix3};
 use serde::Serialize;
 
 /// One condition of the paper's theorems, evaluated.
@@ -31,7 +47,7 @@ pub struct Design {
     pub j_inv: Matrix3<f64>,
     /// epsilon of eq. 11.
     pub epsilon: f64,
-    /// The admissible Delta-alpha for this epsilon (corrected Q_Out, E1) [rad].
+    /// The admissible Delta-alpha for this epsilon (corrected Q_Out, E1) \[rad\].
     pub dalpha_max: f64,
     /// Gamma_dalpha = chi_Out(Delta-alpha) (eq. 32).
     pub gamma_dalpha: f64,
@@ -43,7 +59,7 @@ pub struct Design {
     /// Gamma_tau (eq. 35) and the largest level set inside |tau| <= tau_max.
     pub gamma_tau: f64,
     pub gamma_tau_level: f64,
-    /// phi_In(Gamma_tau) [rad]: restriction (37) asks Delta-alpha below it.
+    /// phi_In(Gamma_tau) \[rad\]: restriction (37) asks Delta-alpha below it.
     pub phi_in_gamma_tau: f64,
     /// P_W (eq. 47) and P_T (eq. 42), 2x2 (the 6x6 forms are these (x) I3).
     pub p_w: Matrix2<f64>,
@@ -52,7 +68,7 @@ pub struct Design {
     pub cw_pinv_cw: f64,
     /// Gamma_T (eq. 44).
     pub gamma_t: f64,
-    /// chi_Out(alpha) at 0.5 deg steps from 0 to Delta-alpha: (alpha [rad], chi).
+    /// chi_Out(alpha) at 0.5 deg steps from 0 to Delta-alpha: (alpha \[rad\], chi).
     pub chi_table: Vec<(f64, f64)>,
     /// The theory report.
     pub conditions: Vec<Condition>,
@@ -65,9 +81,26 @@ pub struct Design {
 /// Resolution of [`Design::chi_table`].
 pub const CHI_TABLE_STEP_DEG: f64 = 0.5;
 
+/// [`Design::chi_table`] for validated `params` and epsilon (eq. 21).
+fn chi_table(params: &Params, epsilon: f64) -> Vec<(f64, f64)> {
+    let (kp, kd, g, dalpha) = (
+        params.gains.kp,
+        params.gains.kd,
+        params.vehicle.g,
+        params.limits.dalpha,
+    );
+    let n = (dalpha.to_degrees() / CHI_TABLE_STEP_DEG).floor() as usize;
+    (0..=n)
+        .map(|i| (i as f64 * CHI_TABLE_STEP_DEG).to_radians())
+        .chain(std::iter::once(dalpha))
+        .filter_map(|a| outer::chi_out(kp, kd, epsilon, g, a).map(|c| (a, c)))
+        .collect()
+}
+
 impl Design {
     /// Run the offline design. Errors name the field and the rule; theory conditions
     /// that fail but still let the controller run are reported in `conditions`.
+    #[cfg(feature = "std")]
     pub fn new(params: &Params) -> Result<Design, ParamError> {
         let params = params.validated()?;
         let (g, veh, lim) = (params.gains, &params.vehicle, params.limits);
@@ -98,12 +131,7 @@ impl Design {
                 "Q_Out(Delta-alpha) is not positive definite",
             )
         })?;
-        let n = (lim.dalpha.to_degrees() / CHI_TABLE_STEP_DEG).floor() as usize;
-        let chi_table = (0..=n)
-            .map(|i| (i as f64 * CHI_TABLE_STEP_DEG).to_radians())
-            .chain(std::iter::once(lim.dalpha))
-            .filter_map(|a| outer::chi_out(kp, kd, epsilon, veh.g, a).map(|c| (a, c)))
-            .collect();
+        let chi_table = chi_table(&params, epsilon);
 
         // 4. eta, phi_In (eq. 15, 20)
         let eta_bar = inner::eta_bar(&g, &veh.j);
@@ -166,6 +194,7 @@ impl Design {
     /// Theorem 2's check are redone. The result equals `Design::new(params)` bit for bit
     /// (`tests/validation.rs`); otherwise this is `Design::new(params)`. For campaigns
     /// of many geometries around one vehicle.
+    #[cfg(feature = "std")]
     pub fn with_constraints(&self, params: &Params) -> Result<Design, ParamError> {
         let p = &self.params;
         if params.vehicle != p.vehicle
@@ -182,6 +211,7 @@ impl Design {
     }
 
     /// Walls moved and spheres grown by the robust margin's bound (none without it).
+    #[cfg(feature = "std")]
     fn tightened(mut self) -> Design {
         if let Some(r) = &self.robust {
             for w in &mut self.params.walls {
@@ -192,6 +222,30 @@ impl Design {
             }
         }
         self
+    }
+
+    /// The design carried as data (see [`data`]): the parameters and every offline
+    /// result; the chi table and the theory report are recomputed from them (cheap and
+    /// deterministic), so `Design::from_data(&d.data()) == d` for any design `d`.
+    /// The values are checked as [`Design::new`] checks its own results; an error names
+    /// the field and the rule.
+    pub fn from_data(data: &data::DesignData) -> Result<Design, ParamError> {
+        let d = data.design_unchecked()?;
+        data::check_design(&d)?;
+        let chi_table = chi_table(&d.params, d.epsilon);
+        Design { chi_table, ..d }.report_and_check()
+    }
+
+    /// [`Design::from_data`] of a blob ([`data::DesignData::from_bytes`]): refused if
+    /// it is corrupted, of another format or layout, or inconsistent.
+    pub fn from_blob(blob: &[u8]) -> Result<Design, data::DesignDataError> {
+        Ok(Design::from_data(&data::DesignData::from_bytes(blob)?)?)
+    }
+
+    /// This design as data (see [`data`]): errors if it has more walls or spheres than
+    /// a [`data::DesignData`] holds.
+    pub fn data(&self) -> Result<data::DesignData, ParamError> {
+        data::DesignData::from_design(self)
     }
 
     /// Fill the theory report; Theorem 2's non-overlap is an error.

@@ -14,10 +14,25 @@
 //! With c_W^T P^-1 c_W = q11 <= 1 active and P_22 = q11 / det Q, b / d_max =
 //! q11 / (lambda sqrt(det Q)): for a given lambda the best P is the max log det Q of
 //! eq. 47 with the decay (`lmi::solve_with_decay`); the search over lambda is 1-D.
+//!
+//! # Example
+//! ```
+//! use uav_erg::design::robust::design;
+//! let (kp, kd, dalpha) = (1.0966, 1.4661, 35f64.to_radians());
+//! let small = design(kp, kd, dalpha, 0.1).unwrap();
+//! let large = design(kp, kd, dalpha, 0.5).unwrap();
+//! assert!(small.lambda > 0.0 && small.bound > 0.0);
+//! assert!(large.bound > small.bound); // a larger disturbance, a larger margin
+//! ```
 
 use super::lmi::{self, LyapunovMatrix};
+#[cfg(feature = "std")]
 use crate::error::ParamError;
-use nalgebra::{Matrix2, Vector2};
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
+use nalgebra::Matrix2;
+#[cfg(feature = "std")]
+use nalgebra::Vector2;
 
 /// The robust design for a disturbance bound.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -64,6 +79,7 @@ pub fn bound_of(p: &Matrix2<f64>, q: &Matrix2<f64>, lambda: f64, d_max: f64) -> 
     (level, q[(0, 0)].sqrt() * level)
 }
 
+#[cfg(feature = "std")]
 /// The smallest bound over lambda in (0, lambda_hi), lambda_hi the slowest vertex's
 /// stability abscissa: golden-section search on log lambda (the bound is +inf where the
 /// decay LMIs are infeasible). Deterministic.

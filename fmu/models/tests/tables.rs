@@ -1,22 +1,55 @@
 //! The variable tables: defaults, names of SPEC section 9, generated XML.
 
 use uav_erg_fmi2::xml::guid;
-use uav_erg_fmi2::{Causality, Model, Values};
-use uav_erg_fmu_models::controller::{params_from, Controller};
-use uav_erg_fmu_models::package::{documentation_of, model_description_of};
+use uav_erg_fmu_common::{Causality, Model, Standard, Values};
+use uav_erg_fmu_models::controller::{active_code, params_from, Controller, I, MAX_CONSTRAINTS};
+use uav_erg_fmu_models::package::{documentation_of, model_description3_of, model_description_of};
 use uav_erg_fmu_models::plant::Plant;
 use uav_erg_fmu_models::reference::paper_point_scenario;
 
 #[test]
 fn controller_defaults_are_the_paper_scenario_with_a_point_vehicle() {
-    let v = Values::start(Controller::REALS, Controller::INTEGERS);
-    assert_eq!(params_from(&v), paper_point_scenario().params());
+    for std in [Standard::Fmi2, Standard::Fmi3] {
+        let v = Values::start(Controller::REALS, Controller::INTEGERS, std);
+        assert_eq!(params_from(&v), paper_point_scenario().params(), "{std:?}");
+    }
+}
+
+#[test]
+fn fmi2_scalar_views_start_at_their_array_elements() {
+    // wall1_c_x .. sphere4_R start where the FMI 3.0 arrays do (0 beyond them)
+    let mut seen = 0;
+    for v in Controller::REALS {
+        if let Some((a, i)) = v.element_of {
+            let arr = &Controller::REALS[a as usize];
+            assert!(arr.array.is_some(), "{} views a scalar row", v.name);
+            let want = arr.array_start.get(i as usize).copied().unwrap_or(0.0);
+            assert_eq!(v.start, Some(want), "{}", v.name);
+            assert_eq!(v.unit, arr.unit, "{}", v.name);
+            seen += 1;
+        }
+    }
+    assert_eq!(seen, 32);
+}
+
+#[test]
+fn setting_a_scalar_view_writes_the_array_the_model_reads() {
+    let mut v = Values::start(Controller::REALS, Controller::INTEGERS, Standard::Fmi2);
+    let by = |n: &str| Controller::REALS.iter().find(|x| x.name == n).unwrap();
+    v.set_real(by("sphere1_R"), 9.5);
+    v.set_real(by("wall2_d"), 7.0);
+    assert_eq!(v.get_real(by("sphere1_R")), 9.5);
+    assert_eq!(params_from(&v).spheres[0].radius, 9.5);
+    v[I::N_WALLS] = 2;
+    let p = params_from(&v);
+    assert_eq!(p.walls.len(), 2);
+    assert_eq!(p.walls[1].d, 7.0);
 }
 
 #[test]
 fn plant_defaults_are_the_paper_vehicle_at_rest() {
     let s = paper_point_scenario();
-    let v = Values::start(Plant::REALS, Plant::INTEGERS);
+    let v = Values::start(Plant::REALS, Plant::INTEGERS, Standard::Fmi2);
     let by_name = |n: &str| {
         let var = Plant::REALS.iter().find(|x| x.name == n).unwrap();
         v.real[var.vr as usize]
@@ -30,10 +63,14 @@ fn plant_defaults_are_the_paper_vehicle_at_rest() {
 }
 
 fn names<M: Model>(c: Causality) -> Vec<&'static str> {
+    names_in::<M>(c, Standard::Fmi2)
+}
+
+fn names_in<M: Model>(c: Causality, std: Standard) -> Vec<&'static str> {
     M::REALS
         .iter()
         .chain(M::INTEGERS)
-        .filter(|v| v.causality == c)
+        .filter(|v| v.causality == c && v.in_standard(std))
         .map(|v| v.name)
         .collect()
 }
@@ -55,8 +92,15 @@ fn controller_names_are_those_of_spec_section_9() {
         params += &format!(" sphere{i}_x sphere{i}_y sphere{i}_z sphere{i}_R");
     }
     params += " disturbance_accel_max observer_bandwidth"; // issue 10, appended
-    params += " n_walls n_spheres";
+    params += " n_walls n_spheres hold_until_measured";
     assert_eq!(names::<Controller>(Causality::Parameter).join(" "), params);
+    // FMI 3.0: the same, with arrays for the walls and spheres
+    let fmi3 = names_in::<Controller>(Causality::Parameter, Standard::Fmi3).join(" ");
+    let (head, _) = params.split_once(" wall1_c_x").unwrap();
+    assert_eq!(
+        fmi3,
+        format!("{head} wall_c wall_d sphere_center sphere_R disturbance_accel_max observer_bandwidth n_walls n_spheres hold_until_measured")
+    );
     assert_eq!(names::<Plant>(Causality::Output).join(" "), state);
     assert_eq!(
         names::<Plant>(Causality::Input).join(" "),
@@ -87,16 +131,37 @@ fn model_descriptions_list_every_output_without_direct_feedthrough() {
 }
 
 #[test]
+fn fmi3_model_descriptions_have_arrays_sized_by_structural_parameters() {
+    let xml = model_description3_of::<Controller>().unwrap();
+    assert!(xml.contains(r#"fmiVersion="3.0""#));
+    assert_eq!(xml.matches("<Output ").count(), 12);
+    assert_eq!(xml.matches("<InitialUnknown ").count(), 12);
+    assert_eq!(xml.matches(r#"causality="structuralParameter""#).count(), 2);
+    assert_eq!(xml.matches("<Dimension valueReference=").count(), 4);
+    assert_eq!(xml.matches(r#"<Dimension start="3"/>"#).count(), 2);
+    assert!(xml.contains(r#"<UInt64 name="n_walls""#));
+    assert!(xml.contains(r#"<DisplayUnit name="deg""#));
+    assert!(xml.contains(r#"unit="rad" displayUnit="deg""#));
+    assert!(!xml.contains("wall1_c_x"));
+    let plant = model_description3_of::<Plant>().unwrap();
+    assert_eq!(plant.matches("<Output ").count(), 13);
+    assert_ne!(
+        uav_erg_fmi3::xml::token::<Controller>(),
+        guid::<Controller>()
+    );
+}
+
+#[test]
 fn guids_differ_between_models_and_documentation_names_them() {
     assert_ne!(guid::<Controller>(), guid::<Plant>());
     assert_eq!(guid::<Controller>().len(), 38);
-    let doc = documentation_of::<Controller>();
+    let doc = documentation_of::<Controller>(Standard::Fmi2);
     assert!(doc.contains(&guid::<Controller>()) && doc.contains("active_constraint"));
 }
 
 #[test]
 fn the_robust_margin_and_the_observer_are_controller_parameters() {
-    let mut v = Values::start(Controller::REALS, Controller::INTEGERS);
+    let mut v = Values::start(Controller::REALS, Controller::INTEGERS, Standard::Fmi2);
     let set = |v: &mut Values, n: &str, x: f64| {
         let var = Controller::REALS.iter().find(|r| r.name == n).unwrap();
         v.real[var.vr as usize] = x;
@@ -108,4 +173,21 @@ fn the_robust_margin_and_the_observer_are_controller_parameters() {
     assert_eq!(p.erg.observer_bandwidth, 2.0);
     let d = uav_erg::design::Design::new(&p).unwrap();
     assert!(d.robust.is_some_and(|r| r.bound > 0.0));
+}
+
+#[test]
+fn active_constraint_codes_are_unique_up_to_the_largest_arrays() {
+    use uav_erg::erg::Active;
+    let n = MAX_CONSTRAINTS as usize;
+    let mut all: Vec<Active> = vec![Active::Attitude, Active::Torque, Active::Thrust];
+    all.extend((0..n).map(Active::Wall));
+    all.extend((0..n).map(Active::Sphere));
+    let mut codes: Vec<i32> = all.iter().map(|a| active_code(*a)).collect();
+    // the FMI 2.0 range keeps the core's codes
+    assert!((0..4).all(|i| active_code(Active::Wall(i)) == Active::Wall(i).code()));
+    assert_eq!(active_code(Active::Sphere(8)), 29);
+    assert_eq!(active_code(Active::Wall(9)), 1010);
+    codes.sort();
+    codes.dedup();
+    assert_eq!(codes.len(), all.len());
 }
