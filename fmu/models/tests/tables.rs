@@ -84,21 +84,23 @@ fn controller_names_are_those_of_spec_section_9() {
         names::<Controller>(Causality::Output).join(" "),
         "T tau_x tau_y tau_z w_x w_y w_z theta delta_w delta_theta alpha_err_deg active_constraint"
     );
-    let mut params = String::from("m J_xx J_yy J_zz J_xy J_xz J_yz g kp kd hp hd T_max tau_max dalpha_deg epsilon eta kappa_w kappa_theta kappa_tau kappa_T kappa_wall kappa_obs dGamma_in dGamma_out eta_w eta_theta zeta delta circulation_a erg_step");
+    let mut params = String::from("m J_xx J_yy J_zz J_xy J_xz J_yz g kp kd hp hd T_max tau_max dalpha_deg epsilon eta kappa_w kappa_theta kappa_tau kappa_T kappa_wall kappa_obs dGamma_in dGamma_out eta_w eta_theta zeta delta circulation_a erg_step disturbance_accel_max observer_bandwidth");
     for i in 1..=4 {
         params += &format!(" wall{i}_c_x wall{i}_c_y wall{i}_c_z wall{i}_d");
     }
     for i in 1..=4 {
         params += &format!(" sphere{i}_x sphere{i}_y sphere{i}_z sphere{i}_R");
     }
-    params += " n_walls n_spheres";
+    params += " n_walls n_spheres hold_until_measured";
     assert_eq!(names::<Controller>(Causality::Parameter).join(" "), params);
     // FMI 3.0: the same, with arrays for the walls and spheres
     let fmi3 = names_in::<Controller>(Causality::Parameter, Standard::Fmi3).join(" ");
     let (head, _) = params.split_once(" wall1_c_x").unwrap();
     assert_eq!(
         fmi3,
-        format!("{head} wall_c wall_d sphere_center sphere_R n_walls n_spheres")
+        format!(
+            "{head} wall_c wall_d sphere_center sphere_R n_walls n_spheres hold_until_measured"
+        )
     );
     assert_eq!(names::<Plant>(Causality::Output).join(" "), state);
     assert_eq!(
