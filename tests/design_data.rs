@@ -131,7 +131,8 @@ fn other_versions_and_inconsistent_values_are_refused() {
     let e = DesignData::from_bytes(&b).unwrap_err();
     assert!(e.to_string().contains("version 2"), "{e}");
     // well-formed blobs of broken designs: refused by their values, naming the field
-    let cases: [(&str, fn(&mut DesignData)); 8] = [
+    type Break = fn(&mut DesignData);
+    let cases: [(&str, Break); 8] = [
         ("epsilon", |d| d.epsilon = 1.5),
         ("eta", |d| d.eta = d.eta_bar * 2.0),
         ("gamma_t", |d| d.gamma_t = f64::NAN),
