@@ -115,10 +115,6 @@ variables! {
         DELTA = V::param("delta", "m", 1.0, "delta: static safety margin, 0 < delta < zeta (eq. 50, 53)"),
         CIRCULATION_A = V::param("circulation_a", "", 1.0, "a of eq. 55: mix of the two circulation directions").range(0.0, 1.0),
         ERG_STEP = V::param("erg_step", "s", 0.001, "Controller sample period and ERG integration step (<= 0.1 s)"),
-        DISTURBANCE_ACCEL_MAX = V::param("disturbance_accel_max", "m/s2", 0.0, "Robust margin: walls and spheres tightened for an external acceleration bounded by this (0 = off)"),
-        OBSERVER_BANDWIDTH = V::param("observer_bandwidth", "rad/s", 0.0, "Disturbance observer bandwidth; its estimate is fed forward in u of eq. 10 (0 = off)"),
-        HORIZON_S = V::param("horizon_s", "s", 3.0, "Prediction horizon of the trajectory margins (dsm = 1), at most 20 s"),
-        KAPPA_TERMINAL = V::param("kappa_terminal", "m/s", 10.0, "kappa of the trajectory margins' terminal condition (dsm = 1)"),
 
         WALL1_C_X = V::param("wall1_c_x", "", FRAC_1_SQRT_2, "Wall 1 normal c, x: constraint c^T p + d >= 0 (normalized on use)").element_of(R::WALL_C as u32, 0),
         WALL1_C_Y = V::param("wall1_c_y", "", FRAC_1_SQRT_2, "Wall 1 normal c, y").element_of(R::WALL_C as u32, 1),
@@ -158,6 +154,10 @@ variables! {
         WALL_D = V::param_array("wall_d", "m", &[42.42640687119285], I::N_WALLS as u32, 1, "Wall offsets d (n_walls)"),
         SPHERE_CENTER = V::param_array("sphere_center", "m", &[0.0, 23.0, 0.0], I::N_SPHERES as u32, 3, "Sphere centres p0 (n_spheres x 3): constraint |p - p0| >= R"),
         SPHERE_R = V::param_array("sphere_R", "m", &[8.0], I::N_SPHERES as u32, 1, "Sphere radii R (n_spheres)"),
+        DISTURBANCE_ACCEL_MAX = V::param("disturbance_accel_max", "m/s2", 0.0, "Robust margin: walls and spheres tightened for an external acceleration bounded by this (0 = off)"),
+        OBSERVER_BANDWIDTH = V::param("observer_bandwidth", "rad/s", 0.0, "Disturbance observer bandwidth; its estimate is fed forward in u of eq. 10 (0 = off)"),
+        HORIZON_S = V::param("horizon_s", "s", 3.0, "Prediction horizon of the trajectory margins (dsm = 1), at most 20 s"),
+        KAPPA_TERMINAL = V::param("kappa_terminal", "m/s", 10.0, "kappa of the trajectory margins' terminal condition (dsm = 1)"),
     }
 }
 
