@@ -45,7 +45,7 @@ pub struct WindSpec {
 pub struct DrydenSpec {
     /// sigma_u, sigma_v, sigma_w [m/s] (>= 0).
     pub sigma: [f64; 3],
-    /// L_u, L_v, L_w [m] (> 0).
+    /// L_u, L_v, L_w \[m\] (> 0).
     pub length: [f64; 3],
     /// The speed V at which the frozen turbulence field is carried past the vehicle
     /// [m/s] (Taylor's hypothesis); default: |mean wind|, at least 1 m/s.
@@ -57,13 +57,13 @@ pub struct DrydenSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct SensingSpec {
-    /// Standard deviation of the position noise, per axis [m].
+    /// Standard deviation of the position noise, per axis \[m\].
     #[serde(default)]
     pub sigma_p: f64,
     /// Standard deviation of the velocity noise, per axis [m/s].
     #[serde(default)]
     pub sigma_v: f64,
-    /// Standard deviation of the attitude noise, per axis of a small body rotation [deg].
+    /// Standard deviation of the attitude noise, per axis of a small body rotation \[deg\].
     #[serde(default)]
     pub sigma_attitude_deg: f64,
     /// Standard deviation of the angular-rate noise, per axis [rad/s].
@@ -123,7 +123,7 @@ pub struct FaultSpec {
     pub rotor: usize,
     /// The fraction of its nominal thrust the rotor delivers from `t` on, in [0, 1].
     pub efficiency: f64,
-    /// Time of the fault [s] (>= 0).
+    /// Time of the fault \[s\] (>= 0).
     #[serde(default)]
     pub t: f64,
 }

@@ -4,7 +4,7 @@
 //!
 //! FILE: `robust_margin` (the erg.disturbance_accel_max of the "with margin" runs
 //! [m/s^2]), `observer_bandwidth` (erg.observer_bandwidth of every run, 0 = off), and
-//! `[[class]]` entries with a `name` and any of `tau_m` (the motors' time constant [s]),
+//! `[[class]]` entries with a `name` and any of `tau_m` (the motors' time constant \[s\]),
 //! `wind`, `sensing`, `mismatch`, `faults` (the scenario sections). Per case the mean
 //! wind is turned to a random heading and the noise and turbulence seeds are the case's,
 //! so a class sees varied but reproducible conditions. Every number in
@@ -50,7 +50,7 @@ pub struct RobustnessFile {
 #[serde(deny_unknown_fields)]
 pub struct Class {
     pub name: String,
-    /// Motor time constant [s] (default: the scenario's `[rotors]`).
+    /// Motor time constant \[s\] (default: the scenario's `[rotors]`).
     #[serde(default)]
     pub tau_m: Option<f64>,
     #[serde(default)]
@@ -125,7 +125,7 @@ impl RobustnessFile {
     }
 }
 
-/// The scenario with the class's conditions; the mean wind turned by `heading` [rad]
+/// The scenario with the class's conditions; the mean wind turned by `heading` \[rad\]
 /// about z; `seed` for the noise and the turbulence.
 pub fn apply(s: &Scenario, c: &Class, heading: f64, seed: u64) -> Scenario {
     let mut s = s.clone();
@@ -278,7 +278,7 @@ pub struct Stats {
     pub violating_samples: Kinds,
     /// Cases with at least one violating sample of each kind.
     pub violating_cases: Kinds,
-    /// Smallest distance to a wall / sphere over the cases (negative: inside) [m].
+    /// Smallest distance to a wall / sphere over the cases (negative: inside) \[m\].
     pub worst_wall_distance_m: Option<f64>,
     pub worst_sphere_distance_m: Option<f64>,
     pub rotor_saturated_samples: u64,
@@ -349,7 +349,7 @@ pub struct Report {
     pub seed: u64,
     pub cases_per_class: u64,
     pub robust_margin_accel: f64,
-    /// The margin b the walls and spheres are tightened by [m].
+    /// The margin b the walls and spheres are tightened by \[m\].
     pub robust_margin_m: f64,
     pub observer_bandwidth: f64,
     pub classes: Vec<ClassReport>,

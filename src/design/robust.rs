@@ -45,7 +45,7 @@ pub struct RobustMargin {
     pub lyap: LyapunovMatrix,
     /// s_d = sqrt(P_22) d_max / lambda: the invariant level of sqrt(V_W).
     pub level: f64,
-    /// b = sqrt(c_W^T P^-1 c_W) s_d [m]: walls move by it, spheres grow by it.
+    /// b = sqrt(c_W^T P^-1 c_W) s_d \[m\]: walls move by it, spheres grow by it.
     pub bound: f64,
 }
 

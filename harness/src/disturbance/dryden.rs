@@ -122,7 +122,7 @@ pub struct Dryden {
 }
 
 impl Dryden {
-    /// Channels with intensities `sigma` and time constants `t` = L / V [s].
+    /// Channels with intensities `sigma` and time constants `t` = L / V \[s\].
     pub fn new(sigma: [f64; 3], t: [f64; 3], seed: u64) -> Dryden {
         let mut rng = SplitMix64::new(seed);
         Dryden {

@@ -69,7 +69,7 @@ impl Sensor for NoisyDelayed {
     }
 }
 
-/// The rotation angle between two attitudes [rad] (for tests and reports).
+/// The rotation angle between two attitudes \[rad\] (for tests and reports).
 pub fn angle_between(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
     let d: Quaternion<f64> = a.quaternion().conjugate() * b.quaternion();
     2.0 * d.imag().norm().atan2(d.w.abs())

@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use uav_erg::disturbance::WindSpec;
 
 pub trait Wind {
-    /// The wind velocity at time t [s] at `position` (world) [m/s]; called with
+    /// The wind velocity at time t \[s\] at `position` (world) [m/s]; called with
     /// non-decreasing t.
     fn update(&mut self, t: f64, position: &Vector3<f64>) -> Vector3<f64>;
 }
