@@ -259,6 +259,7 @@ fn active_name(a: Active) -> String {
         Active::Attitude => "attitude".into(),
         Active::Torque => "torque".into(),
         Active::Thrust => "thrust".into(),
+        Active::Terminal => "terminal".into(),
         Active::Wall(i) => format!("wall[{i}]"),
         Active::Sphere(j) => format!("sphere[{j}]"),
     }
