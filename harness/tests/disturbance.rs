@@ -342,3 +342,32 @@ fn a_thrust_coefficient_mismatch_and_a_fault_reach_the_quadrotor_plant() {
     eprintln!("rotor 1 at 70 %: final {b:?}, healthy {a:?}");
     assert!((Vector3::from(a) - Vector3::from(b)).norm() > 1e-3);
 }
+
+/// The design report's inner-loop phase margin includes the sensing delay:
+/// `delay_samples` whole controller samples, each of `erg.erg_step`, added to the
+/// zero-order hold's half sample, and a longer delay leaves less phase.
+#[test]
+fn phase_margin_includes_the_sensing_delay() {
+    use uav_erg_harness::quad::analysis::QuadAnalysis;
+    let mut s = Scenario::from_file(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenarios/paper_wind.toml"
+    )))
+    .unwrap();
+    s.sensing.delay_samples = 0;
+    let none = QuadAnalysis::new(&s).unwrap().inner_loop;
+    s.sensing.delay_samples = 10;
+    let ten = QuadAnalysis::new(&s).unwrap().inner_loop;
+    assert_eq!(none.sensing_delay_s, 0.0);
+    assert_eq!(ten.sensing_delay_s, 10.0 * s.erg.erg_step);
+    assert_eq!(ten.delay_s, ten.zoh_delay_s + ten.sensing_delay_s);
+    for (a, b) in none.axes.iter().zip(&ten.axes) {
+        assert!(
+            b.phase_margin_deg < a.phase_margin_deg,
+            "{}: {} deg with 10 samples of delay, {} deg without",
+            a.axis,
+            b.phase_margin_deg,
+            a.phase_margin_deg
+        );
+    }
+}

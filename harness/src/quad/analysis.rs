@@ -104,10 +104,11 @@ pub struct QuadAnalysis {
     pub inner_loop: InnerLoopMargins,
 }
 
-/// The sensing delay of the scenario's controller \[s\] (none yet: the hook for a
-/// disturbance model's measurement delay).
-pub fn sensing_delay_s(_scenario: &Scenario) -> f64 {
-    0.0
+/// The sensing delay of the scenario's controller \[s\]: `[sensing] delay_samples`
+/// whole controller samples of `erg.erg_step` each (the loop-side transport delay of
+/// `harness::disturbance`; 0 without a `[sensing]` section).
+pub fn sensing_delay_s(scenario: &Scenario) -> f64 {
+    f64::from(scenario.sensing.delay_samples) * scenario.erg.erg_step
 }
 
 impl QuadAnalysis {
