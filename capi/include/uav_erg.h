@@ -29,7 +29,7 @@
 /**
  * The length of a design blob in bytes (`uav_erg::design::data::BLOB_LEN`).
  */
-#define UAV_ERG_BLOB_LEN 1160
+#define UAV_ERG_BLOB_LEN 1184
 
 /**
  * The result of every call.
@@ -150,6 +150,13 @@ typedef struct UavErgDesignData {
   double erg_step;
   double disturbance_accel_max;
   double observer_bandwidth;
+  /**
+   * The kind of dynamic safety margins: 0 Lyapunov, 1 trajectory ([`Dsm`]), and the
+   * trajectory margins' horizon (s) and terminal kappa.
+   */
+  double dsm;
+  double horizon_s;
+  double kappa_terminal;
   /**
    * Walls (c_x, c_y, c_z, d), |c| = 1, admissible where c^T p + d >= 0 (eq. 4c).
    */

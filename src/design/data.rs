@@ -47,7 +47,7 @@ use super::Design;
 use crate::error::ParamError;
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
-use crate::params::{DesignChoices, ErgTuning, Gains, Limits, Params, Sphere, Vehicle, Wall};
+use crate::params::{DesignChoices, Dsm, ErgTuning, Gains, Limits, Params, Sphere, Vehicle, Wall};
 use core::fmt::Write as _;
 use nalgebra::{Matrix2, Matrix3, Vector3};
 use thiserror::Error;
@@ -120,6 +120,11 @@ pub struct DesignData {
     pub erg_step: f64,
     pub disturbance_accel_max: f64,
     pub observer_bandwidth: f64,
+    /// The kind of dynamic safety margins: 0 Lyapunov, 1 trajectory ([`Dsm`]), and the
+    /// trajectory margins' horizon (s) and terminal kappa.
+    pub dsm: f64,
+    pub horizon_s: f64,
+    pub kappa_terminal: f64,
     /// Walls (c_x, c_y, c_z, d), |c| = 1, admissible where c^T p + d >= 0 (eq. 4c).
     pub walls: [[f64; 4]; MAX_WALLS],
     /// Spheres (x, y, z, R), admissible where |p - p0| >= R (eq. 4d).
@@ -256,6 +261,9 @@ impl DesignData {
             ("erg_step", &mut s.erg_step),
             ("disturbance_accel_max", &mut s.disturbance_accel_max),
             ("observer_bandwidth", &mut s.observer_bandwidth),
+            ("dsm", &mut s.dsm),
+            ("horizon_s", &mut s.horizon_s),
+            ("kappa_terminal", &mut s.kappa_terminal),
         ] {
             f(name, core::slice::from_mut(x), Scalar);
         }
@@ -362,6 +370,12 @@ impl DesignData {
             erg_step: e.erg_step,
             disturbance_accel_max: e.disturbance_accel_max,
             observer_bandwidth: e.observer_bandwidth,
+            dsm: match e.dsm {
+                Dsm::Lyapunov => 0.0,
+                Dsm::Trajectory => 1.0,
+            },
+            horizon_s: e.horizon_s,
+            kappa_terminal: e.kappa_terminal,
             walls,
             spheres,
             j_inv: rows3(&d.j_inv),
@@ -420,6 +434,17 @@ impl DesignData {
                 "unused wall and sphere slots must be zero",
             ));
         }
+        let dsm = if self.dsm == 0.0 {
+            Dsm::Lyapunov
+        } else if self.dsm == 1.0 {
+            Dsm::Trajectory
+        } else {
+            return Err(ParamError::invalid(
+                "dsm",
+                self.dsm,
+                "must be 0 (Lyapunov) or 1 (trajectory)",
+            ));
+        };
         let m3 = |a: &[f64; 9]| Matrix3::from_fn(|i, k| a[3 * i + k]);
         let m2 = |a: &[f64; 4]| Matrix2::from_fn(|i, k| a[2 * i + k]);
         let params = Params {
@@ -460,10 +485,9 @@ impl DesignData {
                 erg_step: self.erg_step,
                 disturbance_accel_max: self.disturbance_accel_max,
                 observer_bandwidth: self.observer_bandwidth,
-                // not in the data format (yet): the Lyapunov margins' defaults
-                dsm: crate::params::Dsm::Lyapunov,
-                horizon_s: 3.0,
-                kappa_terminal: 10.0,
+                dsm,
+                horizon_s: self.horizon_s,
+                kappa_terminal: self.kappa_terminal,
             },
             walls: self.walls[..nw]
                 .iter()
@@ -679,6 +703,9 @@ impl DesignData {
             erg_step: 0.0,
             disturbance_accel_max: 0.0,
             observer_bandwidth: 0.0,
+            dsm: 0.0,
+            horizon_s: 0.0,
+            kappa_terminal: 0.0,
             walls: [[0.0; 4]; MAX_WALLS],
             spheres: [[0.0; 4]; MAX_SPHERES],
             j_inv: [0.0; 9],
