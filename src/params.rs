@@ -115,7 +115,7 @@ pub struct ErgTuning {
     /// `crate::erg::trajectory`); the paper's Lyapunov margins by default.
     #[serde(default)]
     pub dsm: Dsm,
-    /// Horizon of the trajectory margins' prediction [s] (unused by the Lyapunov ones).
+    /// Horizon of the trajectory margins' prediction \[s\] (unused by the Lyapunov ones).
     #[serde(default = "default_horizon_s")]
     pub horizon_s: f64,
     /// kappa of the trajectory margins' terminal condition [m/s per unit of the
@@ -175,7 +175,7 @@ fn default_kappa_terminal() -> f64 {
     10.0
 }
 
-/// Largest accepted `horizon_s` [s] (the prediction's cost grows with it).
+/// Largest accepted `horizon_s` \[s\] (the prediction's cost grows with it).
 pub const HORIZON_MAX_S: f64 = 20.0;
 
 /// Optional overrides of the offline design's automatic choices.

@@ -34,7 +34,7 @@ use crate::model::{third_column, State};
 use crate::nostd::*;
 use nalgebra::{Matrix2, Matrix3, Quaternion, UnitQuaternion, Vector2, Vector3};
 
-/// The prediction's grid step [s].
+/// The prediction's grid step \[s\].
 pub const PREDICTION_STEP_S: f64 = 0.01;
 
 /// How much each limit is tightened along the prediction: the largest amount by
@@ -43,13 +43,13 @@ pub const PREDICTION_STEP_S: f64 = 0.01;
 /// samples it and fails if a measured error exceeds these).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tightening {
-    /// Thrust [N].
+    /// Thrust \[N\].
     pub thrust: f64,
     /// Torque norm [N m].
     pub torque: f64,
-    /// Attitude error [rad].
+    /// Attitude error \[rad\].
     pub alpha: f64,
-    /// Position (walls, spheres) [m].
+    /// Position (walls, spheres) \[m\].
     pub position: f64,
     /// Normalized Lyapunov margin at the horizon's end [-].
     pub terminal: f64,
@@ -248,11 +248,11 @@ pub fn terminal_fraction(
 /// Each constraint's smallest slack along one prediction, tightened (unscaled, signed).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Slacks {
-    /// T_max - max T [N].
+    /// T_max - max T \[N\].
     pub thrust: f64,
     /// tau_max - max |tau| [N m].
     pub torque: f64,
-    /// Delta-alpha - max alpha~ [rad].
+    /// Delta-alpha - max alpha~ \[rad\].
     pub alpha: f64,
     /// The smallest wall distance and its wall (walls are few: the index is enough).
     pub wall: (f64, usize),
