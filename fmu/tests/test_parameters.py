@@ -460,6 +460,37 @@ def check_disturbance_accel_max():
     assert cl.col(rows, "w_y")[-1] == pytest.approx(3.0 - b - DEFAULTS["delta"], abs=0.01)
 
 
+#: the ERG tuning of scenarios/paper_trajectory.toml, with the trajectory margins on
+TRAJ = {"dsm": 1, "kappa_w": 30.0, "kappa_theta": 2.0, "kappa_tau": 100.0}
+
+
+def check_dsm():
+    # dsm selects the margins: with the same tuning the applied reference moves
+    # otherwise under the trajectory margins than under the Lyapunov ones
+    lyap = cl.col(fly(8.0, controller_params={**TRAJ, "dsm": 0}), "w_y")
+    traj = cl.col(fly(8.0, controller_params=TRAJ), "w_y")
+    assert np.max(np.abs(traj - lyap)) > 1.0, (lyap[-1], traj[-1])
+
+
+def check_horizon_s():
+    # the prediction horizon of the trajectory margins reaches the margin: a shorter one
+    # changes the applied reference's path
+    long = cl.col(fly(8.0, controller_params={**TRAJ, "horizon_s": 3.0}), "w_y")
+    short = cl.col(fly(8.0, controller_params={**TRAJ, "horizon_s": 0.2}), "w_y")
+    assert np.max(np.abs(long - short)) > 1e-3
+
+
+def check_kappa_terminal():
+    # the terminal margin's kappa scales Delta_w when the terminal condition is the
+    # smallest margin: a tiny kappa slows the applied reference
+    fast = cl.col(fly(8.0, controller_params={"dsm": 1}), "w_y")[-1]
+    slow = cl.col(fly(8.0, controller_params={"dsm": 1, "kappa_terminal": 0.01}), "w_y")[-1]
+    assert slow < fast, (fast, slow)
+
+
+CHECKS["dsm"] = check_dsm
+CHECKS["horizon_s"] = check_horizon_s
+CHECKS["kappa_terminal"] = check_kappa_terminal
 CHECKS["hold_until_measured"] = check_hold_until_measured
 CHECKS["disturbance_accel_max"] = check_disturbance_accel_max
 CHECKS["observer_bandwidth"] = check_observer_bandwidth
