@@ -96,7 +96,7 @@ def test_gil_released_during_flight():
     ticks_during = []
 
     def fly():
-        uav_erg.fly(s, record=False)
+        uav_erg.fly(s, plant="rapier", record=False)  # the rapier plant: ~0.2-0.6 s of Rust
         done.set()
 
     t = threading.Thread(target=fly)
@@ -109,5 +109,7 @@ def test_gil_released_during_flight():
     t.join()
     ticks_during.append(n)
     elapsed = time.perf_counter() - t0
-    # the flight takes ~0.3-0.6 s; a held GIL would leave the loop at a tick or two
-    assert elapsed > 0.1 and n > 20, (elapsed, n)
+    # a held GIL would leave this loop at a tick or two however long the flight; with
+    # it released the loop ticks about once a millisecond (the ideal plant's flight,
+    # ~40 ms on an idle machine, was too short to tell)
+    assert n > 20, (elapsed, n)

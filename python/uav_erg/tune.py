@@ -127,7 +127,8 @@ def toml_fragment(erg: dict) -> str:
     """The tuning as the scenario file's ``[erg]`` table (every key, shortest round-trip numbers)."""
     lines = ["[erg]"]
     for k, v in erg.items():
-        lines.append(f"{k} = {float(v)!r}")
+        # strings (erg.dsm = "lyapunov" | "trajectory") as TOML strings, numbers as floats
+        lines.append(f"{k} = {v!r}".replace("'", '"') if isinstance(v, str) else f"{k} = {float(v)!r}")
     return "\n".join(lines) + "\n"
 
 
