@@ -8,12 +8,16 @@ use nalgebra::{Matrix3, Vector3};
 use std::path::PathBuf;
 use std::time::Instant;
 use uav_erg::design::Design;
-use uav_erg::model::{Command, IdealPlant, Plant, State};
+use uav_erg::model::{IdealPlant, Plant};
 use uav_erg::params::Vehicle;
 use uav_erg::scenario::{ReferenceSpec, Scenario, ShapeSpec, SphereSpec, WallSpec};
 use uav_erg::sim::{self, Summary};
 use uav_erg_harness::collision::ParryGeometry;
 use uav_erg_harness::rapier_plant::{RapierPlant, DEFAULT_SUBSTEPS};
+
+#[path = "common/open_loop.rs"]
+mod open_loop;
+use open_loop::{initial, order, run_open_loop, HOLD, HOLDS};
 
 // ---------------------------------------------------------------- open loop
 
@@ -29,47 +33,6 @@ fn vehicle() -> Vehicle {
         ),
         g: 9.81,
     }
-}
-
-fn initial() -> State {
-    let mut x = State::at_rest(Vector3::new(0.5, -1.0, -2.0), 0.3);
-    x.v = Vector3::new(0.6, -0.3, 0.2);
-    x.omega = Vector3::new(0.5, -0.4, 0.9);
-    x
-}
-
-/// The command held over [k H, (k+1) H): hover thrust with a 15 % sinusoidal
-/// variation and sinusoidal torques on the three axes.
-fn schedule(v: &Vehicle, t: f64) -> Command {
-    use std::f64::consts::TAU;
-    Command {
-        thrust: v.m * v.g * (1.0 + 0.15 * (TAU * 0.9 * t).sin()),
-        torque: Vector3::new(
-            4e-3 * (TAU * 0.6 * t).sin(),
-            3e-3 * (TAU * 0.8 * t).cos(),
-            2e-3 * (TAU * 0.4 * t + 0.5).sin(),
-        ),
-    }
-}
-
-const HOLD: f64 = 8e-3;
-const HOLDS: usize = 200; // 1.6 s
-
-fn run_open_loop<P: Plant>(plant: &mut P, v: &Vehicle) -> State {
-    for k in 0..HOLDS {
-        plant.advance(&schedule(v, k as f64 * HOLD), HOLD);
-    }
-    plant.state()
-}
-
-/// Least-squares slope of log(e) against log(h).
-fn order(h: &[f64], e: &[f64]) -> f64 {
-    let n = h.len() as f64;
-    let (x, y): (Vec<f64>, Vec<f64>) = h.iter().zip(e).map(|(h, e)| (h.ln(), e.ln())).unzip();
-    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
-    let sxy: f64 = x.iter().zip(&y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
-    sxy / sxx
 }
 
 #[test]
