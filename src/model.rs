@@ -228,6 +228,16 @@ pub trait Plant {
     fn state(&self) -> State;
     /// Hold `cmd` for `dt` seconds (zero-order hold) and advance.
     fn advance(&mut self, cmd: &Command, dt: f64);
+    /// Whether this plant models its own actuators. false (the default: the ideal model,
+    /// rapier's rigid body): the design limits are the actuators, and the closed loop
+    /// saturates the commands at T_max and tau_max before the plant
+    /// ([`crate::sim::saturate`]). true (the harness's quadrotor: mixer and rotors): the
+    /// plant receives the controller's commands as they are and saturates where its
+    /// actuators do; tau_max is then a design limit below what the rotors can do, not a
+    /// clamp.
+    fn models_actuators(&self) -> bool {
+        false
+    }
 }
 
 /// Time derivative of eq. 2, with q' = 1/2 q (x) (0, omega) (eq. 3); p' = v is not

@@ -282,7 +282,8 @@ pub fn fly<P: Plant, G: Geometry>(
 
 /// The closed loop with any [`Navigator`]: the schedule's reference, the navigator's
 /// (T, tau) saturated onto the plant ([`saturate`]: a no-op, bit for bit, while the
-/// commands are inside the limits, as with the ERG on), the metrics of SPEC section 8.
+/// commands are inside the limits, as with the ERG on; not applied to a plant that
+/// [models its actuators](Plant::models_actuators)), the metrics of SPEC section 8.
 ///
 /// On an x86-64 CPU with AVX-512 (else AVX2) the loop runs as code compiled for it
 /// (three-operand instructions and, with AVX-512, 32 registers: fewer copies and
@@ -454,6 +455,7 @@ fn fly_with_portable<P: Plant, G: Geometry, N: Navigator, S: Sensor>(
         last_outside: None,
     };
     let mut last = (x0, x0.p, 0.0);
+    let own_actuators = plant.models_actuators();
     for k in 0..=n {
         let t = k as f64 * dt;
         let x = plant.state();
@@ -496,10 +498,15 @@ fn fly_with_portable<P: Plant, G: Geometry, N: Navigator, S: Sensor>(
         });
         last = (x, out.w, out.theta);
         if k < n {
-            plant.advance(
-                &saturate(out.thrust, out.torque, lim.t_max, lim.tau_max),
-                dt,
-            );
+            let cmd = if own_actuators {
+                Command {
+                    thrust: out.thrust,
+                    torque: out.torque,
+                }
+            } else {
+                saturate(out.thrust, out.torque, lim.t_max, lim.tau_max)
+            };
+            plant.advance(&cmd, dt);
         }
     }
     let (xf, wf, thf) = last;
@@ -628,5 +635,59 @@ mod tests {
                 assert_eq!(sa, sb);
             }
         }
+    }
+
+    /// The ideal plant, recording the largest thrust and torque it received.
+    struct Recording {
+        inner: IdealPlant,
+        own_actuators: bool,
+        max_thrust: f64,
+        max_torque: f64,
+    }
+    impl Plant for Recording {
+        fn state(&self) -> State {
+            self.inner.state()
+        }
+        fn advance(&mut self, cmd: &Command, dt: f64) {
+            self.max_thrust = self.max_thrust.max(cmd.thrust);
+            self.max_torque = self.max_torque.max(cmd.torque.norm());
+            self.inner.advance(cmd, dt);
+        }
+        fn models_actuators(&self) -> bool {
+            self.own_actuators
+        }
+    }
+
+    #[test]
+    fn commands_are_saturated_at_the_design_limits_unless_the_plant_models_its_actuators() {
+        // ERG off: the cascade asks for far more than T_max and tau_max at once
+        let mut s = Scenario::paper();
+        s.duration_s = 2.0;
+        let design = Design::new(&s.params()).unwrap();
+        let lim = design.params.limits;
+        let received = |own_actuators: bool| {
+            let mut plant = Recording {
+                inner: IdealPlant::new(
+                    &design.params.vehicle,
+                    s.initial_state(),
+                    s.sim.plant_step_s,
+                ),
+                own_actuators,
+                max_thrust: 0.0,
+                max_torque: 0.0,
+            };
+            let mut geo = BallGeometry::for_scenario(&s);
+            let sum = fly(&s, &design, &mut plant, &mut geo, false, "", |_| {}).unwrap();
+            (plant.max_thrust, plant.max_torque, sum)
+        };
+        let (t, tau, sum) = received(false);
+        assert!(sum.max_thrust_n > lim.t_max && sum.max_torque_nm > lim.tau_max);
+        assert!(
+            t <= lim.t_max && tau <= lim.tau_max * (1.0 + 1e-12),
+            "{t} {tau}"
+        );
+        let (t, tau, sum) = received(true);
+        assert_eq!(t, sum.max_thrust_n, "the plant got the controller's thrust");
+        assert_eq!(tau, sum.max_torque_nm, "and its torque");
     }
 }

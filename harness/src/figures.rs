@@ -953,7 +953,7 @@ pub fn robustness(path: &Path, r: &crate::robustness::Report) -> Result<(), Harn
     };
     let n = r.classes.len();
     let height = 140 + 34 * n as u32;
-    let root = BitMapBackend::new(path, (1500, height)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1700, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fig(e.to_string()))?;
     let title = format!(
         "Robustness on {} ({} cases per class): orange without, blue with the robust margin (d_max = {} m/s^2, b = {:.2} m)",
@@ -963,16 +963,19 @@ pub fn robustness(path: &Path, r: &crate::robustness::Report) -> Result<(), Harn
         .titled(&title, (FONT, 22))
         .map_err(|e| fig(e.to_string()))?;
     let (left, rest) = root.split_horizontally(260);
-    let panels = rest.split_evenly((1, 3));
+    let panels = rest.split_evenly((1, 4));
     type Pick = fn(&crate::robustness::Stats) -> f64;
-    let series: [(&str, Pick); 3] = [
+    let series: [(&str, Pick); 4] = [
         ("cases touching a wall or sphere [%]", |s| {
             100.0 * (s.violating_cases.wall.max(s.violating_cases.sphere)) as f64
                 / s.cases.max(1) as f64
         }),
-        ("cases with a thrust or attitude violation [%]", |s| {
+        ("cases over T_max or Delta-alpha [%]", |s| {
             100.0 * (s.violating_cases.thrust.max(s.violating_cases.attitude)) as f64
                 / s.cases.max(1) as f64
+        }),
+        ("cases over tau_max [%]", |s| {
+            100.0 * s.violating_cases.torque as f64 / s.cases.max(1) as f64
         }),
         ("cases reached [%]", |s| 100.0 * s.reached_fraction),
     ];

@@ -78,6 +78,10 @@ impl Plant for AnyPlant {
             AnyPlant::Quadrotor(p) => p.advance(cmd, dt),
         }
     }
+
+    fn models_actuators(&self) -> bool {
+        matches!(self, AnyPlant::Quadrotor(_))
+    }
 }
 
 /// The geometry checker: parry's, for both plants.

@@ -5,7 +5,12 @@
 //! FILE: `robust_margin` (the erg.disturbance_accel_max of the "with margin" runs
 //! [m/s^2]), `observer_bandwidth` (erg.observer_bandwidth of every run, 0 = off), and
 //! `[[class]]` entries with a `name` and any of `tau_m` (the motors' time constant \[s\]),
-//! `wind`, `sensing`, `mismatch`, `faults` (the scenario sections). Per case the mean
+//! `wind`, `sensing`, `mismatch`, `faults` (the scenario sections), `gains` (the
+//! controller's kp, kd, hp, hd for the class: inner-loop gains chosen for its motors or
+//! sensing, as a user would; the design is redone with them), `tolerance_m` and
+//! `tolerance_yaw_deg` (the "reached" tolerances, the scenario keys: for classes whose
+//! gusts move the vehicle by more than the campaign's 0.1 m, or whose wind leaves a yaw
+//! offset above its 1 deg, the inner loop having no integral action). Per case the mean
 //! wind is turned to a random heading and the noise and turbulence seeds are the case's,
 //! so a class sees varied but reproducible conditions. Every number in
 //! `robustness.json` is a pure function of (FILE, seed, cases).
@@ -27,6 +32,7 @@ use std::time::Instant;
 use uav_erg::design::Design;
 use uav_erg::disturbance::{FaultSpec, MismatchSpec, SensingSpec, WindSpec};
 use uav_erg::erg::Governor;
+use uav_erg::params::Gains;
 use uav_erg::rng::SplitMix64;
 use uav_erg::scenario::Scenario;
 use uav_erg::sim::{self, BallGeometry, Summary};
@@ -61,6 +67,15 @@ pub struct Class {
     pub mismatch: Option<MismatchSpec>,
     #[serde(default)]
     pub faults: Vec<FaultSpec>,
+    /// The controller's gains for this class (default: the campaign's, the paper's).
+    #[serde(default)]
+    pub gains: Option<Gains>,
+    /// The "reached" position and speed tolerance \[m, m/s\] (default: the campaign's).
+    #[serde(default)]
+    pub tolerance_m: Option<f64>,
+    /// The "reached" yaw tolerance \[deg\] (default: the campaign's).
+    #[serde(default)]
+    pub tolerance_yaw_deg: Option<f64>,
 }
 
 impl RobustnessFile {
@@ -101,14 +116,34 @@ impl RobustnessFile {
         }
         for (i, c) in self.classes.iter().enumerate() {
             let s = apply(&Scenario::paper(), c, 0.0, 1);
-            if let Some(t) = c.tau_m {
-                if !(t.is_finite() && t > 0.0) {
-                    return bad(
-                        format!("class[{i}].tau_m"),
-                        t.to_string(),
-                        "must be > 0 [s]",
-                    );
+            for (field, x, unit) in [
+                ("tau_m", c.tau_m, "[s]"),
+                ("tolerance_m", c.tolerance_m, "[m]"),
+                ("tolerance_yaw_deg", c.tolerance_yaw_deg, "[deg]"),
+            ] {
+                if let Some(t) = x {
+                    if !(t.is_finite() && t > 0.0) {
+                        return Err(HarnessError::Param(ParamError::Invalid {
+                            field: format!("class[{i}] ({}).{field}", c.name),
+                            value: t.to_string(),
+                            rule: match unit {
+                                "[s]" => "must be finite and > 0 [s]",
+                                "[m]" => "must be finite and > 0 [m]",
+                                _ => "must be finite and > 0 [deg]",
+                            },
+                        }));
+                    }
                 }
+            }
+            if c.gains.is_some() {
+                s.params().validated().map_err(|e| match e {
+                    ParamError::Invalid { field, value, rule } => ParamError::Invalid {
+                        field: format!("class[{i}] ({}).{field}", c.name),
+                        value,
+                        rule,
+                    },
+                    e => e,
+                })?;
             }
             uav_erg::disturbance::validate(&s.wind, &s.sensing, &s.mismatch, &s.faults).map_err(
                 |e| match e {
@@ -147,6 +182,15 @@ pub fn apply(s: &Scenario, c: &Class, heading: f64, seed: u64) -> Scenario {
     });
     s.mismatch = c.mismatch.unwrap_or_default();
     s.faults = c.faults.clone();
+    if let Some(g) = c.gains {
+        s.gains = g;
+    }
+    if let Some(t) = c.tolerance_m {
+        s.tolerance_m = t;
+    }
+    if let Some(t) = c.tolerance_yaw_deg {
+        s.tolerance_yaw_deg = t;
+    }
     s
 }
 
@@ -196,24 +240,28 @@ fn margin_design(s: &Scenario, d_max: f64, bw: f64) -> Option<Design> {
     let mut p = s.params();
     p.erg.disturbance_accel_max = d_max;
     p.erg.observer_bandwidth = bw;
-    let base = base_design(d_max)?;
+    let base = base_design(&p.gains, d_max)?;
     let d = base.with_constraints(&p).ok()?;
     Governor::new(&d, &s.initial_state(), None).ok()?;
     Some(d)
 }
 
-/// The paper vehicle's design with the robust margin d_max, once per process and d_max.
-fn base_design(d_max: f64) -> Option<Design> {
-    static CACHE: OnceLock<std::sync::Mutex<Vec<(u64, Design)>>> = OnceLock::new();
+/// The paper vehicle's design with `gains` and the robust margin d_max (0: none), once
+/// per process, gains and d_max (the offline steps are the slow part; each case then
+/// only swaps its walls and spheres in, `Design::with_constraints`).
+fn base_design(gains: &Gains, d_max: f64) -> Option<Design> {
+    type Key = [u64; 5];
+    static CACHE: OnceLock<std::sync::Mutex<Vec<(Key, Design)>>> = OnceLock::new();
+    let key = [gains.kp, gains.kd, gains.hp, gains.hd, d_max].map(f64::to_bits);
     let cache = CACHE.get_or_init(Default::default);
-    let mut c = cache.lock().ok()?;
-    if let Some((_, d)) = c.iter().find(|(k, _)| *k == d_max.to_bits()) {
+    if let Some((_, d)) = cache.lock().ok()?.iter().find(|(k, _)| *k == key) {
         return Some(d.clone());
     }
     let mut p = Scenario::paper().params();
+    p.gains = *gains;
     p.erg.disturbance_accel_max = d_max;
     let d = Design::new(&p).ok()?;
-    c.push((d_max.to_bits(), d.clone()));
+    cache.lock().ok()?.push((key, d.clone()));
     Some(d)
 }
 
@@ -239,7 +287,16 @@ pub fn run_case(
     let heading = SplitMix64::new(cs).range(-std::f64::consts::PI, std::f64::consts::PI);
     let mut s = apply(&s0, c, heading, cs);
     s.erg.observer_bandwidth = file.observer_bandwidth;
-    let design = if file.observer_bandwidth > 0.0 {
+    let design = if c.gains.is_some_and(|g| g != s0.gains) {
+        let base = base_design(&s.gains, 0.0).ok_or_else(|| {
+            HarnessError::Param(ParamError::Invalid {
+                field: format!("class {:?}.gains", c.name),
+                value: format!("{:?}", s.gains),
+                rule: "the paper vehicle's design must exist with these gains",
+            })
+        })?;
+        base.with_constraints(&s.params())?
+    } else if file.observer_bandwidth > 0.0 {
         design.with_constraints(&s.params())?
     } else {
         design
@@ -409,7 +466,7 @@ pub fn run(
         });
     }
     bar.finish_and_clear();
-    let b = base_design(file.robust_margin)
+    let b = base_design(&Scenario::paper().gains, file.robust_margin)
         .and_then(|d| d.robust)
         .map_or(f64::NAN, |r| r.bound);
     Ok(Report {

@@ -29,6 +29,28 @@ fn the_shipped_classes_fly_and_report_one_entry_each_deterministically() {
     let v = &nominal.without_margin.violating_cases;
     assert_eq!(v.thrust + v.attitude + v.wall + v.sphere, 0);
     assert!(a.robust_margin_m > 0.0);
+    let by = |n: &str| {
+        &a.classes
+            .iter()
+            .find(|c| c.name == n)
+            .unwrap()
+            .without_margin
+    };
+    // a class's gains reach the controller: the sensing gains ride out the noise that the
+    // paper's (crossover ~420 rad/s) amplify past tau_max
+    assert_eq!(by("sensor noise").violating_cases.torque, 0);
+    assert!(by("sensor noise, paper gains").violating_cases.torque > 0);
+    // the quadrotor receives the torque a rotor fault needs (~0.47 N m, over tau_max: no
+    // clamp at the design limit, `Plant::models_actuators`) and keeps its attitude
+    let fault = by("rotor 1 at 70 %");
+    assert_eq!(fault.violating_cases.torque, 2);
+    assert_eq!(
+        fault.violating_cases.attitude + fault.violating_cases.wall,
+        0
+    );
+    // the wider tolerances reach the "reached" test: 8 m/s gusts and the wind's yaw
+    // offset are inside 0.5 m and 3 deg, not inside the campaign's 0.1 m and 1 deg
+    assert!(by("wind 8 m/s + Dryden").reached_fraction > 0.0);
     // deterministic for a seed (two classes, again)
     let mut g = f.clone();
     g.classes.truncate(2);
@@ -42,6 +64,36 @@ fn the_shipped_classes_fly_and_report_one_entry_each_deterministically() {
     uav_erg_harness::robustness::write(&dir, &b).unwrap();
     for f in ["robustness.json", "robustness.md", "robustness.png"] {
         assert!(dir.join(f).metadata().unwrap().len() > 100, "{f}");
+    }
+}
+
+#[test]
+fn a_bad_class_value_is_an_error_naming_class_field_value_and_rule() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("robustness-bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (extra, needles) in [
+        (
+            "tolerance_m = -0.5",
+            &["class[0] (x).tolerance_m", "-0.5", "> 0"][..],
+        ),
+        ("tau_m = 0.0", &["class[0] (x).tau_m", "0", "> 0 [s]"][..]),
+        (
+            "gains = { kp = 1.0, kd = 1.4, hp = -1.0, hd = 0.1 }",
+            &["class[0] (x).", "-1"][..],
+        ),
+        ("speed = 3.0", &["speed"][..]),
+    ] {
+        let p = dir.join("bad.toml");
+        std::fs::write(
+            &p,
+            format!("robust_margin = 1.0\n[[class]]\nname = \"x\"\n{extra}\n"),
+        )
+        .unwrap();
+        let e = RobustnessFile::from_file(&p).unwrap_err().to_string();
+        assert_eq!(e.lines().count(), 1, "one line: {e}");
+        for n in needles {
+            assert!(e.contains(n), "{extra}: names {n:?}: {e}");
+        }
     }
 }
 

@@ -150,4 +150,8 @@ impl Plant for DisturbedPlant {
         self.inner.advance(cmd, dt);
         self.t += dt;
     }
+
+    fn models_actuators(&self) -> bool {
+        self.inner.models_actuators()
+    }
 }

@@ -250,4 +250,10 @@ impl Plant for QuadrotorPlant {
         }
         self.advance_rotors(&w_cmd, dt);
     }
+
+    /// The mixer and the rotors saturate (SPEC section 12); the loop does not clamp at
+    /// the design's tau_max, which the rotors exceed (README "Allocation check").
+    fn models_actuators(&self) -> bool {
+        true
+    }
 }
