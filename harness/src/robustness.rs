@@ -115,46 +115,39 @@ impl RobustnessFile {
             );
         }
         for (i, c) in self.classes.iter().enumerate() {
+            // an error of the class's scenario, named as the class's field
+            let in_class = |e: ParamError| match e {
+                ParamError::Invalid { field, value, rule } => ParamError::Invalid {
+                    field: format!("class[{i}] ({}).{field}", c.name),
+                    value,
+                    rule,
+                },
+                e => e,
+            };
             let s = apply(&Scenario::paper(), c, 0.0, 1);
-            for (field, x, unit) in [
-                ("tau_m", c.tau_m, "[s]"),
-                ("tolerance_m", c.tolerance_m, "[m]"),
-                ("tolerance_yaw_deg", c.tolerance_yaw_deg, "[deg]"),
+            for (field, x, rule) in [
+                ("tau_m", c.tau_m, "must be finite and > 0 [s]"),
+                ("tolerance_m", c.tolerance_m, "must be finite and > 0 [m]"),
+                (
+                    "tolerance_yaw_deg",
+                    c.tolerance_yaw_deg,
+                    "must be finite and > 0 [deg]",
+                ),
             ] {
-                if let Some(t) = x {
-                    if !(t.is_finite() && t > 0.0) {
-                        return Err(HarnessError::Param(ParamError::Invalid {
-                            field: format!("class[{i}] ({}).{field}", c.name),
-                            value: t.to_string(),
-                            rule: match unit {
-                                "[s]" => "must be finite and > 0 [s]",
-                                "[m]" => "must be finite and > 0 [m]",
-                                _ => "must be finite and > 0 [deg]",
-                            },
-                        }));
-                    }
+                if let Some(t) = x.filter(|t| !(t.is_finite() && *t > 0.0)) {
+                    return Err(in_class(ParamError::Invalid {
+                        field: field.into(),
+                        value: t.to_string(),
+                        rule,
+                    })
+                    .into());
                 }
             }
             if c.gains.is_some() {
-                s.params().validated().map_err(|e| match e {
-                    ParamError::Invalid { field, value, rule } => ParamError::Invalid {
-                        field: format!("class[{i}] ({}).{field}", c.name),
-                        value,
-                        rule,
-                    },
-                    e => e,
-                })?;
+                s.params().validated().map_err(in_class)?;
             }
-            uav_erg::disturbance::validate(&s.wind, &s.sensing, &s.mismatch, &s.faults).map_err(
-                |e| match e {
-                    ParamError::Invalid { field, value, rule } => ParamError::Invalid {
-                        field: format!("class[{i}] ({}).{field}", c.name),
-                        value,
-                        rule,
-                    },
-                    e => e,
-                },
-            )?;
+            uav_erg::disturbance::validate(&s.wind, &s.sensing, &s.mismatch, &s.faults)
+                .map_err(in_class)?;
         }
         Ok(())
     }
