@@ -4,12 +4,16 @@
 //! share, in the spirit of the Reference-FMUs' `model.h`: the small [`Model`] trait a
 //! model implements, the variable table ([`variable`], [`variables!`]) that generates
 //! both `modelDescription.xml` files, the little-endian bytes of serialized FMU states
-//! ([`bytes`]) and the logger with categories ([`logger`]), whose sink each FMI layer
-//! provides. A model does not know which standard drives it.
+//! ([`bytes`]), the logger with categories ([`logger`]), whose sink each FMI layer
+//! provides, what every entry point does first ([`entry`]: the instance check, the C
+//! arrays, the panic guard) and the FMU state with its six entry points' bodies
+//! ([`state`]). A model does not know which standard drives it.
 
 pub mod bytes;
+pub mod entry;
 pub mod logger;
 pub mod model;
+pub mod state;
 pub mod variable;
 pub mod xml;
 

@@ -10,31 +10,22 @@
 //! allocateMemory/freeMemory are never used (`canNotUseMemoryManagementFunctions`),
 //! so NULL callbacks are fine. `fmuResourceLocation` is not used either (NULL is fine).
 
-use crate::instance::{magic_of, Instance, Snapshot, INSTANCE_TAG, SNAPSHOT_TAG};
+use crate::instance::Instance;
 use crate::logger::{printf_safe, Logger, Severity, Sink, EVENTS};
 use crate::model::Model;
 use crate::types::*;
 use crate::xml::guid;
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use uav_erg_fmu_common::entry::{self, slice, slice_mut};
+use uav_erg_fmu_common::state;
 
 /// The instance behind `c`, if it is one of model `M`.
 ///
 /// # Safety
 /// `c` must be NULL or a pointer returned by `instantiate::<M>` and not yet freed.
 unsafe fn instance<'a, M: Model>(c: Component) -> Option<&'a mut Instance<M>> {
-    let p = c as *mut Instance<M>;
-    if p.is_null() || (*p).magic != magic_of::<M>(INSTANCE_TAG) {
-        return None;
-    }
-    Some(&mut *p)
-}
-
-fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
-    p.downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| p.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic".into())
+    entry::instance::<Instance<M>>(c)
 }
 
 /// Run `f` on the instance behind `c` with panics caught.
@@ -46,43 +37,7 @@ unsafe fn guarded<M: Model>(
     function: &str,
     f: impl FnOnce(&mut Instance<M>) -> Status,
 ) -> Status {
-    let Some(inst) = instance::<M>(c) else {
-        return Status::Error;
-    };
-    let p: *mut Instance<M> = inst;
-    match catch_unwind(AssertUnwindSafe(|| f(&mut *p))) {
-        Ok(s) => s,
-        Err(e) => {
-            let msg = format!("{function}: internal error (panic): {}", panic_message(&*e));
-            (*p).fail(&msg)
-        }
-    }
-}
-
-/// A C array as a slice; `Err` if it is NULL with a non-zero length.
-///
-/// # Safety
-/// A non-NULL `ptr` must point to `n` valid elements.
-unsafe fn slice<'a, T>(ptr: *const T, n: usize) -> Result<&'a [T], ()> {
-    if n == 0 {
-        Ok(&[])
-    } else if ptr.is_null() {
-        Err(())
-    } else {
-        Ok(std::slice::from_raw_parts(ptr, n))
-    }
-}
-
-/// # Safety
-/// As [`slice`], writable.
-unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize) -> Result<&'a mut [T], ()> {
-    if n == 0 {
-        Ok(&mut [])
-    } else if ptr.is_null() {
-        Err(())
-    } else {
-        Ok(std::slice::from_raw_parts_mut(ptr, n))
-    }
+    entry::guarded::<Instance<M>>(c, function, f)
 }
 
 /// # Safety
@@ -402,116 +357,49 @@ pub unsafe fn set_string<M: Model>(
     })
 }
 
-/// The snapshot behind an FMU state pointer, if it is one of model `M`.
-///
-/// # Safety
-/// `s` must be NULL or a state made by this model's functions and not yet freed.
-unsafe fn snapshot<'a, M: Model>(s: FmuState) -> Option<&'a mut Snapshot<M>> {
-    let p = s as *mut Snapshot<M>;
-    if p.is_null() || (*p).magic != magic_of::<M>(SNAPSHOT_TAG) {
-        None
-    } else {
-        Some(&mut *p)
-    }
-}
-
-/// Store `snap` in `*state`: reuse the state already there (FMI: "the FMU state
-/// pointed to is overwritten"), else allocate a new one.
-///
-/// # Safety
-/// `state` non-NULL; `*state` NULL or a live state of this model.
-unsafe fn store<M: Model>(state: *mut FmuState, snap: Snapshot<M>) {
-    match snapshot::<M>(*state) {
-        Some(old) => *old = snap,
-        None => *state = Box::into_raw(Box::new(snap)) as FmuState,
-    }
-}
-
 /// # Safety
 /// FMI pointers.
 pub unsafe fn get_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> Status {
-    guarded::<M>(c, "fmi2GetFMUstate", |inst| {
-        if state.is_null() {
-            return inst.fail("fmi2GetFMUstate: FMUstate pointer is NULL");
-        }
-        store(state, inst.snapshot());
-        Status::Ok
-    })
+    let f = "fmi2GetFMUstate";
+    guarded::<M>(c, f, |inst| state::get(inst, f, state))
 }
 
 /// # Safety
 /// FMI pointers.
-pub unsafe fn set_fmu_state<M: Model>(c: Component, state: FmuState) -> Status {
-    guarded::<M>(c, "fmi2SetFMUstate", |inst| match snapshot::<M>(state) {
-        Some(s) => inst.restore(s),
-        None => inst.fail("fmi2SetFMUstate: not an FMU state of this FMU (NULL or foreign)"),
-    })
+pub unsafe fn set_fmu_state<M: Model>(c: Component, s: FmuState) -> Status {
+    let f = "fmi2SetFMUstate";
+    guarded::<M>(c, f, |inst| state::set(inst, f, s))
 }
 
 /// # Safety
 /// FMI pointers.
 pub unsafe fn free_fmu_state<M: Model>(c: Component, state: *mut FmuState) -> Status {
-    guarded::<M>(c, "fmi2FreeFMUstate", |inst| {
-        if state.is_null() || (*state).is_null() {
-            return Status::Ok;
-        }
-        match snapshot::<M>(*state) {
-            Some(s) => {
-                s.magic = 0;
-                drop(Box::from_raw(s as *mut Snapshot<M>));
-                *state = std::ptr::null_mut();
-                Status::Ok
-            }
-            None => inst.fail("fmi2FreeFMUstate: not an FMU state of this FMU"),
-        }
-    })
+    let f = "fmi2FreeFMUstate";
+    guarded::<M>(c, f, |inst| state::free(inst, f, state))
 }
 
 /// # Safety
 /// FMI pointers.
 pub unsafe fn serialized_fmu_state_size<M: Model>(
     c: Component,
-    state: FmuState,
+    s: FmuState,
     size: *mut usize,
 ) -> Status {
-    guarded::<M>(c, "fmi2SerializedFMUstateSize", |inst| {
-        match (snapshot::<M>(state), size.is_null()) {
-            (Some(s), false) => {
-                *size = Instance::<M>::serialize(s).len();
-                Status::Ok
-            }
-            (None, _) => inst.fail("fmi2SerializedFMUstateSize: not an FMU state of this FMU"),
-            (_, true) => inst.fail("fmi2SerializedFMUstateSize: size pointer is NULL"),
-        }
-    })
+    let f = "fmi2SerializedFMUstateSize";
+    guarded::<M>(c, f, |inst| state::serialized_size(inst, f, s, size))
 }
 
 /// # Safety
 /// FMI pointers.
 pub unsafe fn serialize_fmu_state<M: Model>(
     c: Component,
-    state: FmuState,
+    s: FmuState,
     buf: *mut Byte,
     size: usize,
 ) -> Status {
-    guarded::<M>(c, "fmi2SerializeFMUstate", |inst| {
-        let Some(s) = snapshot::<M>(state) else {
-            return inst.fail("fmi2SerializeFMUstate: not an FMU state of this FMU");
-        };
-        let bytes = Instance::<M>::serialize(s);
-        if bytes.len() > size {
-            return inst.fail(&format!(
-                "fmi2SerializeFMUstate: buffer of {size} bytes, {} needed (fmi2SerializedFMUstateSize)",
-                bytes.len()
-            ));
-        }
-        match slice_mut(buf as *mut u8, bytes.len()) {
-            Ok(out) => {
-                out.copy_from_slice(&bytes);
-                Status::Ok
-            }
-            Err(()) => inst.fail("fmi2SerializeFMUstate: buffer is NULL"),
-        }
+    let f = "fmi2SerializeFMUstate";
+    guarded::<M>(c, f, |inst| {
+        state::serialize(inst, f, s, buf as *mut u8, size)
     })
 }
 
@@ -523,20 +411,9 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     size: usize,
     state: *mut FmuState,
 ) -> Status {
-    guarded::<M>(c, "fmi2DeSerializeFMUstate", |inst| {
-        if state.is_null() {
-            return inst.fail("fmi2DeSerializeFMUstate: FMUstate pointer is NULL");
-        }
-        let Ok(data) = slice(buf as *const u8, size) else {
-            return inst.fail("fmi2DeSerializeFMUstate: buffer is NULL");
-        };
-        match inst.deserialize(data) {
-            Ok(s) => {
-                store(state, s);
-                Status::Ok
-            }
-            Err(e) => inst.fail(&format!("fmi2DeSerializeFMUstate: {e}")),
-        }
+    let f = "fmi2DeSerializeFMUstate";
+    guarded::<M>(c, f, |inst| {
+        state::deserialize(inst, f, buf as *const u8, size, state)
     })
 }
 

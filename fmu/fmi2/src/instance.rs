@@ -19,12 +19,13 @@
 //!   parameters and inputs (they are InitialUnknowns); a master that propagates
 //!   initial values between FMUs sees the real ones, not 0 (see `initial_outputs`).
 
-use crate::bytes::{self, Reader};
 use crate::logger::{Logger, EVENTS};
 use crate::model::Model;
 use crate::types::Status;
 use crate::variable::{Causality, Kind, Standard, Values, Variable};
 use crate::xml::guid;
+use uav_erg_fmu_common::entry::{self, magic_of, Flavor, FmiInstance};
+use uav_erg_fmu_common::state;
 
 /// The FMI 2.0 CS phases this FMU can be in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -71,23 +72,7 @@ pub mod mask {
 }
 
 /// Everything an FMU state (`fmi2GetFMUstate`) must restore.
-#[derive(Debug, Clone)]
-pub struct Core<M> {
-    pub phase: Phase,
-    pub values: Values,
-    pub model: Option<M>,
-    pub time: f64,
-    pub start_time: f64,
-    pub stop_time: Option<f64>,
-}
-
-/// A saved FMU state; `magic` guards against a pointer of another model or kind.
-#[repr(C)]
-#[derive(Debug, Clone)]
-pub struct Snapshot<M> {
-    pub magic: u64,
-    pub core: Core<M>,
-}
+pub type Core<M> = state::Core<M, Phase>;
 
 /// An instance as handed to the importer (`fmi2Component`).
 #[repr(C)]
@@ -97,20 +82,51 @@ pub struct Instance<M> {
     pub core: Core<M>,
 }
 
-const SERIAL_MAGIC: &[u8; 8] = b"UAVFMI2T";
+/// The FMI 2.0 instance and FMU state: tags, serial magic and words.
+pub const FLAVOR: Flavor = Flavor {
+    instance_tag: 0x494e_5354_414e_4345,
+    snapshot_tag: 0x534e_4150_5348_4f54,
+    serial_magic: b"UAVFMI2T",
+    token_word: "GUID",
+    state_word: "FMUstate",
+    size_function: "fmi2SerializedFMUstateSize",
+};
 
-/// A per-model tag: FNV-1a of the identifier, xor a tag for the kind of object.
-pub fn magic_of<M: Model>(kind: u64) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in M::INFO.identifier.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
+impl entry::Phase for Phase {
+    fn code(self) -> u8 {
+        self as u8
     }
-    h ^ kind
+    fn from_code(code: u8) -> Option<Phase> {
+        Phase::from_u8(code)
+    }
 }
 
-pub const INSTANCE_TAG: u64 = 0x494e_5354_414e_4345;
-pub const SNAPSHOT_TAG: u64 = 0x534e_4150_5348_4f54;
+impl<M: Model> FmiInstance for Instance<M> {
+    type Model = M;
+    type Phase = Phase;
+    type Status = Status;
+    const OK: Status = Status::Ok;
+    const ERROR: Status = Status::Error;
+    const FLAVOR: Flavor = FLAVOR;
+    fn magic(&self) -> u64 {
+        self.magic
+    }
+    fn core(&self) -> &Core<M> {
+        &self.core
+    }
+    fn core_mut(&mut self) -> &mut Core<M> {
+        &mut self.core
+    }
+    fn log(&self) -> &Logger {
+        &self.log
+    }
+    fn token() -> String {
+        guid::<M>()
+    }
+    fn fail(&mut self, msg: &str) -> Status {
+        Instance::fail(self, msg)
+    }
+}
 
 fn phase_names(m: u8) -> String {
     let names = [
@@ -128,25 +144,12 @@ fn phase_names(m: u8) -> String {
         .join(", ")
 }
 
-impl<M: Model> Core<M> {
-    fn start() -> Core<M> {
-        Core {
-            phase: Phase::Instantiated,
-            values: Values::start(M::REALS, M::INTEGERS, Standard::Fmi2),
-            model: None,
-            time: 0.0,
-            start_time: 0.0,
-            stop_time: None,
-        }
-    }
-}
-
 impl<M: Model> Instance<M> {
     pub fn new(log: Logger) -> Instance<M> {
         Instance {
-            magic: magic_of::<M>(INSTANCE_TAG),
+            magic: magic_of::<M>(FLAVOR.instance_tag),
             log,
-            core: Core::start(),
+            core: Core::new(Phase::Instantiated, Standard::Fmi2),
         }
     }
 
@@ -252,7 +255,7 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2Reset`: back to the state right after `fmi2Instantiate` (logging kept).
     pub fn reset(&mut self) -> Status {
-        self.core = Core::start();
+        self.core = Core::new(Phase::Instantiated, Standard::Fmi2);
         self.log.debug(EVENTS, "reset");
         Status::Ok
     }
@@ -450,92 +453,5 @@ impl<M: Model> Instance<M> {
             }
             Err(e) => self.fail(&format!("fmi2DoStep at t = {t}: {e}")),
         }
-    }
-
-    pub fn snapshot(&self) -> Snapshot<M> {
-        Snapshot {
-            magic: magic_of::<M>(SNAPSHOT_TAG),
-            core: self.core.clone(),
-        }
-    }
-
-    pub fn restore(&mut self, s: &Snapshot<M>) -> Status {
-        self.core = s.core.clone();
-        self.log.debug(
-            EVENTS,
-            &format!(
-                "FMU state restored (t = {}, phase {:?})",
-                self.core.time, self.core.phase
-            ),
-        );
-        Status::Ok
-    }
-
-    /// The bytes of `fmi2SerializeFMUstate`: a header with the GUID, the phase and
-    /// times, every variable value and the model's own state.
-    pub fn serialize(s: &Snapshot<M>) -> Vec<u8> {
-        let c = &s.core;
-        let mut out = Vec::with_capacity(64 + 8 * c.values.real.len());
-        out.extend_from_slice(SERIAL_MAGIC);
-        bytes::put_bytes(&mut out, guid::<M>().as_bytes());
-        out.push(c.phase as u8);
-        bytes::put_f64(&mut out, c.time);
-        bytes::put_f64(&mut out, c.start_time);
-        out.push(u8::from(c.stop_time.is_some()));
-        bytes::put_f64(&mut out, c.stop_time.unwrap_or(0.0));
-        c.values.save(&mut out);
-        match &c.model {
-            Some(m) => {
-                out.push(1);
-                let mut b = Vec::new();
-                m.save(&mut b);
-                bytes::put_bytes(&mut out, &b);
-            }
-            None => out.push(0),
-        }
-        out
-    }
-
-    /// Parse bytes of [`Instance::serialize`] (of this model and GUID).
-    pub fn deserialize(&self, data: &[u8]) -> Result<Snapshot<M>, String> {
-        let mut r = Reader::new(data);
-        if r.take(8)? != SERIAL_MAGIC {
-            return Err("not a serialized FMU state of this FMU (bad magic)".into());
-        }
-        let g = r.bytes()?;
-        if g != guid::<M>().as_bytes() {
-            return Err(format!(
-                "serialized state is of GUID {} but this FMU is {}",
-                String::from_utf8_lossy(g),
-                guid::<M>()
-            ));
-        }
-        let phase = r.u8()?;
-        let phase =
-            Phase::from_u8(phase).ok_or(format!("bad phase {phase} in serialized state"))?;
-        let time = r.f64()?;
-        let start_time = r.f64()?;
-        let has_stop = r.u8()? != 0;
-        let stop = r.f64()?;
-        let values = Values::load(&mut r, M::REALS, M::INTEGERS)?;
-        let model = match r.u8()? {
-            0 => None,
-            _ => {
-                let b = r.bytes()?;
-                Some(M::load(&values, b, self.core.model.as_ref(), &self.log)?)
-            }
-        };
-        r.finish()?;
-        Ok(Snapshot {
-            magic: magic_of::<M>(SNAPSHOT_TAG),
-            core: Core {
-                phase,
-                values,
-                model,
-                time,
-                start_time,
-                stop_time: has_stop.then_some(stop),
-            },
-        })
     }
 }

@@ -3,7 +3,7 @@
 //! A generic FMI 2.0 co-simulation layer in the spirit of the Modelica
 //! Reference-FMUs: the phase state machine ([`instance`]), value references and
 //! start values from one variable table ([`variable`], [`variables!`]), logging with
-//! categories ([`logger`]), FMU state get/set/serialize ([`instance::Snapshot`]),
+//! categories ([`logger`]), FMU state get/set/serialize (`uav_erg_fmu_common::state`),
 //! error statuses, `catch_unwind` around every entry point ([`ffi`]) and the
 //! generator of `modelDescription.xml` ([`xml`]). A model implements the small
 //! [`Model`] trait of `uav-erg-fmu-common` (re-exported here with the table, the

@@ -9,29 +9,19 @@
 //! so a panic becomes fmi3Error and a log message. `resourcePath` is not used (NULL
 //! is fine); instances and FMU states are Rust allocations.
 
-use crate::instance::{magic_of, Snapshot, INSTANCE_TAG, SNAPSHOT_TAG};
 use crate::types::*;
 use crate::xml::token;
 use std::ffi::{c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use uav_erg_fmu_common::entry::{self, slice, slice_mut};
 use uav_erg_fmu_common::logger::{c_string, Logger, Severity, Sink, EVENTS};
+use uav_erg_fmu_common::state;
 use uav_erg_fmu_common::Model;
 
 /// # Safety
 /// `c` must be NULL or a pointer returned by `instantiate_co_simulation::<M>` and not yet freed.
 unsafe fn instance<'a, M: Model>(c: Instance) -> Option<&'a mut crate::instance::Instance<M>> {
-    let p = c as *mut crate::instance::Instance<M>;
-    if p.is_null() || (*p).magic != magic_of::<M>(INSTANCE_TAG) {
-        return None;
-    }
-    Some(&mut *p)
-}
-
-fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
-    p.downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| p.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic".into())
+    entry::instance::<crate::instance::Instance<M>>(c)
 }
 
 /// Run `f` on the instance behind `c` with panics caught.
@@ -43,41 +33,7 @@ unsafe fn guarded<M: Model>(
     function: &str,
     f: impl FnOnce(&mut crate::instance::Instance<M>) -> Status,
 ) -> Status {
-    let Some(inst) = instance::<M>(c) else {
-        return Status::Error;
-    };
-    let p: *mut crate::instance::Instance<M> = inst;
-    match catch_unwind(AssertUnwindSafe(|| f(&mut *p))) {
-        Ok(s) => s,
-        Err(e) => {
-            let msg = format!("{function}: internal error (panic): {}", panic_message(&*e));
-            (*p).fail(&msg)
-        }
-    }
-}
-
-/// # Safety
-/// A non-NULL `ptr` must point to `n` valid elements.
-unsafe fn slice<'a, T>(ptr: *const T, n: usize) -> Result<&'a [T], ()> {
-    if n == 0 {
-        Ok(&[])
-    } else if ptr.is_null() {
-        Err(())
-    } else {
-        Ok(std::slice::from_raw_parts(ptr, n))
-    }
-}
-
-/// # Safety
-/// As [`slice`], writable.
-unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize) -> Result<&'a mut [T], ()> {
-    if n == 0 {
-        Ok(&mut [])
-    } else if ptr.is_null() {
-        Err(())
-    } else {
-        Ok(std::slice::from_raw_parts_mut(ptr, n))
-    }
+    entry::guarded::<crate::instance::Instance<M>>(c, function, f)
 }
 
 /// # Safety
@@ -370,116 +326,52 @@ pub unsafe fn no_such<M: Model>(
 ) -> Status {
     guarded::<M>(c, function, |inst| match slice(vr, nvr) {
         Ok(vrs) => inst.no_such_variables(function, vrs, mask),
-        Err(()) => inst.fail(&format!("{function}: valueReferences is NULL")),
+        Err(_) => inst.fail(&format!("{function}: valueReferences is NULL")),
     })
-}
-
-/// # Safety
-/// `s` must be NULL or a state made by this model's functions and not yet freed.
-unsafe fn snapshot<'a, M: Model>(s: FmuState) -> Option<&'a mut Snapshot<M>> {
-    let p = s as *mut Snapshot<M>;
-    if p.is_null() || (*p).magic != magic_of::<M>(SNAPSHOT_TAG) {
-        None
-    } else {
-        Some(&mut *p)
-    }
-}
-
-/// # Safety
-/// `state` non-NULL; `*state` NULL or a live state of this model.
-unsafe fn store<M: Model>(state: *mut FmuState, snap: Snapshot<M>) {
-    match snapshot::<M>(*state) {
-        Some(old) => *old = snap,
-        None => *state = Box::into_raw(Box::new(snap)) as FmuState,
-    }
 }
 
 /// # Safety
 /// FMI pointers.
 pub unsafe fn get_fmu_state<M: Model>(c: Instance, state: *mut FmuState) -> Status {
-    guarded::<M>(c, "fmi3GetFMUState", |inst| {
-        if state.is_null() {
-            return inst.fail("fmi3GetFMUState: FMUState pointer is NULL");
-        }
-        store(state, inst.snapshot());
-        Status::Ok
-    })
+    let f = "fmi3GetFMUState";
+    guarded::<M>(c, f, |inst| state::get(inst, f, state))
 }
 
 /// # Safety
 /// FMI pointers.
-pub unsafe fn set_fmu_state<M: Model>(c: Instance, state: FmuState) -> Status {
-    guarded::<M>(c, "fmi3SetFMUState", |inst| match snapshot::<M>(state) {
-        Some(s) => inst.restore(s),
-        None => inst.fail("fmi3SetFMUState: not an FMU state of this FMU (NULL or foreign)"),
-    })
+pub unsafe fn set_fmu_state<M: Model>(c: Instance, s: FmuState) -> Status {
+    let f = "fmi3SetFMUState";
+    guarded::<M>(c, f, |inst| state::set(inst, f, s))
 }
 
 /// # Safety
 /// FMI pointers.
 pub unsafe fn free_fmu_state<M: Model>(c: Instance, state: *mut FmuState) -> Status {
-    guarded::<M>(c, "fmi3FreeFMUState", |inst| {
-        if state.is_null() || (*state).is_null() {
-            return Status::Ok;
-        }
-        match snapshot::<M>(*state) {
-            Some(s) => {
-                s.magic = 0;
-                drop(Box::from_raw(s as *mut Snapshot<M>));
-                *state = std::ptr::null_mut();
-                Status::Ok
-            }
-            None => inst.fail("fmi3FreeFMUState: not an FMU state of this FMU"),
-        }
-    })
+    let f = "fmi3FreeFMUState";
+    guarded::<M>(c, f, |inst| state::free(inst, f, state))
 }
 
 /// # Safety
 /// FMI pointers.
 pub unsafe fn serialized_fmu_state_size<M: Model>(
     c: Instance,
-    state: FmuState,
+    s: FmuState,
     size: *mut usize,
 ) -> Status {
-    guarded::<M>(c, "fmi3SerializedFMUStateSize", |inst| {
-        match (snapshot::<M>(state), size.is_null()) {
-            (Some(s), false) => {
-                *size = crate::instance::Instance::<M>::serialize(s).len();
-                Status::Ok
-            }
-            (None, _) => inst.fail("fmi3SerializedFMUStateSize: not an FMU state of this FMU"),
-            (_, true) => inst.fail("fmi3SerializedFMUStateSize: size pointer is NULL"),
-        }
-    })
+    let f = "fmi3SerializedFMUStateSize";
+    guarded::<M>(c, f, |inst| state::serialized_size(inst, f, s, size))
 }
 
 /// # Safety
 /// FMI pointers.
 pub unsafe fn serialize_fmu_state<M: Model>(
     c: Instance,
-    state: FmuState,
+    s: FmuState,
     buf: *mut Byte,
     size: usize,
 ) -> Status {
-    guarded::<M>(c, "fmi3SerializeFMUState", |inst| {
-        let Some(s) = snapshot::<M>(state) else {
-            return inst.fail("fmi3SerializeFMUState: not an FMU state of this FMU");
-        };
-        let bytes = crate::instance::Instance::<M>::serialize(s);
-        if bytes.len() > size {
-            return inst.fail(&format!(
-                "fmi3SerializeFMUState: buffer of {size} bytes, {} needed (fmi3SerializedFMUStateSize)",
-                bytes.len()
-            ));
-        }
-        match slice_mut(buf, bytes.len()) {
-            Ok(out) => {
-                out.copy_from_slice(&bytes);
-                Status::Ok
-            }
-            Err(()) => inst.fail("fmi3SerializeFMUState: buffer is NULL"),
-        }
-    })
+    let f = "fmi3SerializeFMUState";
+    guarded::<M>(c, f, |inst| state::serialize(inst, f, s, buf, size))
 }
 
 /// # Safety
@@ -490,21 +382,8 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
     size: usize,
     state: *mut FmuState,
 ) -> Status {
-    guarded::<M>(c, "fmi3DeserializeFMUState", |inst| {
-        if state.is_null() {
-            return inst.fail("fmi3DeserializeFMUState: FMUState pointer is NULL");
-        }
-        let Ok(data) = slice(buf, size) else {
-            return inst.fail("fmi3DeserializeFMUState: buffer is NULL");
-        };
-        match inst.deserialize(data) {
-            Ok(s) => {
-                store(state, s);
-                Status::Ok
-            }
-            Err(e) => inst.fail(&format!("fmi3DeserializeFMUState: {e}")),
-        }
-    })
+    let f = "fmi3DeserializeFMUState";
+    guarded::<M>(c, f, |inst| state::deserialize(inst, f, buf, size, state))
 }
 
 /// `fmi3DoStep`: eventHandlingNeeded, terminateSimulation and earlyReturn are

@@ -19,9 +19,11 @@
 //!   at the end of the previous step, positive finite steps, outputs in
 //!   Initialization Mode calculated on the spot.
 
+use crate::types::Status;
 use crate::xml::token;
-use uav_erg_fmu_common::bytes::{self, Reader};
+use uav_erg_fmu_common::entry::{self, magic_of, Flavor, FmiInstance};
 use uav_erg_fmu_common::logger::{Logger, CATEGORIES, EVENTS};
+use uav_erg_fmu_common::state;
 use uav_erg_fmu_common::{Causality, Kind, Model, Standard, Values, Variable};
 
 /// The FMI 3.0 CS phases this FMU can be in.
@@ -126,23 +128,7 @@ pub fn resolve<M: Model>(vr: u32) -> Option<Slot> {
 }
 
 /// Everything an FMU state (`fmi3GetFMUState`) must restore.
-#[derive(Debug, Clone)]
-pub struct Core<M> {
-    pub phase: Phase,
-    pub values: Values,
-    pub model: Option<M>,
-    pub time: f64,
-    pub start_time: f64,
-    pub stop_time: Option<f64>,
-}
-
-/// A saved FMU state; `magic` guards against a pointer of another model or kind.
-#[repr(C)]
-#[derive(Debug, Clone)]
-pub struct Snapshot<M> {
-    pub magic: u64,
-    pub core: Core<M>,
-}
+pub type Core<M> = state::Core<M, Phase>;
 
 /// An instance as handed to the importer (`fmi3Instance`).
 #[repr(C)]
@@ -152,32 +138,50 @@ pub struct Instance<M> {
     pub core: Core<M>,
 }
 
-const SERIAL_MAGIC: &[u8; 8] = b"UAVFMI3S";
+/// The FMI 3.0 instance and FMU state: tags (not the FMI 2.0 layer's: an
+/// fmi2Component is not an fmi3Instance), serial magic and words.
+pub const FLAVOR: Flavor = Flavor {
+    instance_tag: 0x494e_5354_3346_4d49,
+    snapshot_tag: 0x534e_4150_3346_4d49,
+    serial_magic: b"UAVFMI3S",
+    token_word: "instantiation token",
+    state_word: "FMUState",
+    size_function: "fmi3SerializedFMUStateSize",
+};
 
-/// A per-model tag: FNV-1a of the identifier, xor a tag for the kind of object (the
-/// FMI 2.0 layer's tags differ: an fmi2Component is not an fmi3Instance).
-pub fn magic_of<M: Model>(kind: u64) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in M::INFO.identifier.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
+impl entry::Phase for Phase {
+    fn code(self) -> u8 {
+        self as u8
     }
-    h ^ kind
+    fn from_code(code: u8) -> Option<Phase> {
+        Phase::from_u8(code)
+    }
 }
 
-pub const INSTANCE_TAG: u64 = 0x494e_5354_3346_4d49;
-pub const SNAPSHOT_TAG: u64 = 0x534e_4150_3346_4d49;
-
-impl<M: Model> Core<M> {
-    fn start() -> Core<M> {
-        Core {
-            phase: Phase::Instantiated,
-            values: Values::start(M::REALS, M::INTEGERS, Standard::Fmi3),
-            model: None,
-            time: 0.0,
-            start_time: 0.0,
-            stop_time: None,
-        }
+impl<M: Model> FmiInstance for Instance<M> {
+    type Model = M;
+    type Phase = Phase;
+    type Status = Status;
+    const OK: Status = Status::Ok;
+    const ERROR: Status = Status::Error;
+    const FLAVOR: Flavor = FLAVOR;
+    fn magic(&self) -> u64 {
+        self.magic
+    }
+    fn core(&self) -> &Core<M> {
+        &self.core
+    }
+    fn core_mut(&mut self) -> &mut Core<M> {
+        &mut self.core
+    }
+    fn log(&self) -> &Logger {
+        &self.log
+    }
+    fn token() -> String {
+        token::<M>()
+    }
+    fn fail(&mut self, msg: &str) -> Status {
+        Instance::fail(self, msg)
     }
 }
 
@@ -192,9 +196,9 @@ fn count(values: &Values, slot: Slot) -> usize {
 impl<M: Model> Instance<M> {
     pub fn new(log: Logger) -> Instance<M> {
         Instance {
-            magic: magic_of::<M>(INSTANCE_TAG),
+            magic: magic_of::<M>(FLAVOR.instance_tag),
             log,
-            core: Core::start(),
+            core: Core::new(Phase::Instantiated, Standard::Fmi3),
         }
     }
 
@@ -207,14 +211,14 @@ impl<M: Model> Instance<M> {
     }
 
     /// Log `msg` as an error, enter the Error phase, return fmi3Error.
-    pub fn fail(&mut self, msg: &str) -> crate::types::Status {
+    pub fn fail(&mut self, msg: &str) -> Status {
         self.log.error(msg);
         self.core.phase = Phase::Error;
-        crate::types::Status::Error
+        Status::Error
     }
 
     /// Fail unless the instance is in one of the phases of `allowed`.
-    pub fn expect(&mut self, function: &str, allowed: u8) -> Result<(), crate::types::Status> {
+    pub fn expect(&mut self, function: &str, allowed: u8) -> Result<(), Status> {
         if allowed & self.core.phase as u8 != 0 {
             Ok(())
         } else {
@@ -227,9 +231,9 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> crate::types::Status {
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
         match self.log.set_debug(on, categories) {
-            Ok(()) => crate::types::Status::Ok,
+            Ok(()) => Status::Ok,
             Err(c) => self.fail(&format!(
                 "fmi3SetDebugLogging: unknown log category `{c}` (known: {})",
                 CATEGORIES
@@ -241,7 +245,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
-    pub fn enter_configuration_mode(&mut self) -> crate::types::Status {
+    pub fn enter_configuration_mode(&mut self) -> Status {
         if self.core.phase == Phase::StepMode {
             return self.fail(
                 "fmi3EnterConfigurationMode: Reconfiguration Mode is not supported: the structural parameters are fixed",
@@ -252,23 +256,19 @@ impl<M: Model> Instance<M> {
         }
         self.core.phase = Phase::ConfigurationMode;
         self.log.debug(EVENTS, "entered configuration mode");
-        crate::types::Status::Ok
+        Status::Ok
     }
 
-    pub fn exit_configuration_mode(&mut self) -> crate::types::Status {
+    pub fn exit_configuration_mode(&mut self) -> Status {
         if let Err(s) = self.expect("fmi3ExitConfigurationMode", mask::EXIT_CONFIG) {
             return s;
         }
         self.core.phase = Phase::Instantiated;
         self.log.debug(EVENTS, "left configuration mode");
-        crate::types::Status::Ok
+        Status::Ok
     }
 
-    pub fn enter_initialization_mode(
-        &mut self,
-        start: f64,
-        stop: Option<f64>,
-    ) -> crate::types::Status {
+    pub fn enter_initialization_mode(&mut self, start: f64, stop: Option<f64>) -> Status {
         if let Err(s) = self.expect("fmi3EnterInitializationMode", mask::ENTER_INIT) {
             return s;
         }
@@ -289,10 +289,10 @@ impl<M: Model> Instance<M> {
         self.core.stop_time = stop;
         self.core.phase = Phase::InitializationMode;
         self.log.debug(EVENTS, "entered initialization mode");
-        crate::types::Status::Ok
+        Status::Ok
     }
 
-    pub fn exit_initialization_mode(&mut self) -> crate::types::Status {
+    pub fn exit_initialization_mode(&mut self) -> Status {
         if let Err(s) = self.expect("fmi3ExitInitializationMode", mask::EXIT_INIT) {
             return s;
         }
@@ -303,35 +303,30 @@ impl<M: Model> Instance<M> {
                 self.core.time = t0;
                 self.core.phase = Phase::StepMode;
                 self.log.debug(EVENTS, "initialization done: step mode");
-                crate::types::Status::Ok
+                Status::Ok
             }
             Err(e) => self.fail(&format!("fmi3ExitInitializationMode: {e}")),
         }
     }
 
-    pub fn terminate(&mut self) -> crate::types::Status {
+    pub fn terminate(&mut self) -> Status {
         if let Err(s) = self.expect("fmi3Terminate", mask::TERMINATE) {
             return s;
         }
         self.core.phase = Phase::Terminated;
         self.log.debug(EVENTS, "terminated");
-        crate::types::Status::Ok
+        Status::Ok
     }
 
     /// `fmi3Reset`: back to the state right after instantiation (logging kept).
-    pub fn reset(&mut self) -> crate::types::Status {
-        self.core = Core::start();
+    pub fn reset(&mut self) -> Status {
+        self.core = Core::new(Phase::Instantiated, Standard::Fmi3);
         self.log.debug(EVENTS, "reset");
-        crate::types::Status::Ok
+        Status::Ok
     }
 
     /// The rows behind `vrs`, each of FMI 3.0 type `ty` (or `time` for Float64).
-    fn lookup(
-        &mut self,
-        function: &str,
-        ty: &str,
-        vrs: &[u32],
-    ) -> Result<Vec<Slot>, crate::types::Status> {
+    fn lookup(&mut self, function: &str, ty: &str, vrs: &[u32]) -> Result<Vec<Slot>, Status> {
         let mut out = Vec::with_capacity(vrs.len());
         for &vr in vrs {
             let slot = resolve::<M>(vr);
@@ -360,12 +355,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// Fail unless `n` is the number of values the rows hold.
-    fn check_count(
-        &mut self,
-        function: &str,
-        slots: &[Slot],
-        n: usize,
-    ) -> Result<(), crate::types::Status> {
+    fn check_count(&mut self, function: &str, slots: &[Slot], n: usize) -> Result<(), Status> {
         let want: usize = slots.iter().map(|s| count(&self.core.values, *s)).sum();
         if want == n {
             Ok(())
@@ -378,31 +368,27 @@ impl<M: Model> Instance<M> {
 
     /// Outputs read in Initialization Mode: calculated on a copy, as
     /// `fmi3ExitInitializationMode` would (see the FMI 2.0 layer).
-    fn initial_outputs(
-        &mut self,
-        function: &str,
-        slots: &[Slot],
-    ) -> (Option<Values>, crate::types::Status) {
+    fn initial_outputs(&mut self, function: &str, slots: &[Slot]) -> (Option<Values>, Status) {
         let wants_output = slots
             .iter()
             .any(|s| matches!(s, Slot::Real(v) | Slot::Int(v) if v.causality == Causality::Output));
         if self.core.phase != Phase::InitializationMode || !wants_output {
-            return (None, crate::types::Status::Ok);
+            return (None, Status::Ok);
         }
         let mut v = self.core.values.clone();
         let silent = Logger::silent(self.log.instance_name());
         match M::initialize(&mut v, self.core.start_time, &silent) {
-            Ok(_) => (Some(v), crate::types::Status::Ok),
+            Ok(_) => (Some(v), Status::Ok),
             Err(e) => {
                 self.log.warning(&format!(
                     "{function} in initialization mode: the outputs cannot be calculated yet (they read 0): {e}"
                 ));
-                (None, crate::types::Status::Warning)
+                (None, Status::Warning)
             }
         }
     }
 
-    pub fn get_float64(&mut self, vrs: &[u32], out: &mut [f64]) -> crate::types::Status {
+    pub fn get_float64(&mut self, vrs: &[u32], out: &mut [f64]) -> Status {
         let f = "fmi3GetFloat64";
         if let Err(s) = self.expect(f, mask::GET) {
             return s;
@@ -445,7 +431,7 @@ impl<M: Model> Instance<M> {
         ty: &str,
         vrs: &[u32],
         n: usize,
-    ) -> Result<(Vec<i32>, crate::types::Status), crate::types::Status> {
+    ) -> Result<(Vec<i32>, Status), Status> {
         self.expect(function, mask::GET)?;
         let slots = self.lookup(function, ty, vrs)?;
         self.check_count(function, &slots, n)?;
@@ -462,12 +448,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// Fail unless `v` may be set to `value` now.
-    fn check_set(
-        &mut self,
-        function: &str,
-        v: &Variable,
-        value: f64,
-    ) -> Result<(), crate::types::Status> {
+    fn check_set(&mut self, function: &str, v: &Variable, value: f64) -> Result<(), Status> {
         if v.causality == Causality::Output {
             return Err(self.fail(&format!(
                 "{function}: `{}` is an output and cannot be set",
@@ -493,7 +474,7 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    pub fn set_float64(&mut self, vrs: &[u32], vals: &[f64]) -> crate::types::Status {
+    pub fn set_float64(&mut self, vrs: &[u32], vals: &[f64]) -> Status {
         let f = "fmi3SetFloat64";
         if let Err(s) = self.expect(f, mask::SET) {
             return s;
@@ -525,17 +506,11 @@ impl<M: Model> Instance<M> {
             }
             k += n;
         }
-        crate::types::Status::Ok
+        Status::Ok
     }
 
     /// fmi3SetInt32 / fmi3SetUInt64 on the Integer rows of type `ty`.
-    pub fn set_integers(
-        &mut self,
-        function: &str,
-        ty: &str,
-        vrs: &[u32],
-        vals: &[f64],
-    ) -> crate::types::Status {
+    pub fn set_integers(&mut self, function: &str, ty: &str, vrs: &[u32], vals: &[f64]) -> Status {
         if let Err(s) = self.expect(function, mask::SET) {
             return s;
         }
@@ -556,21 +531,16 @@ impl<M: Model> Instance<M> {
                 self.core.values.resize_arrays(M::REALS);
             }
         }
-        crate::types::Status::Ok
+        Status::Ok
     }
 
     /// A call on a type these FMUs have no variable of: any value reference is an error.
-    pub fn no_such_variables(
-        &mut self,
-        function: &str,
-        vrs: &[u32],
-        mask: u8,
-    ) -> crate::types::Status {
+    pub fn no_such_variables(&mut self, function: &str, vrs: &[u32], mask: u8) -> Status {
         if let Err(s) = self.expect(function, mask) {
             return s;
         }
         match vrs.first() {
-            None => crate::types::Status::Ok,
+            None => Status::Ok,
             Some(vr) => self.fail(&format!(
                 "{function}: unknown value reference {vr} (the FMU has no variables of this type)"
             )),
@@ -578,7 +548,7 @@ impl<M: Model> Instance<M> {
     }
 
     /// `fmi3DoStep`: the end of the step on success.
-    pub fn do_step(&mut self, t: f64, h: f64) -> Result<f64, crate::types::Status> {
+    pub fn do_step(&mut self, t: f64, h: f64) -> Result<f64, Status> {
         self.expect("fmi3DoStep", mask::DO_STEP)?;
         if !(h.is_finite() && h > 0.0) {
             return Err(self.fail(&format!(
@@ -601,93 +571,5 @@ impl<M: Model> Instance<M> {
             }
             Err(e) => Err(self.fail(&format!("fmi3DoStep at t = {t}: {e}"))),
         }
-    }
-
-    pub fn snapshot(&self) -> Snapshot<M> {
-        Snapshot {
-            magic: magic_of::<M>(SNAPSHOT_TAG),
-            core: self.core.clone(),
-        }
-    }
-
-    pub fn restore(&mut self, s: &Snapshot<M>) -> crate::types::Status {
-        self.core = s.core.clone();
-        self.log.debug(
-            EVENTS,
-            &format!(
-                "FMU state restored (t = {}, phase {:?})",
-                self.core.time, self.core.phase
-            ),
-        );
-        crate::types::Status::Ok
-    }
-
-    /// The bytes of `fmi3SerializeFMUState`: a header with the instantiation token,
-    /// the phase and times, every variable value (arrays included) and the model's own
-    /// state.
-    pub fn serialize(s: &Snapshot<M>) -> Vec<u8> {
-        let c = &s.core;
-        let mut out = Vec::with_capacity(64 + 8 * c.values.real.len());
-        out.extend_from_slice(SERIAL_MAGIC);
-        bytes::put_bytes(&mut out, token::<M>().as_bytes());
-        out.push(c.phase as u8);
-        bytes::put_f64(&mut out, c.time);
-        bytes::put_f64(&mut out, c.start_time);
-        out.push(u8::from(c.stop_time.is_some()));
-        bytes::put_f64(&mut out, c.stop_time.unwrap_or(0.0));
-        c.values.save(&mut out);
-        match &c.model {
-            Some(m) => {
-                out.push(1);
-                let mut b = Vec::new();
-                m.save(&mut b);
-                bytes::put_bytes(&mut out, &b);
-            }
-            None => out.push(0),
-        }
-        out
-    }
-
-    /// Parse bytes of [`Instance::serialize`] (of this model and token).
-    pub fn deserialize(&self, data: &[u8]) -> Result<Snapshot<M>, String> {
-        let mut r = Reader::new(data);
-        if r.take(8)? != SERIAL_MAGIC {
-            return Err("not a serialized FMU state of this FMU (bad magic)".into());
-        }
-        let g = r.bytes()?;
-        if g != token::<M>().as_bytes() {
-            return Err(format!(
-                "serialized state is of instantiation token {} but this FMU is {}",
-                String::from_utf8_lossy(g),
-                token::<M>()
-            ));
-        }
-        let phase = r.u8()?;
-        let phase =
-            Phase::from_u8(phase).ok_or(format!("bad phase {phase} in serialized state"))?;
-        let time = r.f64()?;
-        let start_time = r.f64()?;
-        let has_stop = r.u8()? != 0;
-        let stop = r.f64()?;
-        let values = Values::load(&mut r, M::REALS, M::INTEGERS)?;
-        let model = match r.u8()? {
-            0 => None,
-            _ => {
-                let b = r.bytes()?;
-                Some(M::load(&values, b, self.core.model.as_ref(), &self.log)?)
-            }
-        };
-        r.finish()?;
-        Ok(Snapshot {
-            magic: magic_of::<M>(SNAPSHOT_TAG),
-            core: Core {
-                phase,
-                values,
-                model,
-                time,
-                start_time,
-                stop_time: has_stop.then_some(stop),
-            },
-        })
     }
 }
