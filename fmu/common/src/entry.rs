@@ -123,7 +123,7 @@ pub unsafe fn slice<'a, T>(ptr: *const T, n: usize) -> Result<&'a [T], NullArray
 }
 
 /// # Safety
-/// As [`slice`], writable.
+/// As [`slice()`], writable.
 pub unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize) -> Result<&'a mut [T], NullArray> {
     if n == 0 {
         Ok(&mut [])
