@@ -289,6 +289,9 @@ fn fly(a: &FlyArgs) -> Result<(), HarnessError> {
     let flight = fly_scenario(&scenario, &opts)?;
     std::fs::create_dir_all(&out).map_err(HarnessError::io(&out))?;
     record::write_csv(&out.join("trajectory.csv"), &flight.samples)?;
+    if let Some(r) = &flight.rotors {
+        record::write_rotor_csv(&out.join("rotors.csv"), &r.samples)?;
+    }
     let summary = record::summary_json(&flight, scenario.sim.plant_step_s)?;
     record::write_summary(&out.join("summary.json"), &summary)?;
     // the design the flight used, as `uav-erg design` prints it (the flight ran, so the

@@ -7,6 +7,7 @@
 
 use crate::error::HarnessError;
 use crate::plant::Flight;
+use crate::quad::plant::RotorSample;
 use std::io::Write;
 use std::path::Path;
 use uav_erg::model::yaw_of;
@@ -125,25 +126,69 @@ pub fn row(s: &Sample) -> [f64; NCOLS] {
 
 /// Write `trajectory.csv` (header + one row per sample).
 pub fn write_csv(path: &Path, samples: &[Sample]) -> Result<(), HarnessError> {
+    write_table(path, &header(), samples.iter().map(row))
+}
+
+/// Write a CSV file: `header`, then one line per row, each value in the shortest
+/// representation that parses back to the same f64 (`{}`).
+fn write_table<R: IntoIterator<Item = f64>>(
+    path: &Path,
+    header: &str,
+    rows: impl Iterator<Item = R>,
+) -> Result<(), HarnessError> {
     let file = std::fs::File::create(path).map_err(HarnessError::io(path))?;
     let mut w = std::io::BufWriter::new(file);
     let mut line = String::with_capacity(NCOLS * 24);
     let io = HarnessError::io;
-    writeln!(w, "{}", header()).map_err(io(path))?;
-    for s in samples {
+    writeln!(w, "{header}").map_err(io(path))?;
+    for r in rows {
         line.clear();
-        for (i, v) in row(s).iter().enumerate() {
+        for (i, v) in r.into_iter().enumerate() {
             if i > 0 {
                 line.push(',');
             }
             use std::fmt::Write as _;
-            // `{}` is the shortest representation that parses back to the same f64.
             let _ = write!(line, "{v}");
         }
         line.push('\n');
         w.write_all(line.as_bytes()).map_err(io(path))?;
     }
     w.flush().map_err(io(path))
+}
+
+/// The columns of `rotors.csv` (quadrotor plant only), one row per controller sample:
+/// the rotor speeds, the mixer's speed commands [rad/s], and the (T, tau) the controller
+/// demanded and the mixer achieved [N, N m] (they differ where the rotors saturate).
+pub const ROTOR_COLUMNS: [&str; 17] = [
+    "t",
+    "w_1",
+    "w_2",
+    "w_3",
+    "w_4",
+    "w_cmd_1",
+    "w_cmd_2",
+    "w_cmd_3",
+    "w_cmd_4",
+    "T_demanded",
+    "tau_x_demanded",
+    "tau_y_demanded",
+    "tau_z_demanded",
+    "T_achieved",
+    "tau_x_achieved",
+    "tau_y_achieved",
+    "tau_z_achieved",
+];
+
+/// Write `rotors.csv` (header [`ROTOR_COLUMNS`] + one row per recorded rotor sample).
+pub fn write_rotor_csv(path: &Path, samples: &[RotorSample]) -> Result<(), HarnessError> {
+    let rows = samples.iter().map(|r| {
+        std::iter::once(r.t)
+            .chain(r.w)
+            .chain(r.w_cmd)
+            .chain(r.demanded.iter().copied())
+            .chain(r.achieved.iter().copied())
+    });
+    write_table(path, &ROTOR_COLUMNS.join(","), rows)
 }
 
 /// `summary.json`: the core's `Summary` (SPEC section 8 keys, `wall_clock_s` set), plus

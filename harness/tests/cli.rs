@@ -446,11 +446,55 @@ fn fly_paper_on_the_quadrotor_reports_rotor_figures() {
     // hover is sqrt(m g / (4 k_f)) / w_max = 0.707 of full speed; the flight asks a little more
     assert!(sat == 0 && (0.7..1.0).contains(&ratio), "{sat} {ratio}");
     assert!(out.join("rotors.png").exists(), "the rotor-speed figure");
-    // the other plants have no rotors: null
+    // rotors.csv: one row per controller step applied, and what the mixer was asked is
+    // the controller's (T, tau) of trajectory.csv at the same sample, bit for bit
+    let table = |f: &str| -> (Vec<String>, Vec<Vec<f64>>) {
+        let text = std::fs::read_to_string(out.join(f)).unwrap();
+        let mut lines = text.lines();
+        let head = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows = lines
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        (head, rows)
+    };
+    let (rh, rotors) = table("rotors.csv");
+    let (th, traj) = table("trajectory.csv");
+    assert_eq!(rh, uav_erg_harness::record::ROTOR_COLUMNS);
+    assert_eq!(
+        rotors.len() + 1,
+        traj.len(),
+        "the last sample is not applied"
+    );
+    let col = |h: &[String], n: &str| h.iter().position(|c| c == n).unwrap();
+    for (r, x) in rotors.iter().zip(&traj) {
+        // (the plant's clock, summed in steps: equal to rounding)
+        assert!(
+            (r[0] - x[col(&th, "t")]).abs() < 1e-9,
+            "t {} vs {}",
+            r[0],
+            x[0]
+        );
+        for (a, b) in [
+            ("T_demanded", "T"),
+            ("tau_x_demanded", "tau_x"),
+            ("tau_z_demanded", "tau_z"),
+        ] {
+            assert_eq!(r[col(&rh, a)], x[col(&th, b)], "{a} at t = {}", r[0]);
+        }
+        for i in 1..=4 {
+            let w = r[col(&rh, &format!("w_{i}"))];
+            assert!(
+                (100.0..=800.0).contains(&w),
+                "w_{i} = {w} inside [w_min, w_max]"
+            );
+        }
+    }
+    // the other plants have no rotors: null, and no rotors.csv
     let out_i = out_dir("paper-ideal-rotor-keys");
     assert!(fly(&paper(), &out_i, &["--no-figures"]).status.success());
     let si = read_json(&out_i.join("summary.json"));
     assert!(si["rotor_saturated_samples"].is_null() && si["max_rotor_command_ratio"].is_null());
+    assert!(!out_i.join("rotors.csv").exists());
 }
 
 #[test]
