@@ -179,16 +179,23 @@ pub const ROTOR_COLUMNS: [&str; 17] = [
     "tau_z_achieved",
 ];
 
+/// One row of `rotors.csv` ([`ROTOR_COLUMNS`]).
+pub fn rotor_row(r: &RotorSample) -> [f64; ROTOR_COLUMNS.len()] {
+    let mut row = [r.t; ROTOR_COLUMNS.len()];
+    row[1..5].copy_from_slice(&r.w);
+    row[5..9].copy_from_slice(&r.w_cmd);
+    row[9..13].copy_from_slice(r.demanded.as_slice());
+    row[13..17].copy_from_slice(r.achieved.as_slice());
+    row
+}
+
 /// Write `rotors.csv` (header [`ROTOR_COLUMNS`] + one row per recorded rotor sample).
 pub fn write_rotor_csv(path: &Path, samples: &[RotorSample]) -> Result<(), HarnessError> {
-    let rows = samples.iter().map(|r| {
-        std::iter::once(r.t)
-            .chain(r.w)
-            .chain(r.w_cmd)
-            .chain(r.demanded.iter().copied())
-            .chain(r.achieved.iter().copied())
-    });
-    write_table(path, &ROTOR_COLUMNS.join(","), rows)
+    write_table(
+        path,
+        &ROTOR_COLUMNS.join(","),
+        samples.iter().map(rotor_row),
+    )
 }
 
 /// `summary.json`: the core's `Summary` (SPEC section 8 keys, `wall_clock_s` set), plus

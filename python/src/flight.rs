@@ -44,7 +44,8 @@ pub fn trajectory_columns() -> Vec<&'static str> {
 /// Fly `scenario` on `plant` as `uav-erg fly` does. Returns a dict:
 /// `columns` (names), `data` (float64 array, one row per controller sample, the rows of
 /// trajectory.csv), `trajectory` ({column: 1-D array}), `summary` (summary.json),
-/// `design` (design.json).
+/// `design` (design.json), `rotors` (the quadrotor plant's rotors.csv as {column: 1-D
+/// array}; None on the other plants).
 #[pyfunction]
 #[pyo3(signature = (scenario, plant="ideal", erg=true, record=true, progress=false))]
 pub fn fly<'py>(
@@ -67,25 +68,15 @@ pub fn fly<'py>(
         .detach(move || fly_scenario(&s, &opts).map(|f| (f, s)))
         .map_err(error::harness)?;
     let columns = trajectory_columns();
-    let ncols = columns.len();
-    let mut bytes = Vec::with_capacity(flight.samples.len() * ncols * 8);
-    for smp in &flight.samples {
-        for v in record::row(smp) {
-            bytes.extend_from_slice(&v.to_le_bytes());
+    let (data, traj) = table(py, &columns, flight.samples.iter().map(record::row))?;
+    // the quadrotor's rotors.csv, as {column: array}; None on the other plants
+    let rotors = match &flight.rotors {
+        Some(r) => {
+            let rows = r.samples.iter().map(record::rotor_row);
+            Some(table(py, &record::ROTOR_COLUMNS, rows)?.1)
         }
-    }
-    let np = py.import("numpy")?;
-    let data = np
-        .call_method1("frombuffer", (PyBytes::new(py, &bytes), "<f8"))?
-        .call_method1("reshape", (flight.samples.len(), ncols))?
-        .call_method0("copy")?;
-    let traj = PyDict::new(py);
-    for (i, c) in columns.iter().enumerate() {
-        let col = data
-            .get_item((pyo3::types::PySlice::full(py), i))?
-            .call_method0("copy")?;
-        traj.set_item(*c, col)?;
-    }
+        None => None,
+    };
     let summary = record::summary_json(&flight, s.sim.plant_step_s).map_err(error::harness)?;
     let rep = DesignReport {
         scenario: s,
@@ -96,7 +87,37 @@ pub fn fly<'py>(
     out.set_item("columns", columns)?;
     out.set_item("data", data)?;
     out.set_item("trajectory", traj)?;
+    out.set_item("rotors", rotors)?;
     out.set_item("summary", dict_of(py, &summary)?)?;
     out.set_item("design", dict_of(py, &rep.json())?)?;
     Ok(out)
+}
+
+/// Rows of f64 as a float64 array (one row per entry) and as {column: 1-D array}.
+fn table<'py, const N: usize>(
+    py: Python<'py>,
+    columns: &[&str],
+    rows: impl Iterator<Item = [f64; N]>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyDict>)> {
+    let mut bytes = Vec::new();
+    let mut n = 0usize;
+    for r in rows {
+        n += 1;
+        for v in r {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    let np = py.import("numpy")?;
+    let data = np
+        .call_method1("frombuffer", (PyBytes::new(py, &bytes), "<f8"))?
+        .call_method1("reshape", (n, N))?
+        .call_method0("copy")?;
+    let by_name = PyDict::new(py);
+    for (i, c) in columns.iter().enumerate() {
+        let col = data
+            .get_item((pyo3::types::PySlice::full(py), i))?
+            .call_method0("copy")?;
+        by_name.set_item(*c, col)?;
+    }
+    Ok((data, by_name))
 }

@@ -82,6 +82,24 @@ def test_rapier_plant_runs():
     assert "rapier" in uav_erg.plant_names() and "ideal" in uav_erg.plant_names()
 
 
+def test_quadrotor_plant_runs_and_returns_its_rotors():
+    """plant="quadrotor" flies the motor-level quadrotor (a short flight); `rotors` holds
+    rotors.csv's columns, whose demanded wrench is the controller's (T, tau) bit for bit."""
+    d = uav_erg.Scenario.paper().to_dict()
+    d["duration_s"] = 1.0
+    f = uav_erg.fly(uav_erg.Scenario.from_dict(d), plant="quadrotor")
+    s = f["summary"]
+    assert s["plant"] == "quadrotor" and s["rotor_saturated_samples"] == 0
+    assert 0.7 < s["max_rotor_command_ratio"] < 1.0
+    r, t = f["rotors"], f["trajectory"]
+    assert len(r["t"]) == len(t["t"]) - 1  # the last sample is not applied
+    for a, b in [("T_demanded", "T"), ("tau_x_demanded", "tau_x"), ("tau_y_demanded", "tau_y")]:
+        assert np.array_equal(r[a], t[b][:-1]), a
+    w = np.stack([r[f"w_{i}"] for i in range(1, 5)])
+    assert ((100.0 <= w) & (w <= 800.0)).all()
+    assert uav_erg.fly(uav_erg.Scenario.from_dict(d), plant="ideal")["rotors"] is None
+
+
 def test_dict_round_trip():
     s = uav_erg.Scenario.from_file(PAPER)
     d = s.to_dict()

@@ -90,6 +90,7 @@ class Flight(TypedDict):
     trajectory: dict[str, npt.NDArray[np.float64]]
     summary: dict[str, Any]
     design: dict[str, Any]
+    rotors: dict[str, npt.NDArray[np.float64]] | None
 
 def fly(
     scenario: Scenario,
