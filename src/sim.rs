@@ -26,7 +26,7 @@ use crate::model::{wrap_angle, yaw_of, Command, Plant, State, YawBand};
 use crate::params::{Sphere, Wall};
 use crate::scenario::Scenario;
 use nalgebra::Vector3;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One controller sample.
 #[derive(Debug, Clone, Copy)]
@@ -128,7 +128,7 @@ impl Geometry for BallGeometry {
 }
 
 /// Sample counts of constraint violations.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Violations {
     pub thrust: u64,
     pub torque: u64,

@@ -15,6 +15,10 @@
 //! so a class sees varied but reproducible conditions. Every number in
 //! `robustness.json` is a pure function of (FILE, seed, cases).
 //!
+//! [`run_range`] flies one class's range of cases (a shard, e.g. a Ray task of
+//! `python -m uav_erg.distributed robustness`) and [`merge`] puts shards together into
+//! the report [`run`] writes.
+//!
 //! A case whose tightened constraints (the robust margin grows spheres and moves walls)
 //! no longer meet the campaign's assumptions (eq. 56 at the start, Theorem 2's
 //! non-overlap) is not flown with the margin and is counted in `margin_inadmissible`.
@@ -81,11 +85,15 @@ pub struct Class {
 impl RobustnessFile {
     pub fn from_file(path: &Path) -> Result<RobustnessFile, HarnessError> {
         let text = std::fs::read_to_string(path).map_err(HarnessError::io(path))?;
-        let f: RobustnessFile = toml::from_str(&text).map_err(|e| {
+        RobustnessFile::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Parse and check the text of a robustness file (`origin` names it in errors).
+    pub fn from_toml(text: &str, origin: &str) -> Result<RobustnessFile, HarnessError> {
+        let f: RobustnessFile = toml::from_str(text).map_err(|e| {
             ParamError::Scenario(format!(
-                "{}: {}",
-                path.display(),
-                uav_erg::scenario::one_line(&text, &e)
+                "{origin}: {}",
+                uav_erg::scenario::one_line(text, &e)
             ))
         })?;
         f.check()?;
@@ -188,11 +196,14 @@ pub fn apply(s: &Scenario, c: &Class, heading: f64, seed: u64) -> Scenario {
 }
 
 /// One flight's figures.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Run {
     pub reached: bool,
     pub time_to_goal_s: Option<f64>,
+    /// +inf (no wall, no sphere) is null in JSON.
+    #[serde(with = "inf_as_null")]
     pub min_wall_distance_m: f64,
+    #[serde(with = "inf_as_null")]
     pub min_obstacle_distance_m: f64,
     pub violations: sim::Violations,
     pub rotor_saturated_samples: u64,
@@ -258,9 +269,29 @@ fn base_design(gains: &Gains, d_max: f64) -> Option<Design> {
     Some(d)
 }
 
-/// Without and with the robust margin (None: not admissible with it).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// An f64 that may be +inf (a distance with nothing to measure) as a JSON number or null.
+mod inf_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(x: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if x.is_finite() {
+            s.serialize_some(x)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
+    }
+}
+
+/// One case of one class, without and with the robust margin (None: not admissible
+/// with it): a line of a shard (`run_range`), JSON that reads back bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CaseResult {
+    /// The class's index in the file.
+    pub class: usize,
     pub case: u64,
     pub without: Run,
     pub with: Option<Run>,
@@ -304,6 +335,7 @@ pub fn run_case(
         None => None,
     };
     Ok(CaseResult {
+        class: class_index,
         case,
         without,
         with,
@@ -406,23 +438,8 @@ pub struct Report {
     pub wall_clock_s: f64,
 }
 
-/// Run every class on `cases` geometries (in parallel over cases).
-pub fn run(
-    file: &RobustnessFile,
-    cases: u64,
-    seed: u64,
-    plant: PlantKind,
-    threads: usize,
-    progress: bool,
-) -> Result<Report, HarnessError> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| HarnessError::Plant {
-            plant: plant.name(),
-            reason: format!("thread pool: {e}"),
-        })?;
-    let total = cases * file.classes.len() as u64;
+/// A progress bar over `total` flights (hidden unless `progress`).
+fn bar(total: u64, progress: bool) -> ProgressBar {
     let bar = if progress {
         ProgressBar::new(total)
     } else {
@@ -435,30 +452,130 @@ pub fn run(
         .unwrap_or_else(|_| ProgressStyle::default_bar())
         .progress_chars("=> "),
     );
+    bar
+}
+
+fn pool(threads: usize, plant: PlantKind) -> Result<rayon::ThreadPool, HarnessError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| HarnessError::Plant {
+            plant: plant.name(),
+            reason: format!("thread pool: {e}"),
+        })
+}
+
+/// Cases `first_case .. first_case + cases` of class `class_index` (in parallel over the
+/// cases on `threads` threads, 0: all cores), in case order: one shard of a campaign
+/// that [`merge`] puts together. A case does not depend on the shard it runs in.
+#[allow(clippy::too_many_arguments)]
+pub fn run_range(
+    file: &RobustnessFile,
+    class_index: usize,
+    first_case: u64,
+    cases: u64,
+    seed: u64,
+    plant: PlantKind,
+    threads: usize,
+    progress: &ProgressBar,
+) -> Result<Vec<CaseResult>, HarnessError> {
+    let c = file.classes.get(class_index).ok_or_else(|| {
+        HarnessError::Param(ParamError::Invalid {
+            field: "class".into(),
+            value: class_index.to_string(),
+            rule: "must be the index of a [[class]] of the file",
+        })
+    })?;
+    pool(threads, plant)?.install(|| {
+        (first_case..first_case + cases)
+            .into_par_iter()
+            .map(|k| {
+                let r = run_case(file, c, class_index, seed, k, plant);
+                progress.inc(1);
+                r
+            })
+            .collect()
+    })
+}
+
+/// Run every class on `cases` geometries (in parallel over cases).
+pub fn run(
+    file: &RobustnessFile,
+    cases: u64,
+    seed: u64,
+    plant: PlantKind,
+    threads: usize,
+    progress: bool,
+) -> Result<Report, HarnessError> {
+    let bar = bar(cases * file.classes.len() as u64, progress);
     let start = Instant::now();
-    let mut classes = Vec::new();
+    let mut results = Vec::new();
     for (i, c) in file.classes.iter().enumerate() {
         bar.set_message(c.name.clone());
-        let results: Result<Vec<CaseResult>, HarnessError> = pool.install(|| {
-            (0..cases)
-                .into_par_iter()
-                .map(|k| {
-                    let r = run_case(file, c, i, seed, k, plant);
-                    bar.inc(1);
-                    r
-                })
-                .collect()
-        });
-        let results = results?;
+        results.extend(run_range(file, i, 0, cases, seed, plant, threads, &bar)?);
+    }
+    bar.finish_and_clear();
+    merge(
+        file,
+        cases,
+        seed,
+        plant,
+        results,
+        start.elapsed().as_secs_f64(),
+    )
+}
+
+/// The report of shards' results (in any order): sorted by class and case, checked to
+/// hold cases `0..cases` of every class exactly once, then folded per class. Equal to
+/// [`run`]'s report for the same file, seed and cases, but `wall_clock_s` (given).
+pub fn merge(
+    file: &RobustnessFile,
+    cases: u64,
+    seed: u64,
+    plant: PlantKind,
+    mut results: Vec<CaseResult>,
+    wall_clock_s: f64,
+) -> Result<Report, HarnessError> {
+    results.sort_by_key(|r| (r.class, r.case));
+    let n = file.classes.len();
+    let incomplete = |value: String| {
+        HarnessError::Param(ParamError::Invalid {
+            field: "robustness shards".into(),
+            value,
+            rule: "must hold cases 0..cases of every class exactly once",
+        })
+    };
+    if results.len() as u64 != cases * n as u64 {
+        return Err(incomplete(format!(
+            "{} results for {n} classes x {cases} cases",
+            results.len()
+        )));
+    }
+    let mut classes = Vec::with_capacity(n);
+    for (i, (c, rs)) in file
+        .classes
+        .iter()
+        .zip(results.chunks(cases.max(1) as usize))
+        .enumerate()
+    {
+        if let Some((k, r)) = rs
+            .iter()
+            .enumerate()
+            .find(|(k, r)| r.class != i || r.case != *k as u64)
+        {
+            return Err(incomplete(format!(
+                "class {} case {} where class {i} case {k} was expected",
+                r.class, r.case
+            )));
+        }
         classes.push(ClassReport {
             name: c.name.clone(),
             class: c.clone(),
-            without_margin: stats(results.iter().map(|r| &r.without)),
-            with_margin: stats(results.iter().filter_map(|r| r.with.as_ref())),
-            margin_inadmissible: results.iter().filter(|r| r.with.is_none()).count() as u64,
+            without_margin: stats(rs.iter().map(|r| &r.without)),
+            with_margin: stats(rs.iter().filter_map(|r| r.with.as_ref())),
+            margin_inadmissible: rs.iter().filter(|r| r.with.is_none()).count() as u64,
         });
     }
-    bar.finish_and_clear();
     let b = base_design(&Scenario::paper().gains, file.robust_margin)
         .and_then(|d| d.robust)
         .map_or(f64::NAN, |r| r.bound);
@@ -470,7 +587,7 @@ pub fn run(
         robust_margin_m: b,
         observer_bandwidth: file.observer_bandwidth,
         classes,
-        wall_clock_s: start.elapsed().as_secs_f64(),
+        wall_clock_s,
     })
 }
 

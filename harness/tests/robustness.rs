@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use uav_erg_harness::plant::PlantKind;
-use uav_erg_harness::robustness::{run, RobustnessFile};
+use uav_erg_harness::robustness::{merge, run, run_range, CaseResult, RobustnessFile};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -65,6 +65,47 @@ fn the_shipped_classes_fly_and_report_one_entry_each_deterministically() {
     for f in ["robustness.json", "robustness.md", "robustness.png"] {
         assert!(dir.join(f).metadata().unwrap().len() > 100, "{f}");
     }
+}
+
+#[test]
+fn shards_in_any_order_merge_into_the_runs_report_through_json() {
+    let mut f = RobustnessFile::from_file(&root().join("scenarios/robustness.toml")).unwrap();
+    f.classes.truncate(2);
+    let whole = run(&f, 3, 5, PlantKind::Quadrotor, 2, false).unwrap();
+    // shards: class 1 first, class 0 split at case 2, each through a JSON line and back
+    let hidden = indicatif::ProgressBar::hidden();
+    let mut lines = Vec::new();
+    for (class, first, n) in [(1, 0, 3), (0, 2, 1), (0, 0, 2)] {
+        for r in run_range(&f, class, first, n, 5, PlantKind::Quadrotor, 1, &hidden).unwrap() {
+            lines.push(serde_json::to_string(&r).unwrap());
+        }
+    }
+    let back: Vec<CaseResult> = lines
+        .iter()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let merged = merge(
+        &f,
+        3,
+        5,
+        PlantKind::Quadrotor,
+        back.clone(),
+        whole.wall_clock_s,
+    )
+    .unwrap();
+    assert_eq!(merged, whole);
+    // a missing or repeated case is an error, not a smaller report
+    let mut short = back.clone();
+    short.pop();
+    assert!(merge(&f, 3, 5, PlantKind::Quadrotor, short, 0.0).is_err());
+    let mut twice = back;
+    let last = *twice.last().unwrap();
+    twice.pop();
+    twice.push(twice[0]);
+    assert!(merge(&f, 3, 5, PlantKind::Quadrotor, twice.clone(), 0.0).is_err());
+    twice.pop();
+    twice.push(last);
+    assert!(merge(&f, 3, 5, PlantKind::Quadrotor, twice, 0.0).is_ok());
 }
 
 #[test]
