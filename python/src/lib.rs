@@ -2,7 +2,7 @@
 //!
 //! A thin layer over the core (`uav-erg`: `Scenario`,
 //! `Design`, `Governor`) and the harness
-//! (`uav-erg-harness`: `fly_scenario`, `campaign::run_range`): no algorithm here,
+//! (`uav-erg-harness`: `fly_scenario`, `campaign::run_range`, `robustness::run_range`): no algorithm here,
 //! only conversions. Errors become the Python exceptions of `error` with the CLI's
 //! messages; no panic crosses into Python (PyO3 turns one into `PanicException`, and
 //! nothing here unwraps user input). Flights and campaigns release the GIL.
@@ -12,6 +12,7 @@ mod campaign;
 mod classes;
 mod error;
 mod flight;
+mod robustness;
 
 use pyo3::prelude::*;
 
@@ -27,6 +28,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(flight::trajectory_columns, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::run, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::case_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(robustness::robustness_classes, m)?)?;
+    m.add_function(wrap_pyfunction!(robustness::robustness_cases, m)?)?;
+    m.add_function(wrap_pyfunction!(robustness::robustness_merge, m)?)?;
     m.add("UNIT_QUATERNION_TOL", classes::UNIT_TOL)?;
     error::register(m)?;
     Ok(())

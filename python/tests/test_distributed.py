@@ -82,3 +82,32 @@ def test_ray_campaign_survives_a_killed_worker(cli_campaign, tmp_path):
     assert p.returncode == 0, err
     assert not Path(f"/proc/{killed}").exists()  # the worker really died
     assert_same(cli_campaign, tmp_path)
+
+
+ROBUSTNESS = REPO / "scenarios" / "robustness.toml"
+
+
+def test_ray_robustness_identical_to_cli(tmp_path):
+    """`python -m uav_erg.distributed robustness` (one task per class and case range, on a
+    local 2-CPU Ray) writes the robustness.json of `uav-erg campaign --robustness`, but
+    wall_clock_s; a shard missing from the merge is an error, not a smaller report."""
+    import json
+
+    import uav_erg
+
+    cli, ray = tmp_path / "cli", tmp_path / "ray"
+    run_cli("campaign", "--plant", "quadrotor", "--robustness", ROBUSTNESS, "--cases", "2", "--seed", "3",
+            "--out", cli, "--no-progress")
+    cmd = [sys.executable, "-m", "uav_erg.distributed", "robustness", str(ROBUSTNESS), "--cases", "2",
+           "--seed", "3", "--out", str(ray), "--num-cpus", "2", "--shard-size", "1"]
+    p = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert "shards" in p.stderr  # progress was shown
+    a, b = (json.loads((d / "robustness.json").read_text()) for d in (cli, ray))
+    assert a.pop("wall_clock_s") >= 0 and b.pop("wall_clock_s") >= 0
+    assert a == b and len(a["classes"]) >= 10
+    assert (ray / "robustness.md").read_text() == (cli / "robustness.md").read_text()
+    text = ROBUSTNESS.read_text()
+    part = uav_erg.robustness_cases(text, 0, 0, 1, seed=3)
+    with pytest.raises(uav_erg.ParamError, match="exactly once"):
+        uav_erg.robustness_merge(text, [part], 2, seed=3)

@@ -9,7 +9,9 @@ SI units.
 - :class:`Design` (the offline design; ``report`` is ``uav-erg design --json``),
 - :class:`Governor` (``step(state, r, phi)`` -> :class:`StepOutput`),
 - :func:`fly` (as ``uav-erg fly``; trajectory columns as numpy arrays, summary dict),
-- :func:`campaign` (as ``uav-erg campaign`` on a case range; -> :class:`Campaign`).
+- :func:`campaign` (as ``uav-erg campaign`` on a case range; -> :class:`Campaign`),
+- :func:`robustness_cases`, :func:`robustness_merge` (``uav-erg campaign --robustness``
+  in shards).
 
 Errors are :class:`UavErgError` subclasses carrying the CLI's messages.
 Submodules: :mod:`uav_erg.frames` (RotorPy <-> uav-erg frames),
@@ -35,6 +37,9 @@ from ._native import (
     case_seed,
     fly,
     plant_names,
+    robustness_cases,
+    robustness_classes,
+    robustness_merge,
     trajectory_columns,
 )
 
@@ -56,5 +61,8 @@ __all__ = [
     "case_seed",
     "fly",
     "plant_names",
+    "robustness_cases",
+    "robustness_classes",
+    "robustness_merge",
     "trajectory_columns",
 ]

@@ -100,6 +100,25 @@ def fly(
     progress: bool = False,
 ) -> Flight: ...
 def plant_names() -> list[str]: ...
+def robustness_classes(file_text: str) -> list[str]: ...
+def robustness_cases(
+    file_text: str,
+    class_index: int,
+    first_case: int,
+    cases: int,
+    seed: int = 1,
+    plant: str = "quadrotor",
+    threads: int = 1,
+) -> bytes: ...
+def robustness_merge(
+    file_text: str,
+    parts: list[bytes],
+    cases: int,
+    seed: int = 1,
+    plant: str = "quadrotor",
+    wall_clock_s: float = 0.0,
+    out: str | PathLike[str] | None = None,
+) -> dict[str, Any]: ...
 def trajectory_columns() -> list[str]: ...
 
 class Campaign:

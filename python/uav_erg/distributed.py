@@ -20,6 +20,14 @@ Without ``--address`` a local Ray is started on this machine (``--num-cpus``, de
 all cores); with ``--address`` (e.g. ``auto`` or ``HEAD_IP:6379``) the driver joins a
 running cluster, whose nodes must have this package installed.
 
+``python -m uav_erg.distributed robustness FILE.toml --cases N --seed S --out DIR
+[--plant quadrotor] ...`` is ``uav-erg campaign --robustness FILE`` on Ray: one task per
+(class, case range), each flying its cases without and with the robust margin
+(:func:`uav_erg.robustness_cases`, the file sent as its text); the driver merges the
+shards (:func:`uav_erg.robustness_merge`: checked complete) and writes
+``robustness.json``, ``robustness.md`` and ``robustness.png`` as the CLI does: the same
+but ``wall_clock_s``.
+
 ``python -m uav_erg.distributed tune SCENARIO --trials K`` searches the ERG tuning on
 Ray Tune (see :func:`tune_main`).
 """
@@ -111,6 +119,94 @@ def run_campaign(
     return merged
 
 
+def _robustness_shard(text: str, cls: int, first: int, n: int, seed: int, plant: str, threads: int) -> bytes:
+    """One Ray task: cases ``first .. first + n`` of class ``cls`` -> their JSON lines."""
+    return uav_erg.robustness_cases(text, cls, first, n, seed=seed, plant=plant, threads=threads)
+
+
+def run_robustness(
+    file: Path,
+    cases: int,
+    seed: int,
+    out: Path,
+    plant: str = "quadrotor",
+    threads: int = 1,
+    shard_size: int | None = None,
+    max_retries: int = 3,
+    progress: bool = True,
+    address: str | None = None,
+    num_cpus: int | None = None,
+) -> dict:
+    """The robustness campaign of ``file`` on Ray (see the module doc); writes ``out``
+    and returns robustness.json as a dict."""
+    if cases < 1:
+        raise uav_erg.ParamError(f"invalid `--cases` = {cases}: must be >= 1")
+    if threads < 1:
+        raise uav_erg.ParamError(f"invalid `--threads` = {threads}: must be >= 1")
+    try:
+        text = Path(file).read_text()
+    except OSError as e:
+        raise uav_erg.HarnessIoError(f"{file}: {e.strerror}") from e
+    classes = uav_erg.robustness_classes(text)  # checked before Ray starts
+    ray = _init_ray(address, num_cpus)
+    try:
+        cpus = int(ray.cluster_resources().get("CPU", 1))
+        tasks = len(classes) * cases
+        size = shard_size or max(1, min(50, math.ceil(tasks / (4 * max(1, cpus // threads)) / len(classes))))
+        task = ray.remote(_robustness_shard).options(num_cpus=threads, max_retries=max_retries, retry_exceptions=False)
+        t0 = time.perf_counter()
+        ranges = [(c, f, n) for c in range(len(classes)) for f, n in shards(cases, size)]
+        body = ray.put(text)
+        pending = {task.remote(body, c, f, n, seed, plant, threads): (c, f, n) for c, f, n in ranges}
+        parts: list[bytes] = []
+        done = 0
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            for ref in ready:
+                c, f, n = pending.pop(ref)
+                parts.append(ray.get(ref))
+                done += n
+                if progress:
+                    el = time.perf_counter() - t0
+                    rate = done / max(el, 1e-9)
+                    print(
+                        f"  {done}/{tasks} flights x2 ({classes[c]}), {len(parts)}/{len(ranges)} shards "
+                        f"({rate:.1f}/s, {el:.1f} s elapsed, ~{(tasks - done) / max(rate, 1e-9):.1f} s left)",
+                        file=sys.stderr,
+                        flush=True,
+                    )
+        wall = time.perf_counter() - t0
+    finally:
+        ray.shutdown()
+    return uav_erg.robustness_merge(text, parts, cases, seed=seed, plant=plant, wall_clock_s=wall, out=out)
+
+
+def _robustness_cli(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(
+        prog="python -m uav_erg.distributed robustness",
+        description="The robustness campaign (as `uav-erg campaign --robustness FILE`) sharded over Ray tasks.",
+    )
+    p.add_argument("file", type=Path, help="robustness file (e.g. scenarios/robustness.toml)")
+    p.add_argument("--cases", type=int, required=True, help="random geometries per class")
+    p.add_argument("--plant", default="quadrotor", help=f"plant to fly on: {', '.join(uav_erg.plant_names())}")
+    p.add_argument("--seed", type=int, default=1, help="campaign seed (each case derives its own)")
+    p.add_argument("--threads", type=int, default=1, help="threads (and Ray CPUs) per task [default: 1]")
+    p.add_argument("--out", type=Path, required=True, help="output directory for robustness.json/.md/.png")
+    p.add_argument("--no-progress", action="store_true", help="no progress lines")
+    p.add_argument("--address", default=None, help="Ray cluster to join (e.g. auto, HEAD:6379); default: a local Ray")
+    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray [default: all cores]")
+    p.add_argument("--shard-size", type=int, default=None, help="cases per Ray task [default: ~4 tasks per CPU, <= 50]")
+    p.add_argument("--max-retries", type=int, default=3, help="Ray retries of a task whose worker died [default: 3]")
+    a = p.parse_args(argv)
+    run_robustness(
+        a.file, a.cases, a.seed, a.out, plant=a.plant, threads=a.threads, shard_size=a.shard_size,
+        max_retries=a.max_retries, progress=not a.no_progress, address=a.address, num_cpus=a.num_cpus,
+    )
+    print((a.out / "robustness.md").read_text(), end="")
+    print(f"-> {a.out / 'robustness.json'}")
+    return 0
+
+
 def _campaign_cli(argv: list[str]) -> int:
     p = argparse.ArgumentParser(
         prog="python -m uav_erg.distributed campaign",
@@ -139,7 +235,7 @@ def _campaign_cli(argv: list[str]) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    cmds = {"campaign": _campaign_cli}
+    cmds = {"campaign": _campaign_cli, "robustness": _robustness_cli}
     try:
         from . import tune as _tune  # noqa: F401
 
