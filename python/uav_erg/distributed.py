@@ -65,6 +65,38 @@ def _init_ray(address: str | None, num_cpus: int | None):
     return ray
 
 
+def _check(cases: int, threads: int, plant: str) -> None:
+    """The driver's arguments, checked before Ray starts (the CLI's rules and messages)."""
+    if cases < 1:
+        raise uav_erg.ParamError(f"invalid `--cases` = {cases}: must be >= 1")
+    if threads < 1:
+        raise uav_erg.ParamError(f"invalid `--threads` = {threads}: must be >= 1")
+    if plant not in uav_erg.plant_names():
+        raise uav_erg.ParamError(f"invalid `--plant` = {plant!r}: must be one of {', '.join(uav_erg.plant_names())}")
+
+
+def _gather(ray, pending: dict, total: int, unit: str, t0: float, progress: bool) -> dict:
+    """Wait for every task of ``pending`` ({ref: (key, n)}) and return {key: result};
+    with ``progress``, a line per finished task (its ``n`` counts ``unit`` of ``total``)."""
+    results, done, tasks = {}, 0, len(pending)
+    while pending:
+        ready, _ = ray.wait(list(pending), num_returns=1)
+        for ref in ready:
+            key, n = pending.pop(ref)
+            results[key] = ray.get(ref)
+            done += n
+            if progress:
+                el = time.perf_counter() - t0
+                rate = done / max(el, 1e-9)
+                print(
+                    f"  {done}/{total} {unit}, {len(results)}/{tasks} shards "
+                    f"({rate:.1f} {unit}/s, {el:.1f} s elapsed, ~{(total - done) / max(rate, 1e-9):.1f} s left)",
+                    file=sys.stderr,
+                    flush=True,
+                )
+    return results
+
+
 def run_campaign(
     cases: int,
     seed: int,
@@ -78,12 +110,7 @@ def run_campaign(
     num_cpus: int | None = None,
 ) -> uav_erg.Campaign:
     """The campaign on Ray (see the module doc); writes ``out`` and returns the merge."""
-    if cases < 1:
-        raise uav_erg.ParamError(f"invalid `--cases` = {cases}: must be >= 1")
-    if threads < 1:
-        raise uav_erg.ParamError(f"invalid `--threads` = {threads}: must be >= 1")
-    if plant not in uav_erg.plant_names():
-        raise uav_erg.ParamError(f"invalid `--plant` = {plant!r}: must be one of {', '.join(uav_erg.plant_names())}")
+    _check(cases, threads, plant)
     ray = _init_ray(address, num_cpus)
     try:
         cpus = int(ray.cluster_resources().get("CPU", 1))
@@ -92,23 +119,7 @@ def run_campaign(
         t0 = time.perf_counter()
         ranges = shards(cases, size)
         pending = {task.remote(f, n, seed, plant, threads): (f, n) for f, n in ranges}
-        parts: dict[int, bytes] = {}
-        done_cases = 0
-        while pending:
-            ready, _ = ray.wait(list(pending), num_returns=1)
-            for ref in ready:
-                f, n = pending.pop(ref)
-                parts[f] = ray.get(ref)
-                done_cases += n
-                if progress:
-                    el = time.perf_counter() - t0
-                    rate = done_cases / max(el, 1e-9)
-                    print(
-                        f"  {done_cases}/{cases} cases, {len(parts)}/{len(ranges)} shards "
-                        f"({rate:.0f} cases/s, {el:.1f} s elapsed, ~{(cases - done_cases) / max(rate, 1e-9):.1f} s left)",
-                        file=sys.stderr,
-                        flush=True,
-                    )
+        parts = _gather(ray, pending, cases, "cases", t0, progress)
         wall = time.perf_counter() - t0
     finally:
         ray.shutdown()
@@ -139,10 +150,7 @@ def run_robustness(
 ) -> dict:
     """The robustness campaign of ``file`` on Ray (see the module doc); writes ``out``
     and returns robustness.json as a dict."""
-    if cases < 1:
-        raise uav_erg.ParamError(f"invalid `--cases` = {cases}: must be >= 1")
-    if threads < 1:
-        raise uav_erg.ParamError(f"invalid `--threads` = {threads}: must be >= 1")
+    _check(cases, threads, plant)
     try:
         text = Path(file).read_text()
     except OSError as e:
@@ -157,24 +165,8 @@ def run_robustness(
         t0 = time.perf_counter()
         ranges = [(c, f, n) for c in range(len(classes)) for f, n in shards(cases, size)]
         body = ray.put(text)
-        pending = {task.remote(body, c, f, n, seed, plant, threads): (c, f, n) for c, f, n in ranges}
-        parts: list[bytes] = []
-        done = 0
-        while pending:
-            ready, _ = ray.wait(list(pending), num_returns=1)
-            for ref in ready:
-                c, f, n = pending.pop(ref)
-                parts.append(ray.get(ref))
-                done += n
-                if progress:
-                    el = time.perf_counter() - t0
-                    rate = done / max(el, 1e-9)
-                    print(
-                        f"  {done}/{tasks} flights x2 ({classes[c]}), {len(parts)}/{len(ranges)} shards "
-                        f"({rate:.1f}/s, {el:.1f} s elapsed, ~{(tasks - done) / max(rate, 1e-9):.1f} s left)",
-                        file=sys.stderr,
-                        flush=True,
-                    )
+        pending = {task.remote(body, c, f, n, seed, plant, threads): ((c, f), n) for c, f, n in ranges}
+        parts = list(_gather(ray, pending, tasks, "flights x2", t0, progress).values())
         wall = time.perf_counter() - t0
     finally:
         ray.shutdown()

@@ -51,6 +51,51 @@ pub trait FmiInstance: Sized {
     fn fail(&mut self, msg: &str) -> Self::Status;
 }
 
+/// `impl FmiInstance for $instance<M>` and `impl Phase for $phase` for a layer whose
+/// `$instance<M>` has the fields `magic`, `log`, `core` and an inherent `fail`, whose
+/// `$phase` (a `#[repr(u8)]`-like enum) has `from_u8`, whose `$status` has `Ok` and
+/// `Error`, and whose `$token::<M>()` is the model's identity string.
+#[macro_export]
+macro_rules! fmi_instance {
+    ($instance:ident, $phase:ty, $status:ty, $flavor:expr, $token:ident) => {
+        impl $crate::entry::Phase for $phase {
+            fn code(self) -> u8 {
+                self as u8
+            }
+            fn from_code(code: u8) -> Option<Self> {
+                <$phase>::from_u8(code)
+            }
+        }
+
+        impl<M: $crate::Model> $crate::entry::FmiInstance for $instance<M> {
+            type Model = M;
+            type Phase = $phase;
+            type Status = $status;
+            const OK: $status = <$status>::Ok;
+            const ERROR: $status = <$status>::Error;
+            const FLAVOR: $crate::entry::Flavor = $flavor;
+            fn magic(&self) -> u64 {
+                self.magic
+            }
+            fn core(&self) -> &$crate::state::Core<M, $phase> {
+                &self.core
+            }
+            fn core_mut(&mut self) -> &mut $crate::state::Core<M, $phase> {
+                &mut self.core
+            }
+            fn log(&self) -> &$crate::Logger {
+                &self.log
+            }
+            fn token() -> String {
+                $token::<M>()
+            }
+            fn fail(&mut self, msg: &str) -> $status {
+                $instance::fail(self, msg)
+            }
+        }
+    };
+}
+
 /// A per-model tag: FNV-1a of the identifier, xor a tag for the kind of object (each
 /// layer has its own tags: an fmi2Component is not an fmi3Instance).
 pub fn magic_of<M: Model>(kind: u64) -> u64 {

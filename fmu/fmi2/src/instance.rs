@@ -24,7 +24,7 @@ use crate::model::Model;
 use crate::types::Status;
 use crate::variable::{Causality, Kind, Standard, Values, Variable};
 use crate::xml::guid;
-use uav_erg_fmu_common::entry::{self, magic_of, Flavor, FmiInstance};
+use uav_erg_fmu_common::entry::{magic_of, Flavor};
 use uav_erg_fmu_common::state;
 
 /// The FMI 2.0 CS phases this FMU can be in.
@@ -92,41 +92,7 @@ pub const FLAVOR: Flavor = Flavor {
     size_function: "fmi2SerializedFMUstateSize",
 };
 
-impl entry::Phase for Phase {
-    fn code(self) -> u8 {
-        self as u8
-    }
-    fn from_code(code: u8) -> Option<Phase> {
-        Phase::from_u8(code)
-    }
-}
-
-impl<M: Model> FmiInstance for Instance<M> {
-    type Model = M;
-    type Phase = Phase;
-    type Status = Status;
-    const OK: Status = Status::Ok;
-    const ERROR: Status = Status::Error;
-    const FLAVOR: Flavor = FLAVOR;
-    fn magic(&self) -> u64 {
-        self.magic
-    }
-    fn core(&self) -> &Core<M> {
-        &self.core
-    }
-    fn core_mut(&mut self) -> &mut Core<M> {
-        &mut self.core
-    }
-    fn log(&self) -> &Logger {
-        &self.log
-    }
-    fn token() -> String {
-        guid::<M>()
-    }
-    fn fail(&mut self, msg: &str) -> Status {
-        Instance::fail(self, msg)
-    }
-}
+uav_erg_fmu_common::fmi_instance!(Instance, Phase, Status, FLAVOR, guid);
 
 fn phase_names(m: u8) -> String {
     let names = [

@@ -21,7 +21,7 @@
 
 use crate::types::Status;
 use crate::xml::token;
-use uav_erg_fmu_common::entry::{self, magic_of, Flavor, FmiInstance};
+use uav_erg_fmu_common::entry::{magic_of, Flavor};
 use uav_erg_fmu_common::logger::{Logger, CATEGORIES, EVENTS};
 use uav_erg_fmu_common::state;
 use uav_erg_fmu_common::{Causality, Kind, Model, Standard, Values, Variable};
@@ -149,41 +149,7 @@ pub const FLAVOR: Flavor = Flavor {
     size_function: "fmi3SerializedFMUStateSize",
 };
 
-impl entry::Phase for Phase {
-    fn code(self) -> u8 {
-        self as u8
-    }
-    fn from_code(code: u8) -> Option<Phase> {
-        Phase::from_u8(code)
-    }
-}
-
-impl<M: Model> FmiInstance for Instance<M> {
-    type Model = M;
-    type Phase = Phase;
-    type Status = Status;
-    const OK: Status = Status::Ok;
-    const ERROR: Status = Status::Error;
-    const FLAVOR: Flavor = FLAVOR;
-    fn magic(&self) -> u64 {
-        self.magic
-    }
-    fn core(&self) -> &Core<M> {
-        &self.core
-    }
-    fn core_mut(&mut self) -> &mut Core<M> {
-        &mut self.core
-    }
-    fn log(&self) -> &Logger {
-        &self.log
-    }
-    fn token() -> String {
-        token::<M>()
-    }
-    fn fail(&mut self, msg: &str) -> Status {
-        Instance::fail(self, msg)
-    }
-}
+uav_erg_fmu_common::fmi_instance!(Instance, Phase, Status, FLAVOR, token);
 
 /// The number of values a row holds now (1 for a scalar).
 fn count(values: &Values, slot: Slot) -> usize {
