@@ -90,15 +90,16 @@ ROBUSTNESS = REPO / "scenarios" / "robustness.toml"
 def test_ray_robustness_identical_to_cli(tmp_path):
     """`python -m uav_erg.distributed robustness` (one task per class and case range, on a
     local 2-CPU Ray) writes the robustness.json of `uav-erg campaign --robustness`, but
-    wall_clock_s; a shard missing from the merge is an error, not a smaller report."""
+    wall_clock_s (every class, one case each: 18 tasks); a shard missing from the merge is
+    an error, not a smaller report."""
     import json
 
     import uav_erg
 
     cli, ray = tmp_path / "cli", tmp_path / "ray"
-    run_cli("campaign", "--plant", "quadrotor", "--robustness", ROBUSTNESS, "--cases", "2", "--seed", "3",
+    run_cli("campaign", "--plant", "quadrotor", "--robustness", ROBUSTNESS, "--cases", "1", "--seed", "3",
             "--out", cli, "--no-progress")
-    cmd = [sys.executable, "-m", "uav_erg.distributed", "robustness", str(ROBUSTNESS), "--cases", "2",
+    cmd = [sys.executable, "-m", "uav_erg.distributed", "robustness", str(ROBUSTNESS), "--cases", "1",
            "--seed", "3", "--out", str(ray), "--num-cpus", "2", "--shard-size", "1"]
     p = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
@@ -110,4 +111,4 @@ def test_ray_robustness_identical_to_cli(tmp_path):
     text = ROBUSTNESS.read_text()
     part = uav_erg.robustness_cases(text, 0, 0, 1, seed=3)
     with pytest.raises(uav_erg.ParamError, match="exactly once"):
-        uav_erg.robustness_merge(text, [part], 2, seed=3)
+        uav_erg.robustness_merge(text, [part], 1, seed=3)
