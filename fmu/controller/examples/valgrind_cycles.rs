@@ -74,19 +74,22 @@ fn main() -> Result<(), String> {
         None => 1000,
     };
     let leak = std::env::args().nth(2).as_deref() == Some("leak");
-    let load = |name: &str| {
-        let path = cdylib_beside_test(name);
+    let load = |name: &str, package: &str| {
+        let path = cdylib_beside_test(name, package);
         // SAFETY: our own FMU binaries.
         unsafe { Fmu::load(&path) }.map_err(|e| format!("{}: {e}", path.display()))
     };
-    let c = load("uav_erg_controller")?;
-    let p = load("uav_plant")?;
+    let c = load("uav_erg_controller", "uav-erg-controller-fmu")?;
+    let p = load("uav_plant", "uav-plant-fmu")?;
     for k in 0..n {
         controller_cycle(&c, k < 3 && !leak, leak)?;
         plant_cycle(&p, leak)?;
     }
-    let c3 = fmi3::Lib::load(&cdylib_beside_test("uav_erg_controller"))?;
-    let p3 = fmi3::Lib::load(&cdylib_beside_test("uav_plant"))?;
+    let c3 = fmi3::Lib::load(&cdylib_beside_test(
+        "uav_erg_controller",
+        "uav-erg-controller-fmu",
+    ))?;
+    let p3 = fmi3::Lib::load(&cdylib_beside_test("uav_plant", "uav-plant-fmu"))?;
     // a tenth as many FMI 3.0 cycles (the same allocations through other symbols; a
     // per-cycle leak shows in 3): keeps the check's CI time down
     let n3 = (n / 10).max(3);

@@ -61,7 +61,7 @@ fn no_leak_over_1000_instantiate_free_cycles() {
         );
         return;
     }
-    let path = cdylib_beside_test("uav_erg_controller");
+    let path = cdylib_beside_test("uav_erg_controller", env!("CARGO_PKG_NAME"));
     // SAFETY: our own FMU binary.
     let fmu = unsafe { Fmu::load(&path) }.unwrap();
     let mut report = Vec::new();

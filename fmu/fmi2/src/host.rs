@@ -277,17 +277,13 @@ impl Drop for Instance<'_> {
     }
 }
 
-/// The cdylib `lib<name>.so` of a workspace package that cargo built next to the
+/// The cdylib `lib<name>.so` of the package `package` that cargo built next to the
 /// running test binary (`target/<profile>/deps/<test>` -> `target/<profile>/lib<name>.so`).
 /// `cargo test` does not build cdylibs (and leaves an old one in place when the code
-/// changed), so they are brought up to date here once per process with
-/// `cargo build --lib --workspace --exclude uav-erg-python` for the same profile and
-/// target directory (a no-op when current). The whole workspace, not `-p <package>`:
-/// its features then unify as in `cargo test --workspace` (checked with `cargo tree -e
-/// features`), so the dependencies the tests built are reused instead of being rebuilt
-/// with a smaller feature set (~40-90 s of the suite). The Python extension module is
-/// maturin's to build.
-pub fn cdylib_beside_test(name: &str) -> std::path::PathBuf {
+/// changed), so it is brought up to date here once per process with
+/// `cargo build --lib -p <package>` for the same profile and target directory (a no-op
+/// when it is current).
+pub fn cdylib_beside_test(name: &str, package: &str) -> std::path::PathBuf {
     static BUILT: std::sync::Mutex<bool> = std::sync::Mutex::new(false);
     let exe = std::env::current_exe().unwrap_or_default();
     let profile_dir = exe
@@ -306,27 +302,8 @@ pub fn cdylib_beside_test(name: &str) -> std::path::PathBuf {
             .unwrap_or("dev")
             .to_string();
         let target_dir = profile_dir.parent().unwrap_or(&profile_dir);
-        let cargo = std::path::Path::new(env!("CARGO"));
-        let mut cmd = std::process::Command::new(cargo);
-        // Started outside cargo (a binary run from a shell, e.g. valgrind_cycles), the
-        // toolchain's cargo would call rustup's `rustc` proxy without RUSTUP_TOOLCHAIN,
-        // and the proxy honours a dependency's own rust-toolchain file in the directory
-        // cargo compiles it in (cbindgen's asks for nightly): name the toolchain this was
-        // built with, as rustup's cargo proxy does.
-        if std::env::var_os("RUSTUP_TOOLCHAIN").is_none() {
-            let toolchain = cargo
-                .parent()
-                .and_then(|bin| bin.parent())
-                .filter(|t| t.parent().is_some_and(|p| p.ends_with("toolchains")))
-                .and_then(|t| t.file_name());
-            if let Some(t) = toolchain {
-                cmd.env("RUSTUP_TOOLCHAIN", t);
-            }
-        }
-        let status = cmd
-            .args(["build", "--lib", "--workspace"])
-            .args(["--exclude", "uav-erg-python"])
-            .args(["--profile", &profile])
+        let status = std::process::Command::new(env!("CARGO"))
+            .args(["build", "--lib", "-p", package, "--profile", &profile])
             .arg("--target-dir")
             .arg(target_dir)
             .current_dir(env!("CARGO_MANIFEST_DIR"))

@@ -7,7 +7,7 @@ use uav_erg_fmi2::Status;
 use uav_erg_fmu_models::plant::{Plant, R};
 
 fn load() -> Fmu {
-    let path = cdylib_beside_test("uav_plant");
+    let path = cdylib_beside_test("uav_plant", env!("CARGO_PKG_NAME"));
     // SAFETY: our own FMU binary.
     unsafe { Fmu::load(&path) }.unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
