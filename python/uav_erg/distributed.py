@@ -173,6 +173,21 @@ def run_robustness(
     return uav_erg.robustness_merge(text, parts, cases, seed=seed, plant=plant, wall_clock_s=wall, out=out)
 
 
+def _ray_arguments(p: argparse.ArgumentParser, plant: str, outputs: str, max_shard: int) -> None:
+    """The options both drivers share (those of `uav-erg campaign` and Ray's)."""
+    p.add_argument("--plant", default=plant, help=f"plant to fly on: {', '.join(uav_erg.plant_names())}")
+    p.add_argument("--seed", type=int, default=1, help="campaign seed (each case derives its own)")
+    p.add_argument("--threads", type=int, default=1, help="threads (and Ray CPUs) per task [default: 1]")
+    p.add_argument("--out", type=Path, required=True, help=f"output directory for {outputs}")
+    p.add_argument("--no-progress", action="store_true", help="no progress lines")
+    p.add_argument("--address", default=None, help="Ray cluster to join (e.g. auto, HEAD:6379); default: a local Ray")
+    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray [default: all cores]")
+    p.add_argument(
+        "--shard-size", type=int, default=None, help=f"cases per Ray task [default: ~4 tasks per CPU, <= {max_shard}]"
+    )
+    p.add_argument("--max-retries", type=int, default=3, help="Ray retries of a task whose worker died [default: 3]")
+
+
 def _robustness_cli(argv: list[str]) -> int:
     p = argparse.ArgumentParser(
         prog="python -m uav_erg.distributed robustness",
@@ -180,15 +195,7 @@ def _robustness_cli(argv: list[str]) -> int:
     )
     p.add_argument("file", type=Path, help="robustness file (e.g. scenarios/robustness.toml)")
     p.add_argument("--cases", type=int, required=True, help="random geometries per class")
-    p.add_argument("--plant", default="quadrotor", help=f"plant to fly on: {', '.join(uav_erg.plant_names())}")
-    p.add_argument("--seed", type=int, default=1, help="campaign seed (each case derives its own)")
-    p.add_argument("--threads", type=int, default=1, help="threads (and Ray CPUs) per task [default: 1]")
-    p.add_argument("--out", type=Path, required=True, help="output directory for robustness.json/.md/.png")
-    p.add_argument("--no-progress", action="store_true", help="no progress lines")
-    p.add_argument("--address", default=None, help="Ray cluster to join (e.g. auto, HEAD:6379); default: a local Ray")
-    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray [default: all cores]")
-    p.add_argument("--shard-size", type=int, default=None, help="cases per Ray task [default: ~4 tasks per CPU, <= 50]")
-    p.add_argument("--max-retries", type=int, default=3, help="Ray retries of a task whose worker died [default: 3]")
+    _ray_arguments(p, "quadrotor", "robustness.json/.md/.png", 50)
     a = p.parse_args(argv)
     run_robustness(
         a.file, a.cases, a.seed, a.out, plant=a.plant, threads=a.threads, shard_size=a.shard_size,
@@ -205,15 +212,7 @@ def _campaign_cli(argv: list[str]) -> int:
         description="Monte-Carlo safety campaign (as `uav-erg campaign`) sharded over Ray tasks.",
     )
     p.add_argument("--cases", type=int, required=True, help="number of random cases")
-    p.add_argument("--plant", default="ideal", help=f"plant to fly on: {', '.join(uav_erg.plant_names())}")
-    p.add_argument("--seed", type=int, default=1, help="campaign seed (each case derives its own)")
-    p.add_argument("--threads", type=int, default=1, help="threads (and Ray CPUs) per task [default: 1]")
-    p.add_argument("--out", type=Path, required=True, help="output directory for cases.jsonl and aggregate.json")
-    p.add_argument("--no-progress", action="store_true", help="no progress lines")
-    p.add_argument("--address", default=None, help="Ray cluster to join (e.g. auto, HEAD:6379); default: a local Ray")
-    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray [default: all cores]")
-    p.add_argument("--shard-size", type=int, default=None, help="cases per Ray task [default: ~4 tasks per CPU, <= 250]")
-    p.add_argument("--max-retries", type=int, default=3, help="Ray retries of a task whose worker died [default: 3]")
+    _ray_arguments(p, "ideal", "cases.jsonl and aggregate.json", 250)
     a = p.parse_args(argv)
     c = run_campaign(
         a.cases, a.seed, a.out, plant=a.plant, threads=a.threads, shard_size=a.shard_size,
