@@ -408,6 +408,20 @@ impl Params {
                 "L erg_step must be at most 0.5 (the observer must be slower than the sampling)",
             ));
         }
+        if e.dsm == Dsm::Trajectory && e.disturbance_accel_max > 0.0 {
+            return Err(ParamError::invalid(
+                "disturbance_accel_max",
+                e.disturbance_accel_max,
+                "the trajectory margins predict the undisturbed loop: use dsm = \"lyapunov\" with the robust margin, or disturbance_accel_max = 0",
+            ));
+        }
+        if e.dsm == Dsm::Trajectory && e.observer_bandwidth > 0.0 {
+            return Err(ParamError::invalid(
+                "observer_bandwidth",
+                e.observer_bandwidth,
+                "the trajectory margins predict the loop without the observer's feed-forward: use dsm = \"lyapunov\" with the observer, or observer_bandwidth = 0",
+            ));
+        }
         if e.delta >= e.zeta {
             return Err(ParamError::invalid(
                 "delta",

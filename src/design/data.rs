@@ -41,6 +41,8 @@
 //! assert!(DesignData::from_bytes(&bad).is_err());
 //! ```
 
+use super::certificate::{Certificate, CERTIFICATE_WORDS};
+const _: () = assert!(CERTIFICATE_WORDS == 25);
 use super::lmi::LyapunovMatrix;
 use super::robust::RobustMargin;
 use super::Design;
@@ -57,7 +59,7 @@ pub const MAX_WALLS: usize = 8;
 /// The most spherical no-fly zones a [`DesignData`] holds.
 pub const MAX_SPHERES: usize = 8;
 /// The binary format's version: bumped whenever the layout or a field's meaning changes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// The blob's first 8 bytes.
 pub const MAGIC: [u8; 8] = *b"UAVERGD\0";
 /// Header bytes before the payload.
@@ -156,6 +158,9 @@ pub struct DesignData {
     pub robust_iterations: f64,
     pub robust_level: f64,
     pub robust_bound: f64,
+    /// The certificate ([`super::certificate::Certificate::to_array`];
+    /// `CERTIFICATE_WORDS` = 25 words, a literal for the C header).
+    pub certificate: [f64; 25],
 }
 
 /// Equal bit for bit (a NaN equals the same NaN, 0 differs from -0).
@@ -310,6 +315,7 @@ impl DesignData {
         ] {
             f(name, core::slice::from_mut(x), Scalar);
         }
+        f("certificate", &mut s.certificate, Array);
     }
 
     /// The data of a design. Errors if it has more walls or spheres than fit
@@ -399,6 +405,7 @@ impl DesignData {
             robust_iterations: d.robust.map_or(0.0, |r| f64::from(r.lyap.iterations)),
             robust_level: d.robust.map_or(0.0, |r| r.level),
             robust_bound: d.robust.map_or(0.0, |r| r.bound),
+            certificate: d.certificate.to_array(),
         })
     }
 
@@ -536,6 +543,8 @@ impl DesignData {
             chi_table: Vec::new(),
             conditions: Vec::new(),
             robust: self.robust()?,
+            certificate: Certificate::from_array(&self.certificate),
+            guarantees: Vec::new(),
         })
     }
 
@@ -729,6 +738,7 @@ impl DesignData {
             robust_iterations: 0.0,
             robust_level: 0.0,
             robust_bound: 0.0,
+            certificate: [0.0; CERTIFICATE_WORDS],
         }
     }
 
@@ -851,6 +861,25 @@ pub(crate) fn check_design(d: &Design) -> Result<(), ParamError> {
         ));
     }
     positive("phi_in_gain", d.phi_in_gain)?;
+    let c = &d.certificate;
+    if !(c.zoh_radius >= 0.0 && c.zoh_radius < super::certificate::ZOH_RADIUS_MAX) {
+        return Err(ParamError::invalid(
+            "certificate.zoh_radius",
+            c.zoh_radius,
+            "the sampled-data inner loop's spectral radius must lie in [0, 1)",
+        ));
+    }
+    let t = &c.tightening;
+    for (f, x) in [
+        ("certificate.position_tightening", c.position_tightening),
+        ("certificate.thrust_tightening", c.thrust_tightening),
+        ("certificate.robust_thrust", c.robust_thrust),
+        ("certificate.tightening", t.thrust.min(t.torque).min(t.alpha).min(t.position).min(t.terminal)),
+    ] {
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(ParamError::invalid(f, x, "must be finite and >= 0"));
+        }
+    }
     for (f, x) in [
         ("gamma_tau", d.gamma_tau),
         ("gamma_tau_level", d.gamma_tau_level),

@@ -13,6 +13,7 @@
 //! }
 //! ```
 
+pub mod certificate;
 pub mod data;
 pub mod inner;
 pub mod lmi;
@@ -76,6 +77,12 @@ pub struct Design {
     /// `cw_pinv_cw` are its decaying P, and `params`' walls and spheres are tightened
     /// by its bound (the constraints the ERG enforces).
     pub robust: Option<robust::RobustMargin>,
+    /// The certificate: the sampled-data check, the cascade's sampled excursion beyond
+    /// the level sets of (43) and the trajectory margins' tightening, all for this
+    /// design ([`certificate`]); walls, spheres and Gamma_T are tightened by it.
+    pub certificate: certificate::Certificate,
+    /// The guarantee table ([`certificate::guarantees`]).
+    pub guarantees: Vec<certificate::Guarantee>,
 }
 
 /// Resolution of [`Design::chi_table`].
@@ -103,7 +110,7 @@ impl Design {
     #[cfg(feature = "std")]
     pub fn new(params: &Params) -> Result<Design, ParamError> {
         let params = params.validated()?;
-        let (g, veh, lim) = (params.gains, &params.vehicle, params.limits);
+        let (g, veh, lim) = (params.gains, params.vehicle.clone(), params.limits);
         let (kp, kd) = (g.kp, g.kd);
 
         // 1-2. epsilon and the admissible Delta-alpha (E1)
@@ -162,8 +169,10 @@ impl Design {
         };
         let pw = rm.map_or(pw, |r| r.lyap);
         let cw_pinv_cw = pw.q[(0, 0)];
-        let gamma_t =
-            (lim.t_max - veh.m * veh.g).powi(2) / (veh.m * veh.m * c_t.dot(&(pt.q * c_t)));
+        let gamma_t_of = |t_max: f64| {
+            (t_max - veh.m * veh.g).powi(2) / (veh.m * veh.m * c_t.dot(&(pt.q * c_t)))
+        };
+        let gamma_t = gamma_t_of(lim.t_max);
 
         let d = Design {
             j_inv: veh.j.try_inverse().unwrap_or_else(Matrix3::zeros),
@@ -183,7 +192,45 @@ impl Design {
             chi_table,
             conditions: Vec::new(),
             robust: rm,
+            certificate: certificate::Certificate::default(),
+            guarantees: Vec::new(),
             params,
+        };
+        // 7. the certificate (SPEC section 15): the sampled-data inner loop, then the
+        // sampled bounds of the paper's design, and the thresholds tightened by them
+        let zoh = certificate::zoh_radius(&d);
+        if zoh >= certificate::ZOH_RADIUS_MAX {
+            return Err(ParamError::invalid(
+                "erg_step",
+                format!(
+                    "{} s (spectral radius {zoh:.4}; below {:.6} s it is < 1)",
+                    d.params.erg.erg_step,
+                    certificate::erg_step_limit(&d)
+                ),
+                "the inner loop with the torque held over erg_step must be stable (certificate::zoh_radius < 1)",
+            ));
+        }
+        let cert = certificate::certify(&d);
+        let t_eff = lim.t_max - cert.thrust_tightening - cert.robust_thrust;
+        if t_eff <= veh.m * veh.g {
+            return Err(ParamError::invalid(
+                "T_max",
+                format!(
+                    "{} N (minus {:.4} N for the cascade's excursion and {:.4} N for d_max = {} leaves {:.4} N <= m g = {:.4} N)",
+                    lim.t_max,
+                    cert.thrust_tightening,
+                    cert.robust_thrust,
+                    d.params.erg.disturbance_accel_max,
+                    t_eff,
+                    veh.m * veh.g
+                ),
+                "T_max must exceed m g plus the thrust the certified margins reserve (robust margin: |kp e + kd v| under d_max)",
+            ));
+        }
+        let d = Design {
+            gamma_t: gamma_t_of(t_eff),
+            certificate: cert,
+            ..d
         };
         d.tightened().report_and_check()
     }
@@ -202,6 +249,10 @@ impl Design {
             || params.limits != p.limits
             || params.choices != p.choices
             || params.erg.disturbance_accel_max != p.erg.disturbance_accel_max
+            // the certificate's inputs
+            || params.erg.erg_step != p.erg.erg_step
+            || params.erg.dsm != p.erg.dsm
+            || params.erg.horizon_s != p.erg.horizon_s
         {
             return Design::new(params);
         }
@@ -210,15 +261,17 @@ impl Design {
         d.tightened().report_and_check()
     }
 
-    /// Walls moved and spheres grown by the robust margin's bound (none without it).
+    /// Walls moved and spheres grown by the certificate's position tightening plus the
+    /// robust margin's bound (when on).
     #[cfg(feature = "std")]
     fn tightened(mut self) -> Design {
-        if let Some(r) = &self.robust {
+        let b = self.certificate.position_tightening + self.robust.map_or(0.0, |r| r.bound);
+        if b > 0.0 {
             for w in &mut self.params.walls {
-                w.d -= r.bound; // c^T p + d >= b, |c| = 1 after validation
+                w.d -= b; // c^T p + d >= b, |c| = 1 after validation
             }
             for s in &mut self.params.spheres {
-                s.radius += r.bound;
+                s.radius += b;
             }
         }
         self
@@ -251,6 +304,7 @@ impl Design {
     /// Fill the theory report; Theorem 2's non-overlap is an error.
     fn report_and_check(mut self) -> Result<Design, ParamError> {
         self.conditions = self.theory_report();
+        self.guarantees = certificate::guarantees(&self);
         if let Some(c) = self
             .conditions
             .iter()

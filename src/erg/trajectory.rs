@@ -18,8 +18,9 @@
 //!   and q+ = q (x) (1, h omega+ / 2) normalized (eq. 3). hd / J ~ 460 1/s on the paper's
 //!   vehicle: an explicit step would need h < 4 ms, this one is stable for any h.
 //! - the grid values are compared with the limits tightened by the prediction's error
-//!   bound ([`Tightening`]), sampled against the ideal plant's closed loop (RK4,
-//!   1 ms, zero-order hold) in `tests/prediction.rs`.
+//!   bound ([`Tightening`]), sampled for each design against the true closed loop (the
+//!   ideal plant, RK4, the cascade held over erg_step) by `design::certificate`, and
+//!   checked again by `tests/prediction.rs`.
 
 use super::lyapunov::{self, Lyapunov};
 use super::{Active, Margins};
@@ -38,10 +39,10 @@ use nalgebra::{Matrix2, Matrix3, Quaternion, UnitQuaternion, Vector2, Vector3};
 pub const PREDICTION_STEP_S: f64 = 0.01;
 
 /// How much each limit is tightened along the prediction: the largest amount by
-/// which the nominal closed loop (ideal plant, 1 ms) exceeds the prediction's grid
-/// values between two grid points, times a safety factor (`tests/prediction.rs`
-/// samples it and fails if a measured error exceeds these).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// which the true sampled-data closed loop exceeds the prediction's grid values between
+/// two grid points, measured for each design (`design::certificate::predicted`, times
+/// its safety factor) and carried in [`Design::certificate`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Tightening {
     /// Thrust \[N\].
     pub thrust: f64,
@@ -51,18 +52,9 @@ pub struct Tightening {
     pub alpha: f64,
     /// Position (walls, spheres) \[m\].
     pub position: f64,
-    /// Normalized Lyapunov margin at the horizon's end [-].
+    /// Normalized Lyapunov margin at a checked grid point [-].
     pub terminal: f64,
 }
-
-/// The tightening used by the margins.
-pub const TIGHTENING: Tightening = Tightening {
-    thrust: 0.05,
-    torque: 0.005,
-    alpha: 0.005,
-    position: 0.05,
-    terminal: 0.02,
-};
 
 /// The prediction stops early at a checked grid point whose normalized Lyapunov
 /// margin ([`terminal_fraction`]) is at least this: from there on the state stays in
@@ -274,7 +266,7 @@ pub fn slacks(
     c0: &CascadeOutput,
 ) -> Slacks {
     let p = &design.params;
-    let tg = &TIGHTENING;
+    let tg = &design.certificate.tightening;
     let (mut t_max, mut tau2_max, mut qr_min) = (0.0f64, 0.0f64, 1.0f64);
     let mut wall = (f64::INFINITY, 0usize);
     let mut sphere = (f64::INFINITY, 0usize);
