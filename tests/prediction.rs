@@ -1,5 +1,6 @@
-//! The trajectory margins' prediction error bound (`erg::trajectory::TIGHTENING`),
-//! sampled: from states of governed flights (every scenario with the trajectory
+//! The trajectory margins' prediction error bound (each design's
+//! `certificate.tightening`, measured by `design::certificate::predicted` from states on
+//! the boundary of what the prediction accepts), checked independently here: from states of governed flights (every scenario with the trajectory
 //! margins), the nominal closed loop with (w, theta) held (the ideal plant, RK4 at
 //! 1 ms, the cascade at 1 ms with zero-order hold, as `sim::fly` flies it) must stay
 //! within the tightening of what the prediction's grid says: between two grid points
@@ -11,7 +12,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use uav_erg::control::{cascade_yaw, error_angle};
 use uav_erg::design::Design;
 use uav_erg::erg::trajectory::{
-    self, predict, terminal_fraction, Point, PREDICTION_STEP_S, TIGHTENING,
+    self, predict, terminal_fraction, Point, Tightening, PREDICTION_STEP_S,
 };
 use uav_erg::erg::{lyapunov, Dsm};
 use uav_erg::model::{yaw_quaternion, IdealPlant, Plant, State};
@@ -122,10 +123,14 @@ fn prediction_error_is_within_the_tightening() {
     ];
     let mut worst = [f64::NEG_INFINITY; 5];
     let mut states = 0;
+    let mut tightening: Option<Tightening> = None;
     for name in names {
         let mut s = with_trajectory(name);
         s.duration_s = s.duration_s.min(25.0);
         let d = Design::new(&s.params()).unwrap();
+        // one vehicle, gains, erg_step and horizon: one certificate for the five
+        let t = d.certificate.tightening;
+        assert_eq!(*tightening.get_or_insert(t), t, "{name}");
         let mut plant = IdealPlant::new(&d.params.vehicle, s.initial_state(), s.sim.plant_step_s);
         let mut geo = BallGeometry::for_scenario(&s);
         let mut picked = Vec::new();
@@ -163,7 +168,7 @@ fn prediction_error_is_within_the_tightening() {
             states += 1;
         }
     }
-    let t = TIGHTENING;
+    let t = tightening.unwrap();
     eprintln!(
         "{states} states: worst excess thrust {:.3e} N (tightening {}), torque {:.3e} N m ({}), \
          alpha {:.3e} rad ({}), distance {:.3e} m ({}), terminal {:.3e} ({})",

@@ -73,6 +73,9 @@ pub struct DesignArgs {
     /// The file --emit writes.
     #[arg(long, requires = "emit")]
     pub out: Option<PathBuf>,
+    /// Refuse (exit 2) a design whose guarantee table has a row not covered.
+    #[arg(long)]
+    pub strict: bool,
 }
 
 /// The carriers of `design --emit`.
@@ -102,6 +105,10 @@ pub struct FlyArgs {
     /// Do not draw the PNG figures.
     #[arg(long)]
     pub no_figures: bool,
+    /// Refuse (exit 2) to fly a scenario whose guarantee table has a row not covered
+    /// (without it such a flight runs with a WARNING on the summary line).
+    #[arg(long)]
+    pub strict: bool,
 }
 
 #[derive(Debug, Args)]
@@ -239,8 +246,25 @@ fn load(path: &Path) -> Result<Scenario, HarnessError> {
     Ok(Scenario::from_file(path)?)
 }
 
+/// `--strict`: an error naming the rows that are not covered.
+fn strict_check(rep: &report::DesignReport) -> Result<(), HarnessError> {
+    let line = crate::coverage::not_covered_line(&rep.guarantees());
+    if line.is_empty() {
+        return Ok(());
+    }
+    Err(uav_erg::ParamError::Invalid {
+        field: "--strict".into(),
+        value: format!("not covered: {line}"),
+        rule: "every guarantee row must be proved or sampled (see `uav-erg design`)",
+    }
+    .into())
+}
+
 fn design(a: &DesignArgs) -> Result<(), HarnessError> {
     let rep = report::DesignReport::new(load(&a.scenario)?)?;
+    if a.strict {
+        strict_check(&rep)?;
+    }
     if let (Some(emit), Some(out)) = (a.emit, &a.out) {
         let data = rep.design.data()?;
         let title = format!(
@@ -286,13 +310,21 @@ fn fly(a: &FlyArgs) -> Result<(), HarnessError> {
         record: true,
         progress: true,
     };
+    if a.strict {
+        strict_check(&report::DesignReport::new(scenario.clone())?)?;
+    }
     let flight = fly_scenario(&scenario, &opts)?;
     std::fs::create_dir_all(&out).map_err(HarnessError::io(&out))?;
     record::write_csv(&out.join("trajectory.csv"), &flight.samples)?;
     if let Some(r) = &flight.rotors {
         record::write_rotor_csv(&out.join("rotors.csv"), &r.samples)?;
     }
-    let summary = record::summary_json(&flight, scenario.sim.plant_step_s)?;
+    let mut summary = record::summary_json(&flight, scenario.sim.plant_step_s)?;
+    let uncovered = crate::coverage::not_covered_line(&crate::coverage::scenario_guarantees(
+        &scenario,
+        &flight.design,
+    ));
+    summary["not_covered"] = serde_json::json!(uncovered);
     record::write_summary(&out.join("summary.json"), &summary)?;
     // the design the flight used, as `uav-erg design` prints it (the flight ran, so the
     // initial condition held)
@@ -310,6 +342,9 @@ fn fly(a: &FlyArgs) -> Result<(), HarnessError> {
         figures::draw_all(&out, &scenario, &flight)?;
     }
     println!("{} -> {}", one_line(&flight), out.display());
+    if !uncovered.is_empty() {
+        println!("WARNING: not covered by the margins in force: {uncovered} (`uav-erg design` says why; --strict refuses)");
+    }
     Ok(())
 }
 

@@ -3,6 +3,7 @@ pub mod bench;
 pub mod campaign;
 pub mod cli;
 pub mod collision;
+pub mod coverage;
 pub mod disturbance;
 pub mod error;
 pub mod figures;

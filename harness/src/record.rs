@@ -206,6 +206,10 @@ pub fn summary_json(flight: &Flight, plant_step_s: f64) -> Result<serde_json::Va
     let mut v = serde_json::to_value(&flight.summary)?;
     if let Some(m) = v.as_object_mut() {
         m.insert("erg".into(), flight.erg.into());
+        m.insert(
+            "margins".into(),
+            uav_erg::design::certificate::margins_label(&flight.design).into(),
+        );
         m.insert("real_time_factor".into(), flight.real_time_factor().into());
         m.insert(
             "controller_step_s".into(),

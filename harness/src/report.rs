@@ -75,6 +75,8 @@ impl DesignReport {
                 "holds": ic_holds, "margin": ic_margin, "value": ic_value, "message": ic_message
             },
         });
+        v["margins"] = json!(uav_erg::design::certificate::margins_label(d));
+        v["guarantees"] = serde_json::to_value(self.guarantees()).unwrap_or(Value::Null);
         v["quadrotor"] = match crate::quad::analysis::QuadAnalysis::new(&self.scenario) {
             Ok(q) => serde_json::to_value(q).unwrap_or(Value::Null),
             Err(e) => json!({"error": e.to_string()}),
@@ -85,6 +87,11 @@ impl DesignReport {
             );
         }
         v
+    }
+
+    /// The scenario's guarantee table (`crate::coverage`).
+    pub fn guarantees(&self) -> Vec<uav_erg::design::certificate::Guarantee> {
+        crate::coverage::scenario_guarantees(&self.scenario, &self.design)
     }
 
     /// The report as readable text.
@@ -169,6 +176,30 @@ impl DesignReport {
                 c.name,
                 fmt_value(c.value),
                 c.rule
+            );
+        }
+        let _ = writeln!(
+            o,
+            "\nguarantees (margins {}; proved | sampled for this design | NOT COVERED)",
+            uav_erg::design::certificate::margins_label(d)
+        );
+        for g in self.guarantees() {
+            let nums: Vec<String> = g
+                .numbers
+                .iter()
+                .map(|(k, v)| format!("{k} {}", fmt_value(*v)))
+                .collect();
+            let _ = writeln!(
+                o,
+                "  [{:<11}] {:<24} {:<10} {}\n                {}",
+                match g.status {
+                    uav_erg::design::certificate::Status::NotCovered => "NOT COVERED",
+                    st => st.as_str(),
+                },
+                g.constraint,
+                g.margin,
+                nums.join(", "),
+                g.basis
             );
         }
         let x0 = s.initial_state();

@@ -44,7 +44,6 @@ use alloc::collections::BTreeMap;
 use nalgebra::{Matrix2, UnitQuaternion, Vector2, Vector3};
 use serde::Serialize;
 
-
 /// Seed of every sample drawn here.
 pub const SEED: u64 = 0x5eed_0018;
 /// Initial states sampled on the Lyapunov safe set's boundary.
@@ -59,6 +58,20 @@ pub const PREDICTED_SECONDS: f64 = 3.0;
 pub const MAX_SAMPLES_PER_FLIGHT: usize = 4000;
 /// Every sampled bound is applied times this factor.
 pub const SAFETY_FACTOR: f64 = 1.5;
+/// The trajectory tightening's floor: the excess measured on governed flights of the
+/// paper's vehicle (`tests/prediction.rs`, five scenarios) times a safety factor. The
+/// boundary states [`predicted`] samples under-estimate the excess of governed flights
+/// by up to ~10x on that vehicle (thrust): until a rigorous or flight-based bound
+/// replaces it, a design's tightening is the larger of its own sampled one and this
+/// (the guarantee row shows both). Open: README "Where the guarantees end".
+pub const TIGHTENING_FLOOR: Tightening = Tightening {
+    thrust: 0.05,
+    torque: 0.005,
+    alpha: 0.005,
+    position: 0.05,
+    terminal: 0.02,
+};
+
 /// Largest accepted spectral radius of the sampled-data inner loop.
 pub const ZOH_RADIUS_MAX: f64 = 1.0;
 
@@ -181,10 +194,18 @@ pub struct Certificate {
     pub predicted_samples: f64,
     /// The trajectory margins' tightening (zero with the Lyapunov margins).
     pub tightening: Tightening,
+    /// The Lyapunov margins enforce phi_In(V_In) <= Delta-alpha minus this \[rad\]:
+    /// SAFETY_FACTOR times the attitude overshoot the held-reference flights showed
+    /// beyond Delta-alpha (0 when none), verified by a second set of flights.
+    pub alpha_tightening: f64,
+    /// Gamma_dalpha (eq. 32) is chi_Out(Delta-alpha) times this (1, or halved until the
+    /// held-reference flights keep alpha~ <= Delta-alpha: a slow inner loop lets q_C
+    /// move faster than Theorem 1's 'hp sufficiently large' allows; at most 4 halvings).
+    pub gamma_dalpha_scale: f64,
 }
 
 /// Words of [`Certificate::to_array`].
-pub const CERTIFICATE_WORDS: usize = 6 + 2 * Held::WORDS + 5;
+pub const CERTIFICATE_WORDS: usize = 7 + 2 * Held::WORDS + 5;
 
 impl Certificate {
     /// The certificate as words, in a fixed order (the design blob's `certificate`).
@@ -199,7 +220,8 @@ impl Certificate {
         a[5..10].copy_from_slice(&[t.thrust, t.torque, t.alpha, t.position, t.terminal]);
         a[10..10 + Held::WORDS].copy_from_slice(&self.held.to_array());
         a[10 + Held::WORDS..10 + 2 * Held::WORDS].copy_from_slice(&self.disturbed.to_array());
-        a[CERTIFICATE_WORDS - 1] = 0.0; // reserved
+        a[CERTIFICATE_WORDS - 2] = self.alpha_tightening;
+        a[CERTIFICATE_WORDS - 1] = self.gamma_dalpha_scale;
         a
     }
 
@@ -220,6 +242,8 @@ impl Certificate {
             },
             held: Held::from_array(&a[10..10 + Held::WORDS]),
             disturbed: Held::from_array(&a[10 + Held::WORDS..10 + 2 * Held::WORDS]),
+            alpha_tightening: a[CERTIFICATE_WORDS - 2],
+            gamma_dalpha_scale: a[CERTIFICATE_WORDS - 1],
         }
     }
 }
@@ -431,7 +455,10 @@ pub fn held(design: &Design, d_norm: f64) -> Held {
         let (mut sw0, mut st0) = (0.0, 0.0);
         let mut last = x0;
         flight.fly(&x0, &qt, samples, |i, x, c| {
-            let (sw, st) = (quad(&d.p_w, &x.p, &x.v).sqrt(), quad(&d.p_t, &x.p, &x.v).sqrt());
+            let (sw, st) = (
+                quad(&d.p_w, &x.p, &x.v).sqrt(),
+                quad(&d.p_t, &x.p, &x.v).sqrt(),
+            );
             if i == 0 {
                 (sw0, st0) = (sw, st);
             }
@@ -467,6 +494,8 @@ pub fn predicted(design: &Design) -> (Tightening, f64) {
     };
     // grid values of one prediction: (T, |tau|, q~_R, p, terminal fraction or NaN)
     let mut grid: Vec<(f64, f64, f64, Vector3<f64>, f64)> = Vec::with_capacity(n_grid + 1);
+    // the true flight: (x, T, |tau|, alpha~) at every controller sample
+    let mut truth: Vec<(State, f64, f64, f64)> = Vec::with_capacity(2 * samples + 1);
     for _ in 0..PREDICTED_SAMPLES {
         let dir = Direction::draw(&mut rng);
         let s = boundary(
@@ -477,46 +506,60 @@ pub fn predicted(design: &Design) -> (Tightening, f64) {
             4.0,
         );
         let (x0, qt) = state_at(&d, &dir, s);
-        let c0 = cascade_yaw(&p.vehicle, &p.gains, &x0, &Vector3::zeros(), &qt);
-        grid.clear();
-        trajectory::predict(&d, &x0, &Vector3::zeros(), &qt, &c0, |k, xk, c| {
-            let frac = if k == n_grid || k % trajectory::EARLY_STOP_EVERY == 0 {
-                let (cc, l) = lyapunov::evaluate(&d, xk, &Vector3::zeros(), &qt);
-                trajectory::terminal_fraction(&d, &Vector3::zeros(), &cc, &l)
-            } else {
-                f64::NAN
-            };
-            grid.push((c.thrust, c.torque.norm(), c.q_err.w, xk.p, frac));
-            false
+        truth.clear();
+        Flight::new(&d, Vector3::zeros()).fly(&x0, &qt, 2 * samples, |_, x, c| {
+            truth.push((*x, c.thrust, c.torque.norm(), error_angle_of(c.q_err.w)));
         });
-        let last = grid.len() - 1;
-        Flight::new(&d, Vector3::zeros()).fly(&x0, &qt, samples, |i, x, c| {
-            let t = i as f64 * h;
-            let j = ((t / PREDICTION_STEP_S + 1e-9).floor() as usize).min(last);
-            let k = (j + 1).min(last);
-            let (a, b) = (&grid[j], &grid[k]);
-            worst.thrust = worst.thrust.max(c.thrust - a.0.max(b.0));
-            worst.torque = worst.torque.max(c.torque.norm() - a.1.max(b.1));
-            let alpha_grid = error_angle_of(a.2.min(b.2));
-            worst.alpha = worst.alpha.max(error_angle_of(c.q_err.w) - alpha_grid);
-            worst.position = worst.position.max(segment_distance(&x.p, &a.3, &b.3));
-            // the terminal condition at the checked grid point nearest this sample
-            let near = ((t / PREDICTION_STEP_S).round() as usize).min(last);
-            if !grid[near].4.is_nan() && (near as f64 * PREDICTION_STEP_S - t).abs() < 0.5 * h + 1e-12 {
-                let (cc, l) = lyapunov::evaluate(&d, x, &Vector3::zeros(), &qt);
-                let f = trajectory::terminal_fraction(&d, &Vector3::zeros(), &cc, &l);
-                worst.terminal = worst.terminal.max(grid[near].4 - f);
+        // predictions from the boundary state and from states of its own flight (the
+        // inner loop settled: states as a governed flight has them)
+        for frac in [0.0, 0.25] {
+            let i0 = (frac * samples as f64) as usize;
+            let x0 = truth[i0].0;
+            if !accepted(&x0, &qt) {
+                continue;
             }
-        });
+            let c0 = cascade_yaw(&p.vehicle, &p.gains, &x0, &Vector3::zeros(), &qt);
+            grid.clear();
+            trajectory::predict(&d, &x0, &Vector3::zeros(), &qt, &c0, |k, xk, c| {
+                let frac = if k == n_grid || k % trajectory::EARLY_STOP_EVERY == 0 {
+                    let (cc, l) = lyapunov::evaluate(&d, xk, &Vector3::zeros(), &qt);
+                    trajectory::terminal_fraction(&d, &Vector3::zeros(), &cc, &l)
+                } else {
+                    f64::NAN
+                };
+                grid.push((c.thrust, c.torque.norm(), c.q_err.w, xk.p, frac));
+                false
+            });
+            let last = grid.len() - 1;
+            for (i, (x, thrust, torque, alpha)) in truth[i0..=i0 + samples].iter().enumerate() {
+                let t = i as f64 * h;
+                let j = ((t / PREDICTION_STEP_S + 1e-9).floor() as usize).min(last);
+                let k = (j + 1).min(last);
+                let (a, b) = (&grid[j], &grid[k]);
+                worst.thrust = worst.thrust.max(thrust - a.0.max(b.0));
+                worst.torque = worst.torque.max(torque - a.1.max(b.1));
+                worst.alpha = worst.alpha.max(alpha - error_angle_of(a.2.min(b.2)));
+                worst.position = worst.position.max(segment_distance(&x.p, &a.3, &b.3));
+                // the terminal condition at the checked grid point nearest this sample
+                let near = ((t / PREDICTION_STEP_S).round() as usize).min(last);
+                if !grid[near].4.is_nan()
+                    && (near as f64 * PREDICTION_STEP_S - t).abs() < 0.5 * h + 1e-12
+                {
+                    let (cc, l) = lyapunov::evaluate(&d, x, &Vector3::zeros(), &qt);
+                    let f = trajectory::terminal_fraction(&d, &Vector3::zeros(), &cc, &l);
+                    worst.terminal = worst.terminal.max(grid[near].4 - f);
+                }
+            }
+        }
     }
-    let f = SAFETY_FACTOR;
+    let (f, fl) = (SAFETY_FACTOR, &TIGHTENING_FLOOR);
     (
         Tightening {
-            thrust: f * worst.thrust,
-            torque: f * worst.torque,
-            alpha: f * worst.alpha,
-            position: f * worst.position,
-            terminal: f * worst.terminal,
+            thrust: (f * worst.thrust).max(fl.thrust),
+            torque: (f * worst.torque).max(fl.torque),
+            alpha: (f * worst.alpha).max(fl.alpha),
+            position: (f * worst.position).max(fl.position),
+            terminal: (f * worst.terminal).max(fl.terminal),
         },
         PREDICTED_SAMPLES as f64,
     )
@@ -538,7 +581,29 @@ fn segment_distance(x: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64
 /// [`super::Design::new`] between the paper's design and the tightening).
 pub fn certify(design: &Design) -> Certificate {
     let p = &design.params;
-    let held_nominal = held(design, 0.0);
+    let mut held_nominal = held(design, 0.0);
+    let overshoot = (held_nominal.alpha_ratio - 1.0).max(0.0) * p.limits.dalpha;
+    let alpha_tightening = SAFETY_FACTOR * overshoot;
+    let mut gamma_dalpha_scale = 1.0;
+    let tightened = |scale: f64| {
+        let mut d = design.clone();
+        d.certificate.alpha_tightening = alpha_tightening;
+        d.certificate.gamma_dalpha_scale = scale;
+        d.gamma_dalpha = design.gamma_dalpha * scale;
+        d
+    };
+    if alpha_tightening > 0.0 {
+        // verify from the tightened set's boundary; halve Gamma_dalpha while it fails
+        for _ in 0..=4 {
+            let ratio = held(&tightened(gamma_dalpha_scale), 0.0).alpha_ratio;
+            held_nominal.alpha_ratio = ratio;
+            if ratio <= 1.0 || gamma_dalpha_scale < 0.1 {
+                break;
+            }
+            gamma_dalpha_scale *= 0.5;
+        }
+    }
+    let design = &tightened(gamma_dalpha_scale);
     let d_max = p.erg.disturbance_accel_max;
     let disturbed = if d_max > 0.0 {
         held(design, d_max)
@@ -550,9 +615,9 @@ pub fn certify(design: &Design) -> Certificate {
     let lt = design.p_t.try_inverse().unwrap_or_else(Matrix2::zeros);
     let ct_q_ct = c_t.dot(&(lt * c_t)).sqrt();
     let m = p.vehicle.m;
-    let robust_thrust = design.robust.map_or(0.0, |r| {
-        m * c_t.dot(&(r.lyap.q * c_t)).sqrt() * r.level
-    });
+    let robust_thrust = design
+        .robust
+        .map_or(0.0, |r| m * c_t.dot(&(r.lyap.q * c_t)).sqrt() * r.level);
     let (tightening, predicted_samples) = match p.erg.dsm {
         Dsm::Trajectory => predicted(design),
         Dsm::Lyapunov => (Tightening::default(), 0.0),
@@ -567,6 +632,8 @@ pub fn certify(design: &Design) -> Certificate {
         robust_thrust,
         predicted_samples,
         tightening,
+        alpha_tightening,
+        gamma_dalpha_scale,
     }
 }
 
@@ -582,7 +649,13 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
     };
     let h = &c.held;
     let held_note = "held-reference flights of the true cascade (B.1) (ideal plant, RK4, the cascade held over erg_step) from the boundary of the Lyapunov margins' safe set";
-    let sampled_if = |ok: bool| if ok { Status::Sampled } else { Status::NotCovered };
+    let sampled_if = |ok: bool| {
+        if ok {
+            Status::Sampled
+        } else {
+            Status::NotCovered
+        }
+    };
     let tol = 1.0 + 1e-9;
     let mut rows = Vec::new();
     let seed = SEED as f64;
@@ -616,14 +689,19 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
         Dsm::Trajectory => "the predicted thrust's maximum plus this design's sampled tightening (the true sampled-data loop between grid points) below T_max; the terminal set is the Lyapunov margins' (their thrust row)",
     };
     rows.push(
-        Guarantee::new("thrust", kind, sampled_if(t_eff > p.vehicle.m * p.vehicle.g), thrust_basis)
-            .with("T_max_N", lim.t_max)
-            .with("T_max_effective_N", t_eff)
-            .with("thrust_tightening_N", c.thrust_tightening)
-            .with("trajectory_tightening_N", c.tightening.thrust)
-            .with("samples", h.samples)
-            .with("seed", seed)
-            .with("worst_ratio", h.thrust_ratio),
+        Guarantee::new(
+            "thrust",
+            kind,
+            sampled_if(t_eff > p.vehicle.m * p.vehicle.g),
+            thrust_basis,
+        )
+        .with("T_max_N", lim.t_max)
+        .with("T_max_effective_N", t_eff)
+        .with("thrust_tightening_N", c.thrust_tightening)
+        .with("trajectory_tightening_N", c.tightening.thrust)
+        .with("samples", h.samples)
+        .with("seed", seed)
+        .with("worst_ratio", h.thrust_ratio),
     );
     rows.push(
         Guarantee::new(
@@ -633,8 +711,9 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
             &format!("Lemma 1 (eq. 35-38, E3) with Gamma_tau found by sampling the boundary |tau| = tau_max; the {held_note} keep |tau| <= tau_max (worst ratio){}", if kind == "trajectory" { "; the prediction's maximum plus this design's sampled tightening below tau_max" } else { "" }),
         )
         .with("tau_max_Nm", lim.tau_max)
-        .with("gamma_tau", if design.gamma_tau.is_finite() { design.gamma_tau } else { f64::MAX })
+        .with("gamma_tau", design.gamma_tau)
         .with("trajectory_tightening_Nm", c.tightening.torque)
+        .with("trajectory_floor_Nm", TIGHTENING_FLOOR.torque)
         .with("samples", h.samples)
         .with("seed", seed)
         .with("worst_ratio", h.torque_ratio),
@@ -644,9 +723,11 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
             "attitude",
             kind,
             sampled_if(h.alpha_ratio <= tol && c.tightening.alpha < lim.dalpha),
-            &format!("eq. 19-21, 32-34 with the corrected bound of E1 (gravity and skew included, proved for q_C constant, Prop. 2); q_C moves with the outer loop (Theorem 1's coupling): the {held_note} keep alpha~ <= Delta-alpha (worst ratio)"),
+            &format!("eq. 19-21, 32-34 with the corrected bound of E1 (gravity and skew included, proved for q_C constant, Prop. 2); q_C moves with the outer loop (Theorem 1's coupling): the {held_note} keep alpha~ <= Delta-alpha (worst ratio; the margins enforce phi_In <= Delta-alpha minus the sampled overshoot, alpha_tightening)"),
         )
         .with("dalpha_deg", lim.dalpha.to_degrees())
+        .with("alpha_tightening_deg", c.alpha_tightening.to_degrees())
+        .with("gamma_dalpha_scale", c.gamma_dalpha_scale)
         .with("trajectory_tightening_deg", c.tightening.alpha.to_degrees())
         .with("samples", h.samples)
         .with("seed", seed)
@@ -657,10 +738,22 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
         Dsm::Trajectory => "the predicted path's smallest distance minus this design's sampled position tightening (true loop against the grid segments); the terminal set is the Lyapunov margins' (tightened as theirs)",
     };
     for (i, _) in p.walls.iter().enumerate() {
-        rows.push(position_row(&format!("wall[{}]", i + 1), kind, pos_basis, c, seed));
+        rows.push(position_row(
+            &format!("wall[{}]", i + 1),
+            kind,
+            pos_basis,
+            c,
+            seed,
+        ));
     }
     for (j, _) in p.spheres.iter().enumerate() {
-        rows.push(position_row(&format!("sphere[{}]", j + 1), kind, pos_basis, c, seed));
+        rows.push(position_row(
+            &format!("sphere[{}]", j + 1),
+            kind,
+            pos_basis,
+            c,
+            seed,
+        ));
     }
     if p.erg.dsm == Dsm::Trajectory {
         rows.push(
@@ -671,6 +764,7 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
                 "the best checked grid point's normalized Lyapunov margin minus this design's sampled terminal tightening (measured at every checked point, as used) >= 0; the set is the Lyapunov margins' invariant set (their rows)",
             )
             .with("tightening", c.tightening.terminal)
+            .with("floor", TIGHTENING_FLOOR.terminal)
             .with("samples", c.predicted_samples)
             .with("seed", seed),
         );
@@ -679,10 +773,18 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
         let dh = &c.disturbed;
         let robust_basis = "the outer loop with an acceleration |d - d^| <= d_max (the observer's residual, jumps included: the observer starts at d^ = 0): s' <= -lambda s + sqrt(P_22) d_max on (43), the invariant level s_d";
         for (i, _) in p.walls.iter().enumerate() {
-            rows.push(robust_position_row(&format!("wall[{}]", i + 1), robust_basis, r));
+            rows.push(robust_position_row(
+                &format!("wall[{}]", i + 1),
+                robust_basis,
+                r,
+            ));
         }
         for (j, _) in p.spheres.iter().enumerate() {
-            rows.push(robust_position_row(&format!("sphere[{}]", j + 1), robust_basis, r));
+            rows.push(robust_position_row(
+                &format!("sphere[{}]", j + 1),
+                robust_basis,
+                r,
+            ));
         }
         rows.push(
             Guarantee::new("thrust", "robust", sampled_if(t_eff > p.vehicle.m * p.vehicle.g), &format!("{robust_basis}: |kp e + kd v| grows by at most sqrt(c_T^T Q c_T) s_d, subtracted from T_max (refused when nothing is left above m g)"))
@@ -729,6 +831,20 @@ fn robust_position_row(name: &str, basis: &str, r: &super::robust::RobustMargin)
     .with("bound_m", r.bound)
 }
 
+/// Which margins fly: `lyapunov` or `trajectory`, plus `+robust` with the robust margin
+/// (summary.json's `margins`, the FMU's log).
+pub fn margins_label(design: &Design) -> String {
+    let kind = match design.params.erg.dsm {
+        Dsm::Lyapunov => "lyapunov",
+        Dsm::Trajectory => "trajectory",
+    };
+    if design.robust.is_some() {
+        format!("{kind}+robust")
+    } else {
+        kind.into()
+    }
+}
+
 /// The rows that are not covered.
 pub fn not_covered(rows: &[Guarantee]) -> impl Iterator<Item = &Guarantee> {
     rows.iter().filter(|g| g.status == Status::NotCovered)
@@ -771,6 +887,8 @@ mod tests {
                 final_fraction: 0.1,
             },
             disturbed: Held::default(),
+            alpha_tightening: 0.01,
+            gamma_dalpha_scale: 0.5,
         };
         assert_eq!(Certificate::from_array(&c.to_array()), c);
     }

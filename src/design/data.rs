@@ -42,7 +42,7 @@
 //! ```
 
 use super::certificate::{Certificate, CERTIFICATE_WORDS};
-const _: () = assert!(CERTIFICATE_WORDS == 25);
+const _: () = assert!(CERTIFICATE_WORDS == 26);
 use super::lmi::LyapunovMatrix;
 use super::robust::RobustMargin;
 use super::Design;
@@ -159,8 +159,8 @@ pub struct DesignData {
     pub robust_level: f64,
     pub robust_bound: f64,
     /// The certificate ([`super::certificate::Certificate::to_array`];
-    /// `CERTIFICATE_WORDS` = 25 words, a literal for the C header).
-    pub certificate: [f64; 25],
+    /// `CERTIFICATE_WORDS` = 26 words, a literal for the C header).
+    pub certificate: [f64; 26],
 }
 
 /// Equal bit for bit (a NaN equals the same NaN, 0 differs from -0).
@@ -869,12 +869,27 @@ pub(crate) fn check_design(d: &Design) -> Result<(), ParamError> {
             "the sampled-data inner loop's spectral radius must lie in [0, 1)",
         ));
     }
+    if !(c.gamma_dalpha_scale > 0.0 && c.gamma_dalpha_scale <= 1.0) {
+        return Err(ParamError::invalid(
+            "certificate.gamma_dalpha_scale",
+            c.gamma_dalpha_scale,
+            "must lie in (0, 1]",
+        ));
+    }
     let t = &c.tightening;
     for (f, x) in [
         ("certificate.position_tightening", c.position_tightening),
         ("certificate.thrust_tightening", c.thrust_tightening),
         ("certificate.robust_thrust", c.robust_thrust),
-        ("certificate.tightening", t.thrust.min(t.torque).min(t.alpha).min(t.position).min(t.terminal)),
+        ("certificate.alpha_tightening", c.alpha_tightening),
+        (
+            "certificate.tightening",
+            t.thrust
+                .min(t.torque)
+                .min(t.alpha)
+                .min(t.position)
+                .min(t.terminal),
+        ),
     ] {
         if !(x.is_finite() && x >= 0.0) {
             return Err(ParamError::invalid(f, x, "must be finite and >= 0"));

@@ -169,9 +169,8 @@ impl Design {
         };
         let pw = rm.map_or(pw, |r| r.lyap);
         let cw_pinv_cw = pw.q[(0, 0)];
-        let gamma_t_of = |t_max: f64| {
-            (t_max - veh.m * veh.g).powi(2) / (veh.m * veh.m * c_t.dot(&(pt.q * c_t)))
-        };
+        let gamma_t_of =
+            |t_max: f64| (t_max - veh.m * veh.g).powi(2) / (veh.m * veh.m * c_t.dot(&(pt.q * c_t)));
         let gamma_t = gamma_t_of(lim.t_max);
 
         let d = Design {
@@ -229,6 +228,7 @@ impl Design {
         }
         let d = Design {
             gamma_t: gamma_t_of(t_eff),
+            gamma_dalpha: d.gamma_dalpha * cert.gamma_dalpha_scale,
             certificate: cert,
             ..d
         };
@@ -425,6 +425,13 @@ impl Design {
             }
         }
         c
+    }
+
+    /// The bound eq. 33-34 enforce on phi_In(V_In): Delta-alpha minus the certificate's
+    /// sampled attitude overshoot ([`certificate::Certificate::alpha_tightening`]).
+    #[inline(always)]
+    pub fn dalpha_enforced(&self) -> f64 {
+        self.params.limits.dalpha - self.certificate.alpha_tightening
     }
 
     /// All theory conditions hold.

@@ -115,7 +115,7 @@ pub(crate) fn raw(design: &Design, c: &CascadeOutput, l: &Lyapunov) -> Raw {
     let lim = &design.params.limits;
     Raw {
         out: design.gamma_dalpha - l.v_out,
-        inn: lim.dalpha - l.phi_in,
+        inn: design.dalpha_enforced() - l.phi_in,
         tau: lim.tau_max - c.torque.norm(),
         thrust: design.gamma_t - l.v_t,
     }

@@ -225,7 +225,7 @@ pub fn terminal_fraction(
         }
     };
     let mut m = frac(l.v_out, design.gamma_dalpha) // eq. 33
-        .min(frac(l.phi_in, lim.dalpha)) // eq. 34
+        .min(frac(l.phi_in, design.dalpha_enforced())) // eq. 34
         .min(frac(c.torque.norm(), lim.tau_max)) // eq. 38
         .min(frac(l.v_t, design.gamma_t)); // eq. 45
     for wall in &design.params.walls {

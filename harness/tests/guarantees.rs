@@ -1,0 +1,216 @@
+//! The guarantee table from the command line (SPEC section 15): every shipped scenario
+//! prints it; configurations no certificate covers are refused or flagged.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_uav-erg"));
+    c.current_dir(root());
+    c
+}
+
+fn scenario(name: &str) -> String {
+    std::fs::read_to_string(root().join("scenarios").join(format!("{name}.toml"))).unwrap()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("uav-erg-guarantees-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn every_shipped_scenario_prints_its_guarantee_table() {
+    for entry in std::fs::read_dir(root().join("scenarios")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.file_name().unwrap() == "robustness.toml" {
+            continue;
+        }
+        let out = bin()
+            .arg("design")
+            .arg(&path)
+            .arg("--json")
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", path.display());
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let rows = v["guarantees"].as_array().expect("guarantees");
+        for c in ["thrust", "torque", "attitude", "small_gain_theorem1"] {
+            assert!(
+                rows.iter().any(|r| r["constraint"] == c),
+                "{}: {c}",
+                path.display()
+            );
+        }
+        for r in rows {
+            let st = r["status"].as_str().unwrap();
+            assert!(["proved", "sampled", "not_covered"].contains(&st));
+            assert!(!r["basis"].as_str().unwrap().is_empty());
+        }
+        let name = v["scenario"].as_str().unwrap();
+        if ["paper", "paper_trajectory"].contains(&name) {
+            assert!(
+                rows.iter().all(|r| r["status"] != "not_covered"),
+                "{name}: {rows:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn robust_floor_is_refused_by_design_and_fly() {
+    // the paper's vehicle, T_max 21 N, d_max 1, a floor at p_z <= 6, a 10 % heavier plant
+    let s = scenario("paper")
+        .replace("name = \"paper\"", "name = \"robust_floor\"")
+        .replace("T_max = 39.24", "T_max = 21.0")
+        .replace(
+            "erg_step = 0.001",
+            "erg_step = 0.001\ndisturbance_accel_max = 1.0",
+        )
+        .replace(
+            "c = [0.7071067811865476, 0.7071067811865476, 0.0]",
+            "c = [0.0, 0.0, -1.0]",
+        )
+        .replace("d = 42.42640687119285   # 60 / sqrt(2)", "d = 6.0")
+        .replace("r = [0.0, 80.0, 0.0]", "r = [10.0, 0.0, 0.0]")
+        + "\n[mismatch]\nmass = 1.1\n";
+    let dir = tmp("floor");
+    let p = write(&dir, "robust_floor.toml", &s);
+    for cmd in ["design", "fly"] {
+        let mut c = bin();
+        c.arg(cmd).arg(&p);
+        if cmd == "fly" {
+            c.arg("--out").arg(dir.join("o"));
+        }
+        let out = c.output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{cmd}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(
+            err.contains("`T_max` = 21") && err.contains("d_max = 1"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn the_sampled_data_limit_refuses_4_5_ms_and_certifies_3_ms() {
+    let base = scenario("paper_trajectory").replace("tau_max = 0.2", "tau_max = 0.08")
+        + "\n[sim]\nplant_step_s = 0.0005\n";
+    let dir = tmp("zoh");
+    let slow = write(
+        &dir,
+        "slow.toml",
+        &base.replace("erg_step = 0.001", "erg_step = 0.0045"),
+    );
+    let out = bin().arg("design").arg(&slow).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("`erg_step` = 0.0045") && err.contains("spectral radius"),
+        "{err}"
+    );
+    let ok = write(
+        &dir,
+        "ok.toml",
+        &base.replace("erg_step = 0.001", "erg_step = 0.003"),
+    );
+    let out = bin()
+        .arg("design")
+        .arg(&ok)
+        .arg("--json")
+        .arg("--strict")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let row = v["guarantees"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["constraint"] == "sampled_data_inner_loop")
+        .unwrap()
+        .clone();
+    let radius = row["numbers"]["spectral_radius"].as_f64().unwrap();
+    assert!(radius < 1.0 && row["numbers"]["erg_step_limit_s"].as_f64().unwrap() < 0.0045);
+    let out = bin()
+        .args(["fly", ok.to_str().unwrap(), "--no-figures", "--out"])
+        .arg(dir.join("fly"))
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let sum: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("fly/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(sum["margins"], "trajectory");
+    assert_eq!(sum["reached"], true);
+    for k in ["thrust", "torque", "wall", "obstacle", "attitude"] {
+        assert_eq!(sum["violations"][k], 0, "{k}");
+    }
+}
+
+#[test]
+fn trajectory_margins_with_the_observer_or_the_robust_margin_are_refused() {
+    let t = scenario("paper_trajectory");
+    let dir = tmp("traj");
+    for (field, extra) in [
+        ("observer_bandwidth", "observer_bandwidth = 2.0"),
+        ("disturbance_accel_max", "disturbance_accel_max = 0.5"),
+    ] {
+        let p = write(
+            &dir,
+            &format!("{field}.toml"),
+            &t.replace(
+                "kappa_terminal = 10.0",
+                &format!("kappa_terminal = 10.0\n{extra}"),
+            ),
+        );
+        let out = bin().arg("design").arg(&p).output().unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains(&format!("`{field}`")) && err.contains("trajectory"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn a_declared_wind_no_margin_covers_is_not_covered_and_strict_refuses_it() {
+    let s = scenario("paper").replace("name = \"paper\"", "name = \"paper_wind3\"")
+        + "\n[wind]\nmean = [2.1213203435596424, 2.1213203435596424, 0.0]\n";
+    let dir = tmp("wind");
+    let p = write(&dir, "wind3.toml", &s);
+    let out = bin().arg("design").arg(&p).arg("--json").output().unwrap();
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["guarantees"].as_array().unwrap();
+    for c in ["thrust", "attitude", "wall[1]", "sphere[1]", "wind"] {
+        let r = rows.iter().find(|r| r["constraint"] == c).unwrap();
+        assert_eq!(r["status"], "not_covered", "{c}");
+    }
+    let out = bin()
+        .arg("design")
+        .arg(&p)
+        .arg("--strict")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not covered: thrust"));
+}
