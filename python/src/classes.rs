@@ -138,11 +138,23 @@ pub struct Design {
 impl Design {
     /// Run the offline design (errors as `uav-erg design` reports them). The initial
     /// condition (eq. 56) is part of the report, not an error here (as in the CLI).
+    /// `strict=True` refuses (ValueError) a design whose guarantee table (the report's
+    /// `guarantees`) has a row not covered, as `uav-erg design --strict` does.
     #[new]
-    fn new(scenario: &Scenario) -> PyResult<Design> {
-        DesignReport::new(scenario.inner.clone())
-            .map(|report| Design { report })
-            .map_err(error::param)
+    #[pyo3(signature = (scenario, strict = false))]
+    fn new(scenario: &Scenario, strict: bool) -> PyResult<Design> {
+        let report = DesignReport::new(scenario.inner.clone()).map_err(error::param)?;
+        if strict {
+            let line = uav_erg_harness::coverage::not_covered_line(&report.guarantees());
+            if !line.is_empty() {
+                return Err(error::param(uav_erg::ParamError::Invalid {
+                    field: "strict".into(),
+                    value: format!("not covered: {line}"),
+                    rule: "every guarantee row must be proved or sampled",
+                }));
+            }
+        }
+        Ok(Design { report })
     }
 
     /// The theory report as a dict: `uav-erg design --json`'s keys.

@@ -85,3 +85,17 @@ def test_python_only_arguments():
         uav_erg.Scenario.from_dict({"name": "x"})
     with pytest.raises(uav_erg.ScenarioError, match="unknown field `speed`"):
         uav_erg.Scenario.from_dict({**s.to_dict(), "speed": 3})
+
+
+def test_design_report_has_the_guarantee_table_and_strict_refuses_not_covered(tmp_path):
+    d = uav_erg.Design(uav_erg.Scenario.paper())
+    rows = d.report["guarantees"]
+    assert d.report["margins"] == "lyapunov"
+    assert {r["constraint"] for r in rows} >= {"thrust", "torque", "attitude", "wall[1]", "sphere[1]"}
+    assert all(r["status"] in ("proved", "sampled", "not_covered") for r in rows)
+    uav_erg.Design(uav_erg.Scenario.paper(), strict=True)  # nothing not covered
+    text = PAPER_TEXT + "\n[wind]\nmean = [3.0, 0.0, 0.0]\n"
+    windy = uav_erg.Scenario.from_toml(text)
+    assert any(r["status"] == "not_covered" for r in uav_erg.Design(windy).report["guarantees"])
+    with pytest.raises(uav_erg.ParamError, match="not covered"):
+        uav_erg.Design(windy, strict=True)

@@ -541,7 +541,7 @@ pub fn predicted(design: &Design) -> (Tightening, f64) {
                 worst.alpha = worst.alpha.max(alpha - error_angle_of(a.2.min(b.2)));
                 worst.position = worst.position.max(segment_distance(&x.p, &a.3, &b.3));
                 // the terminal condition at the checked grid point nearest this sample
-                let near = ((t / PREDICTION_STEP_S).round() as usize).min(last);
+                let near = ((t / PREDICTION_STEP_S + 0.5).floor() as usize).min(last);
                 if !grid[near].4.is_nan()
                     && (near as f64 * PREDICTION_STEP_S - t).abs() < 0.5 * h + 1e-12
                 {

@@ -408,6 +408,27 @@ fn log_design(d: &Design, log: &Logger) {
             );
         }
     }
+    log.debug(
+        DESIGN,
+        &format!(
+            "margins: {}",
+            uav_erg::design::certificate::margins_label(d)
+        ),
+    );
+    for g in &d.guarantees {
+        let line = format!(
+            "guarantee: [{}] {} ({}): {}",
+            g.status.as_str(),
+            g.constraint,
+            g.margin,
+            g.basis
+        );
+        if g.status == uav_erg::design::certificate::Status::NotCovered {
+            log.warning(&line);
+        } else {
+            log.debug(DESIGN, &line);
+        }
+    }
     for c in d.conditions.iter().filter(|c| !c.holds) {
         log.warning(&format!(
             "theory condition fails (the controller still runs): {}: value = {:.6} ({})",
