@@ -35,6 +35,11 @@ pub enum Command {
     /// Fly scenarios with the ERG and with the MPC reference governor (ideal plant):
     /// a markdown table, compare.json and a PNG top view of both paths.
     Compare(CompareArgs),
+    /// Adversarial search for a counterexample to the guarantee table: CMA-ES over the
+    /// scenario's parameters, maximizing the deepest constraint violation; writes
+    /// falsify.json and falsify.png. Exit 1 if a flight violates a proved or sampled
+    /// constraint (printed as a scenario TOML), 0 otherwise, 2 on bad input.
+    Falsify(FalsifyArgs),
     /// The paper flight through the step probe of `bench`'s footprint (run by it
     /// under valgrind; see harness/src/footprint.rs).
     #[command(hide = true)]
@@ -49,12 +54,74 @@ impl Command {
             Command::Bench(a) => bench(&a),
             Command::Campaign(a) => campaign(&a),
             Command::Compare(a) => compare(&a),
+            Command::Falsify(a) => falsify(&a).map(|_| ()),
             Command::FootprintProbe => {
                 let (steps, _) = crate::footprint::probe(false)?;
                 println!("steps {steps}");
                 Ok(())
             }
         }
+    }
+}
+
+impl Command {
+    /// [`Command::run`] with the process's exit code on success: 1 when `falsify`
+    /// found a counterexample, else 0 (errors exit 2 in `main`).
+    pub fn run_code(self) -> Result<u8, HarnessError> {
+        match self {
+            Command::Falsify(a) => falsify(&a).map(u8::from),
+            other => other.run().map(|()| 0),
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct FalsifyArgs {
+    /// Scenario file (TOML), e.g. scenarios/paper.toml.
+    pub scenario: PathBuf,
+    /// Trials (designs; the accepted ones are flown).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(2..))]
+    pub budget: u64,
+    /// A space file: `[[param]] name = "...", lo = .., hi = ..` (knob names: see
+    /// `uav_erg_harness::experiments::falsify`) [default: around the scenario].
+    #[arg(long)]
+    pub space: Option<PathBuf>,
+    /// Search seed (same seed, same falsify.json but for wall-clock fields).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The plant to fly on.
+    #[arg(long, value_enum, default_value_t = PlantKind::Ideal)]
+    pub plant: PlantKind,
+    /// Output directory for falsify.json and falsify.png.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    pub no_progress: bool,
+}
+
+/// Run the search and write its outputs; true if a counterexample was found (the
+/// first is printed as a scenario TOML on stdout).
+fn falsify(a: &FalsifyArgs) -> Result<bool, HarnessError> {
+    use crate::experiments::falsify as f;
+    let scenario = load(&a.scenario)?;
+    let space = a.space.as_deref().map(f::read_space).transpose()?;
+    let opts = f::FalsifyOptions {
+        budget: usize::try_from(a.budget).unwrap_or(usize::MAX),
+        seed: a.seed,
+        plant: a.plant,
+        space,
+        progress: !a.no_progress,
+    };
+    let report = f::falsify(&scenario, &opts, &|_| {})?;
+    f::write(&a.out, &report)?;
+    eprintln!("{} -> {}", report.line(), a.out.display());
+    match report.first_counterexample() {
+        Some(t) => {
+            print!("{}", f::counterexample_toml(t)?);
+            Ok(true)
+        }
+        None => Ok(false),
     }
 }
 

@@ -5,6 +5,7 @@ pub mod cli;
 pub mod collision;
 pub mod disturbance;
 pub mod error;
+pub mod experiments;
 pub mod figures;
 pub mod footprint;
 pub mod mpc;

@@ -203,7 +203,17 @@ impl Progress {
 /// Design and fly `scenario`: the design from `scenario.params()`, the chosen plant
 /// starting at the scenario's initial state, parry geometry, `uav_erg::sim::fly`.
 pub fn fly_scenario(scenario: &Scenario, opts: &FlyOptions) -> Result<Flight, HarnessError> {
-    let design = Design::new(&scenario.params())?;
+    fly_designed(scenario, Design::new(&scenario.params())?, opts)
+}
+
+/// [`fly_scenario`] with the design already made (and possibly altered, e.g. by the
+/// falsifier's tests, which weaken a certificate): `design` should be the one of
+/// `scenario.params()`; the flight is otherwise the same.
+pub fn fly_designed(
+    scenario: &Scenario,
+    design: Design,
+    opts: &FlyOptions,
+) -> Result<Flight, HarnessError> {
     crate::disturbance::check_plant(scenario, opts.plant)?;
     let plant_scenario = crate::disturbance::mismatch::plant_scenario(scenario);
     let mut plant = AnyPlant::new(opts.plant, &plant_scenario)?;

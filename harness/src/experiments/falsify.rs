@@ -1,0 +1,866 @@
+//! `uav-erg falsify` (SPEC section 15): an adversarial search for counterexamples to a
+//! design's guarantee table.
+//!
+//! # What it searches
+//!
+//! A box of scenario parameters (the *space*), normalized to [0, 1]^n and searched by
+//! CMA-ES (the [`cmaes`] crate, seeded; one generation's candidates designed and flown
+//! in parallel with rayon) for the flight whose deepest constraint violation is
+//! largest. Every candidate is the scenario with the knobs set, then
+//! - designed (`Design::new(&scenario.params())`): an `Err` is a *refused* trial (the
+//!   validator or the certificate said no; recorded with the message, never flown);
+//! - checked at its initial state (`Governor::new`, eq. 56): a failure is refused too;
+//! - flown with the CLI's flight code ([`crate::plant::fly_designed`], ERG on, no
+//!   figures, default plant ideal).
+//!
+//! The knobs (names of `[[param]] name = "...", lo = .., hi = ..` in a `--space` file;
+//! values are absolute, in the scenario's own units):
+//!
+//! | name | default range (around the scenario's value b) |
+//! |---|---|
+//! | `kp`, `kd`, `hp`, `hd` | b x0.5 .. b x2 |
+//! | `T_max` | m g x1.05 .. m g x2.5 |
+//! | `tau_max` | b x0.3 .. b x2 |
+//! | `dalpha_deg` | 5 .. 45 |
+//! | `erg_step` | 0.0005 .. 0.005 s (the plant step is re-chosen to divide it) |
+//! | `horizon_s` | 1 .. 6 s (trajectory margins only) |
+//! | `kappa_w`, `kappa_theta`, `kappa_tau`, `kappa_T`, `kappa_wall`, `kappa_obs`, `kappa_terminal` | b x0.3 .. b x3 (`kappa_wall` with walls, `kappa_obs` with spheres, `kappa_terminal` with the trajectory margins) |
+//! | `disturbance_accel_max` | 0 .. 2 m/s^2 when the scenario has the robust margin, else not searched (0) |
+//! | `mismatch_mass` | 0.9 .. 1.1 (the plant's mass factor, `[mismatch] mass`, which every plant supports), searched only with the robust margin: without it every row is not_covered for a mismatch, so no trial could be a counterexample |
+//! | `p0_x`, `p0_y`, `p0_z` | b ± sqrt(3) m (the start moves by at most 3 m) |
+//! | `wall<k>_d` (k = 1, 2, ...) | b ± 3 \|c\| (the wall moves by ± 3 m) |
+//! | `sphere<k>_x`, `sphere<k>_y`, `sphere<k>_z` | b ± 3 m |
+//! | `sphere<k>_R` | b x0.7 .. b x1.3 |
+//!
+//! A name the scenario does not have (e.g. `wall2_d` with one wall), `lo > hi`, or a
+//! non-finite bound is a [`HarnessError::Param`] naming the field, the value and the rule.
+//!
+//! # Score
+//!
+//! Per constraint kind the deepest excess, positive when violated, raw in
+//! [`Deepest`] (m, N, N m, rad): walls and spheres the negative smallest distance of
+//! the vehicle's shape, thrust `max T - T_max`, torque `max |tau| - tau_max`, attitude
+//! `max alpha~ - Delta-alpha`. Normalized (metres as they are, thrust by T_max, torque
+//! by tau_max, attitude by Delta-alpha), the score is the largest of them: the deepest
+//! violation when there is one, else minus the smallest slack (so the search has a
+//! gradient towards the boundary). Refused candidates get a fitness below any flight.
+//!
+//! # What counts as a counterexample
+//!
+//! A flown trial that violates a constraint (a violation sample count > 0) whose
+//! guarantee row has status proved or sampled, for the margin kind in use or the robust
+//! one: a wall violation against any `wall[k]` row (the flight reports the smallest
+//! distance over all walls), an obstacle violation against any `sphere[k]` row,
+//! thrust, torque and attitude against their rows. The trial's `verdict` is the table
+//! per constraint (the strongest status of its rows), with the scenario's declared
+//! disturbances counted: a mass mismatch makes every nominal row not_covered, and a
+//! robust row not_covered unless d_max covers the acceleration error it can cause
+//! (`T_max |1/mass - 1| / m`); wind, sensing, faults or an inertia mismatch in the
+//! scenario make every row not_covered (no margin here claims them). Violations of
+//! not_covered rows are reported, not counted as counterexamples.
+//!
+//! Deterministic for a seed: the CMA-ES samples are seeded, each candidate's flight is
+//! deterministic, and a generation's trials are numbered in the order of their points
+//! (not in the order the threads finish); only `wall_clock_s` varies.
+
+use crate::error::HarnessError;
+use crate::plant::{fly_designed, FlyOptions, PlantKind};
+use cmaes::{CMAESOptions, DVector, Mode};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::sync::Mutex;
+use std::time::Instant;
+use uav_erg::design::certificate::{Guarantee, Status};
+use uav_erg::design::Design;
+use uav_erg::erg::Governor;
+use uav_erg::params::Dsm;
+use uav_erg::rng::SplitMix64;
+use uav_erg::scenario::Scenario;
+use uav_erg::sim::Summary;
+use uav_erg::ParamError;
+
+/// Initial CMA-ES step in the normalized box.
+pub const SIGMA0: f64 = 0.25;
+/// The fitness of a refused candidate (below any flight's score).
+pub const REFUSED_FITNESS: f64 = -1.0e6;
+/// Fitness lost per unit of distance of a CMA-ES sample outside the box (the flight is
+/// of the clamped point).
+pub const OUTSIDE_PENALTY: f64 = 10.0;
+
+/// One searched knob and its range (absolute values).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParamRange {
+    pub name: String,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// A `--space` file: `[[param]]` entries.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpaceFile {
+    #[serde(default)]
+    param: Vec<ParamRange>,
+}
+
+/// How to falsify.
+#[derive(Debug, Clone)]
+pub struct FalsifyOptions {
+    /// Trials (designs; the accepted ones are flown). At least 2.
+    pub budget: usize,
+    pub seed: u64,
+    pub plant: PlantKind,
+    /// The knobs; None: [`default_space`].
+    pub space: Option<Vec<ParamRange>>,
+    /// A progress bar on stderr (hidden when stderr is not a terminal).
+    pub progress: bool,
+}
+
+/// The deepest excess per constraint kind, raw (positive: violated); None when the
+/// scenario has no such constraint.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Deepest {
+    pub wall_m: Option<f64>,
+    pub sphere_m: Option<f64>,
+    #[serde(rename = "thrust_N")]
+    pub thrust_n: Option<f64>,
+    #[serde(rename = "torque_Nm")]
+    pub torque_nm: Option<f64>,
+    pub attitude_rad: Option<f64>,
+}
+
+/// One candidate.
+#[derive(Debug, Clone, Serialize)]
+pub struct Trial {
+    pub index: usize,
+    pub generation: usize,
+    pub parameters: BTreeMap<String, f64>,
+    pub refused: bool,
+    pub refusal: Option<String>,
+    /// The guarantee table per constraint (`proved`, `sampled`, `not_covered`).
+    pub verdict: BTreeMap<String, String>,
+    pub deepest_violation: Deepest,
+    /// The normalized score (None for a refused trial).
+    pub score: Option<f64>,
+    /// The kinds violated (`wall`, `obstacle`, `thrust`, `torque`, `attitude`).
+    pub violated: Vec<String>,
+    /// The violated kinds whose rows are proved or sampled.
+    pub counterexample_constraints: Vec<String>,
+    pub counterexample: bool,
+    /// The candidate scenario (for printing a counterexample).
+    #[serde(skip)]
+    pub scenario: Scenario,
+}
+
+/// `falsify.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct FalsifyReport {
+    pub scenario: String,
+    pub seed: u64,
+    pub budget: usize,
+    pub plant: String,
+    pub space: Vec<ParamRange>,
+    pub trials: Vec<Trial>,
+    pub refused_count: usize,
+    pub counterexamples_count: usize,
+    pub best_score: Option<f64>,
+    pub wall_clock_s: f64,
+}
+
+impl FalsifyReport {
+    /// The first counterexample, if any.
+    pub fn first_counterexample(&self) -> Option<&Trial> {
+        self.trials.iter().find(|t| t.counterexample)
+    }
+
+    /// One line: trials, refused, counterexamples, best score, wall clock.
+    pub fn line(&self) -> String {
+        format!(
+            "falsify {} ({}): {} trials, {} refused, {} counterexamples, best score {}, {:.1} s wall clock",
+            self.scenario,
+            self.plant,
+            self.trials.len(),
+            self.refused_count,
+            self.counterexamples_count,
+            self.best_score.map_or("none".into(), |s| format!("{s:.4}")),
+            self.wall_clock_s
+        )
+    }
+}
+
+fn invalid(field: impl Into<String>, value: impl ToString, rule: &'static str) -> HarnessError {
+    HarnessError::Param(ParamError::Invalid {
+        field: field.into(),
+        value: value.to_string(),
+        rule,
+    })
+}
+
+/// Parse a `--space` file's text (the knobs are checked against a scenario by
+/// [`check_space`]).
+pub fn parse_space(text: &str) -> Result<Vec<ParamRange>, HarnessError> {
+    let f: SpaceFile = toml::from_str(text).map_err(|e| {
+        HarnessError::Param(ParamError::Scenario(format!(
+            "space file: {}",
+            uav_erg::scenario::one_line(text, &e)
+        )))
+    })?;
+    Ok(f.param)
+}
+
+/// Read a `--space` file.
+pub fn read_space(path: &Path) -> Result<Vec<ParamRange>, HarnessError> {
+    let text = std::fs::read_to_string(path).map_err(HarnessError::io(path))?;
+    parse_space(&text)
+}
+
+/// The scenario's value of knob `name`, mutably; None if the scenario has no such knob.
+fn slot<'a>(s: &'a mut Scenario, name: &str) -> Option<&'a mut f64> {
+    let axis = |a: &str| match a {
+        "x" => Some(0),
+        "y" => Some(1),
+        "z" => Some(2),
+        _ => None,
+    };
+    let indexed = |rest: &str| -> Option<(usize, String)> {
+        let (k, field) = rest.split_once('_')?;
+        let k: usize = k.parse().ok()?;
+        (k >= 1).then(|| (k - 1, field.to_string()))
+    };
+    Some(match name {
+        "kp" => &mut s.gains.kp,
+        "kd" => &mut s.gains.kd,
+        "hp" => &mut s.gains.hp,
+        "hd" => &mut s.gains.hd,
+        "T_max" => &mut s.limits.t_max,
+        "tau_max" => &mut s.limits.tau_max,
+        "dalpha_deg" => &mut s.limits.dalpha_deg,
+        "erg_step" => &mut s.erg.erg_step,
+        "horizon_s" => &mut s.erg.horizon_s,
+        "kappa_w" => &mut s.erg.kappa_w,
+        "kappa_theta" => &mut s.erg.kappa_theta,
+        "kappa_tau" => &mut s.erg.kappa_tau,
+        "kappa_T" => &mut s.erg.kappa_t,
+        "kappa_wall" => &mut s.erg.kappa_wall,
+        "kappa_obs" => &mut s.erg.kappa_obs,
+        "kappa_terminal" => &mut s.erg.kappa_terminal,
+        "disturbance_accel_max" => &mut s.erg.disturbance_accel_max,
+        "mismatch_mass" => &mut s.mismatch.mass,
+        _ => {
+            if let Some(a) = name.strip_prefix("p0_") {
+                &mut s.initial.p[axis(a)?]
+            } else if let Some(rest) = name.strip_prefix("wall") {
+                let (k, field) = indexed(rest)?;
+                match field.as_str() {
+                    "d" => &mut s.walls.get_mut(k)?.d,
+                    _ => return None,
+                }
+            } else if let Some(rest) = name.strip_prefix("sphere") {
+                let (k, field) = indexed(rest)?;
+                let sp = s.spheres.get_mut(k)?;
+                match field.as_str() {
+                    "R" => &mut sp.r,
+                    f => &mut sp.center[axis(f)?],
+                }
+            } else {
+                return None;
+            }
+        }
+    })
+}
+
+/// The scenario's value of knob `name`.
+pub fn knob(s: &Scenario, name: &str) -> Option<f64> {
+    let mut c = s.clone();
+    slot(&mut c, name).map(|v| *v)
+}
+
+/// The default space around `s` (see the module docs).
+pub fn default_space(s: &Scenario) -> Vec<ParamRange> {
+    let mut out = Vec::new();
+    let mut add = |name: &str, lo: f64, hi: f64| {
+        out.push(ParamRange {
+            name: name.into(),
+            lo,
+            hi,
+        })
+    };
+    let (g, e) = (&s.gains, &s.erg);
+    for (n, b) in [("kp", g.kp), ("kd", g.kd), ("hp", g.hp), ("hd", g.hd)] {
+        add(n, 0.5 * b, 2.0 * b);
+    }
+    let mg = s.vehicle.m * s.vehicle.g;
+    add("T_max", 1.05 * mg, 2.5 * mg);
+    add("tau_max", 0.3 * s.limits.tau_max, 2.0 * s.limits.tau_max);
+    add("dalpha_deg", 5.0, 45.0);
+    add("erg_step", 0.0005, 0.005);
+    let trajectory = e.dsm == Dsm::Trajectory;
+    if trajectory {
+        add("horizon_s", 1.0, 6.0);
+    }
+    let mut kappas = vec![
+        ("kappa_w", e.kappa_w),
+        ("kappa_theta", e.kappa_theta),
+        ("kappa_tau", e.kappa_tau),
+        ("kappa_T", e.kappa_t),
+    ];
+    if !s.walls.is_empty() {
+        kappas.push(("kappa_wall", e.kappa_wall));
+    }
+    if !s.spheres.is_empty() {
+        kappas.push(("kappa_obs", e.kappa_obs));
+    }
+    if trajectory {
+        kappas.push(("kappa_terminal", e.kappa_terminal));
+    }
+    for (n, b) in kappas {
+        add(n, 0.3 * b, 3.0 * b);
+    }
+    if e.disturbance_accel_max > 0.0 {
+        add("disturbance_accel_max", 0.0, 2.0);
+        // a declared disturbance: only the robust rows can cover it (scenario_rows)
+        add("mismatch_mass", 0.9, 1.1);
+    }
+    let r = 3f64.sqrt();
+    for (k, a) in ["x", "y", "z"].iter().enumerate() {
+        add(&format!("p0_{a}"), s.initial.p[k] - r, s.initial.p[k] + r);
+    }
+    for (i, w) in s.walls.iter().enumerate() {
+        let c = (w.c[0].powi(2) + w.c[1].powi(2) + w.c[2].powi(2)).sqrt();
+        add(&format!("wall{}_d", i + 1), w.d - 3.0 * c, w.d + 3.0 * c);
+    }
+    for (i, sp) in s.spheres.iter().enumerate() {
+        for (k, a) in ["x", "y", "z"].iter().enumerate() {
+            let b = sp.center[k];
+            add(&format!("sphere{}_{a}", i + 1), b - 3.0, b + 3.0);
+        }
+        add(&format!("sphere{}_R", i + 1), 0.7 * sp.r, 1.3 * sp.r);
+    }
+    out
+}
+
+/// Check a space against the scenario: every name a knob of it, bounds finite, lo <= hi,
+/// no name twice, at least one knob.
+pub fn check_space(s: &Scenario, space: &[ParamRange]) -> Result<(), HarnessError> {
+    if space.is_empty() {
+        return Err(invalid(
+            "param",
+            "[]",
+            "the space needs at least one [[param]]",
+        ));
+    }
+    for (i, p) in space.iter().enumerate() {
+        if knob(s, &p.name).is_none() {
+            return Err(invalid(
+                format!("param[{i}].name"),
+                &p.name,
+                "must name a knob of the scenario (see `uav_erg_harness::experiments::falsify`: kp, kd, hp, hd, T_max, tau_max, dalpha_deg, erg_step, horizon_s, kappa_*, disturbance_accel_max, mismatch_mass, p0_x|y|z, wall<k>_d, sphere<k>_x|y|z|R)",
+            ));
+        }
+        if !(p.lo.is_finite() && p.hi.is_finite()) {
+            return Err(invalid(
+                format!("param[{i}] ({})", p.name),
+                format!("lo = {}, hi = {}", p.lo, p.hi),
+                "bounds must be finite",
+            ));
+        }
+        if p.lo > p.hi {
+            return Err(invalid(
+                format!("param[{i}] ({})", p.name),
+                format!("lo = {} > hi = {}", p.lo, p.hi),
+                "lo must be <= hi",
+            ));
+        }
+        if space[..i].iter().any(|q| q.name == p.name) {
+            return Err(invalid(
+                format!("param[{i}].name"),
+                &p.name,
+                "each knob may appear once",
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The candidate at `u` in [0, 1]^n: the scenario with each knob set, its plant step
+/// re-chosen so that it divides erg_step (no coarser than the scenario's), and the
+/// knob values.
+pub fn candidate(
+    base: &Scenario,
+    space: &[ParamRange],
+    u: &[f64],
+) -> (Scenario, BTreeMap<String, f64>) {
+    let mut s = base.clone();
+    let mut values = BTreeMap::new();
+    for (p, &x) in space.iter().zip(u) {
+        let v = p.lo + x.clamp(0.0, 1.0) * (p.hi - p.lo);
+        if let Some(slot) = slot(&mut s, &p.name) {
+            *slot = v;
+        }
+        values.insert(p.name.clone(), v);
+    }
+    let n = (s.erg.erg_step / base.sim.plant_step_s).round().max(1.0);
+    s.sim.plant_step_s = s.erg.erg_step / n;
+    (s, values)
+}
+
+/// The point of the scenario itself in the normalized box (clamped into it).
+fn centre(base: &Scenario, space: &[ParamRange]) -> Vec<f64> {
+    space
+        .iter()
+        .map(|p| {
+            let b = knob(base, &p.name).unwrap_or(p.lo);
+            if p.hi > p.lo {
+                ((b - p.lo) / (p.hi - p.lo)).clamp(0.0, 1.0)
+            } else {
+                0.5
+            }
+        })
+        .collect()
+}
+
+/// The guarantee rows with the scenario's declared disturbances counted (module docs).
+pub fn scenario_rows(rows: &[Guarantee], s: &Scenario) -> Vec<Guarantee> {
+    let mm = &s.mismatch;
+    let other = s.wind.is_some()
+        || !s.sensing.is_exact()
+        || !s.faults.is_empty()
+        || mm.inertia != 1.0
+        || mm.arm_length != 1.0
+        || mm.k_f != 1.0;
+    let mass = mm.mass != 1.0;
+    let d_max = s.erg.disturbance_accel_max;
+    let accel_error = s.limits.t_max * (1.0 / mm.mass - 1.0).abs() / s.vehicle.m;
+    rows.iter()
+        .cloned()
+        .map(|mut g| {
+            let covered = !other
+                && (!mass || (g.margin == "robust" && d_max > 0.0 && d_max >= accel_error));
+            if !covered && g.status != Status::NotCovered {
+                g.status = Status::NotCovered;
+                g.basis = format!(
+                    "the scenario declares a disturbance this row's margin does not cover (mass mismatch acceleration error up to {accel_error:.4} m/s^2 against d_max = {d_max}, or wind/sensing/faults/inertia): {}",
+                    g.basis
+                );
+            }
+            g
+        })
+        .collect()
+}
+
+/// The table per constraint: the strongest status of each constraint's rows.
+pub fn verdict(rows: &[Guarantee]) -> BTreeMap<String, Status> {
+    let rank = |s: Status| match s {
+        Status::Proved => 2,
+        Status::Sampled => 1,
+        Status::NotCovered => 0,
+    };
+    let mut v: BTreeMap<String, Status> = BTreeMap::new();
+    for g in rows {
+        let e = v.entry(g.constraint.clone()).or_insert(g.status);
+        if rank(g.status) > rank(*e) {
+            *e = g.status;
+        }
+    }
+    v
+}
+
+/// The deepest excess per kind (module docs) against the candidate's own limits.
+pub fn deepest(summary: &Summary, s: &Scenario) -> Deepest {
+    let finite = |x: f64| x.is_finite().then_some(x);
+    Deepest {
+        wall_m: (!s.walls.is_empty())
+            .then(|| finite(-summary.min_wall_distance_m))
+            .flatten(),
+        sphere_m: (!s.spheres.is_empty())
+            .then(|| finite(-summary.min_obstacle_distance_m))
+            .flatten(),
+        thrust_n: Some(summary.max_thrust_n - s.limits.t_max),
+        torque_nm: Some(summary.max_torque_nm - s.limits.tau_max),
+        attitude_rad: Some(
+            summary.max_attitude_error_deg.to_radians() - s.limits.dalpha_deg.to_radians(),
+        ),
+    }
+}
+
+/// The largest normalized excess (module docs).
+pub fn score(d: &Deepest, s: &Scenario) -> f64 {
+    let l = &s.limits;
+    [
+        d.wall_m,
+        d.sphere_m,
+        d.thrust_n.map(|x| x / l.t_max),
+        d.torque_nm.map(|x| x / l.tau_max),
+        d.attitude_rad.map(|x| x / l.dalpha_deg.to_radians()),
+    ]
+    .into_iter()
+    .flatten()
+    .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The kinds a flight violated and, of them, those covered by a proved or sampled row.
+fn violations(summary: &Summary, v: &BTreeMap<String, Status>) -> (Vec<String>, Vec<String>) {
+    let n = &summary.violations;
+    let covered = |prefix: &str, exact: bool| {
+        v.iter().any(|(k, s)| {
+            *s != Status::NotCovered
+                && if exact {
+                    k == prefix
+                } else {
+                    k.starts_with(prefix)
+                }
+        })
+    };
+    let kinds = [
+        ("wall", n.wall, covered("wall[", false)),
+        ("obstacle", n.obstacle, covered("sphere[", false)),
+        ("thrust", n.thrust, covered("thrust", true)),
+        ("torque", n.torque, covered("torque", true)),
+        ("attitude", n.attitude, covered("attitude", true)),
+    ];
+    let violated = kinds.iter().filter(|k| k.1 > 0);
+    (
+        violated.clone().map(|k| k.0.to_string()).collect(),
+        violated.filter(|k| k.2).map(|k| k.0.to_string()).collect(),
+    )
+}
+
+/// Design, check and fly one candidate.
+fn evaluate(
+    base: &Scenario,
+    space: &[ParamRange],
+    u: &[f64],
+    plant: PlantKind,
+    weaken: &(dyn Fn(&mut Design) + Sync),
+) -> Trial {
+    let (s, parameters) = candidate(base, space, u);
+    let mut t = Trial {
+        index: 0,
+        generation: 0,
+        parameters,
+        refused: true,
+        refusal: None,
+        verdict: BTreeMap::new(),
+        deepest_violation: Deepest::default(),
+        score: None,
+        violated: Vec::new(),
+        counterexample_constraints: Vec::new(),
+        counterexample: false,
+        scenario: s,
+    };
+    let s = &t.scenario;
+    let mut design = match Design::new(&s.params()) {
+        Ok(d) => d,
+        Err(e) => {
+            t.refusal = Some(format!("design: {e}"));
+            return t;
+        }
+    };
+    weaken(&mut design);
+    if let Err(e) = Governor::new(&design, &s.initial_state(), None) {
+        t.refusal = Some(format!("initial condition: {e}"));
+        return t;
+    }
+    let rows = scenario_rows(&design.guarantees, s);
+    let v = verdict(&rows);
+    let opts = FlyOptions {
+        plant,
+        erg: true,
+        record: false,
+        progress: false,
+    };
+    let flight = match fly_designed(s, design, &opts) {
+        Ok(f) => f,
+        Err(e) => {
+            t.refusal = Some(format!("flight: {e}"));
+            return t;
+        }
+    };
+    let d = deepest(&flight.summary, s);
+    let sc = score(&d, s);
+    let (violated, covered) = violations(&flight.summary, &v);
+    t.refused = false;
+    t.deepest_violation = d;
+    t.score = sc.is_finite().then_some(sc);
+    t.counterexample = !covered.is_empty();
+    t.violated = violated;
+    t.counterexample_constraints = covered;
+    t.verdict = v
+        .into_iter()
+        .map(|(k, s)| (k, s.as_str().to_string()))
+        .collect();
+    t
+}
+
+/// Candidates per generation for `remaining` trials: the CMA-ES default (at least 6)
+/// while two generations remain, then the rest split in two, so that the budget is
+/// met exactly and no generation has fewer than 2 candidates.
+fn generation_size(remaining: usize, lambda: usize) -> usize {
+    if remaining >= 2 * lambda {
+        lambda
+    } else if remaining > lambda {
+        remaining.div_ceil(2)
+    } else {
+        remaining
+    }
+}
+
+/// Total order on points (their bits): a generation's trials are numbered in it.
+fn cmp_points(a: &[f64], b: &[f64]) -> std::cmp::Ordering {
+    a.iter()
+        .map(|x| x.to_bits())
+        .cmp(b.iter().map(|x| x.to_bits()))
+}
+
+/// Search `scenario`'s space (module docs). `weaken` is applied to every design
+/// before its flight (tests weaken a certificate; the CLI passes a no-op).
+pub fn falsify(
+    scenario: &Scenario,
+    opts: &FalsifyOptions,
+    weaken: &(dyn Fn(&mut Design) + Sync),
+) -> Result<FalsifyReport, HarnessError> {
+    if opts.budget < 2 {
+        return Err(invalid(
+            "--budget",
+            opts.budget,
+            "the search needs at least 2 trials",
+        ));
+    }
+    crate::disturbance::check_plant(scenario, opts.plant)?;
+    let space = opts
+        .space
+        .clone()
+        .unwrap_or_else(|| default_space(scenario));
+    check_space(scenario, &space)?;
+    let bar = progress_bar(opts.progress, opts.budget as u64);
+    let start = Instant::now();
+    let record: Mutex<Vec<(Vec<f64>, Trial)>> = Mutex::new(Vec::new());
+    let objective = |x: &DVector<f64>| -> f64 {
+        let u: Vec<f64> = x.iter().map(|v| v.clamp(0.0, 1.0)).collect();
+        let outside = x
+            .iter()
+            .zip(&u)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let t = evaluate(scenario, &space, &u, opts.plant, weaken);
+        let fitness = t.score.unwrap_or(REFUSED_FITNESS) - OUTSIDE_PENALTY * outside;
+        bar.inc(1);
+        record
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push((x.iter().copied().collect(), t));
+        fitness
+    };
+    let n = space.len();
+    let lambda = (4 + (3.0 * (n as f64).ln()).floor() as usize).max(6);
+    let mut seeds = SplitMix64::new(opts.seed);
+    let mut mean = centre(scenario, &space);
+    let mut sigma = SIGMA0;
+    let mut cma = None;
+    let mut trials: Vec<Trial> = Vec::with_capacity(opts.budget);
+    let mut generation = 0;
+    while trials.len() < opts.budget {
+        let size = generation_size(opts.budget - trials.len(), lambda);
+        let (es, es_size) = match cma.take() {
+            Some((es, l)) if l == size => (es, l),
+            _ => {
+                let es = CMAESOptions::new(mean.clone(), sigma)
+                    .mode(Mode::Maximize)
+                    .population_size(size)
+                    .seed(seeds.next_u64())
+                    .build(&objective)
+                    .map_err(|e| {
+                        invalid("cmaes", format!("{e:?}"), "CMA-ES options must be valid")
+                    })?;
+                (es, size)
+            }
+        };
+        let mut es = es;
+        let ended = es.next_parallel().is_some();
+        let mut gen = std::mem::take(&mut *record.lock().unwrap_or_else(|e| e.into_inner()));
+        gen.sort_by(|a, b| cmp_points(&a.0, &b.0));
+        for (_, mut t) in gen {
+            t.index = trials.len();
+            t.generation = generation;
+            trials.push(t);
+        }
+        generation += 1;
+        if ended {
+            // a restart from a fresh point of the box
+            mean = (0..n).map(|_| seeds.uniform()).collect();
+            sigma = SIGMA0;
+        } else {
+            mean = es.mean().iter().map(|v| v.clamp(0.0, 1.0)).collect();
+            sigma = es.sigma().clamp(0.02, 0.5);
+            cma = Some((es, es_size));
+        }
+    }
+    bar.finish_and_clear();
+    trials.truncate(opts.budget);
+    let best_score = trials
+        .iter()
+        .filter_map(|t| t.score)
+        .fold(None, |m: Option<f64>, s| Some(m.map_or(s, |m| m.max(s))));
+    Ok(FalsifyReport {
+        scenario: scenario.name.clone(),
+        seed: opts.seed,
+        budget: opts.budget,
+        plant: opts.plant.name().into(),
+        space,
+        refused_count: trials.iter().filter(|t| t.refused).count(),
+        counterexamples_count: trials.iter().filter(|t| t.counterexample).count(),
+        trials,
+        best_score,
+        wall_clock_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+fn progress_bar(enabled: bool, len: u64) -> ProgressBar {
+    let bar = if enabled {
+        ProgressBar::new(len)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} trials ({per_sec}, eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar
+}
+
+/// A counterexample as a complete scenario TOML, after a one-line explanation.
+pub fn counterexample_toml(t: &Trial) -> Result<String, HarnessError> {
+    let toml = toml::to_string(&t.scenario).map_err(|e| {
+        HarnessError::Param(ParamError::Scenario(format!("counterexample TOML: {e}")))
+    })?;
+    Ok(format!(
+        "# counterexample: trial {} (generation {}) violates {} although the guarantee table says proved/sampled (score {})\n{toml}",
+        t.index,
+        t.generation,
+        t.counterexample_constraints.join(", "),
+        t.score.map_or("none".into(), |s| format!("{s:.6}")),
+    ))
+}
+
+/// Write `falsify.json` and `falsify.png` into `dir`.
+pub fn write(dir: &Path, r: &FalsifyReport) -> Result<(), HarnessError> {
+    std::fs::create_dir_all(dir).map_err(HarnessError::io(dir))?;
+    let json = dir.join("falsify.json");
+    std::fs::write(&json, serde_json::to_string_pretty(r)? + "\n")
+        .map_err(HarnessError::io(&json))?;
+    let points: Vec<FigurePoint> = r
+        .trials
+        .iter()
+        .map(|t| FigurePoint {
+            index: t.index,
+            score: t.score,
+            counterexample: t.counterexample,
+        })
+        .collect();
+    let png = dir.join("falsify.png");
+    figure(
+        &png,
+        &format!("falsify {} ({}, seed {})", r.scenario, r.plant, r.seed),
+        &points,
+    )
+}
+
+/// One trial in [`figure`]: score None = refused.
+#[derive(Debug, Clone, Copy)]
+pub struct FigurePoint {
+    pub index: usize,
+    pub score: Option<f64>,
+    pub counterexample: bool,
+}
+
+/// Score per trial (refused ones as grey crosses on the bottom edge), the line y = 0
+/// (a violation above it) and the counterexamples in red.
+pub fn figure(path: &Path, title: &str, points: &[FigurePoint]) -> Result<(), HarnessError> {
+    crate::figures::fonts()?;
+    draw(path, title, points).map_err(|e| HarnessError::Figure {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })
+}
+
+fn draw(
+    path: &Path,
+    title: &str,
+    points: &[FigurePoint],
+) -> Result<(), Box<dyn std::error::Error>> {
+    use plotters::prelude::*;
+    const FONT: &str = "sans-serif";
+    let scores: Vec<f64> = points.iter().filter_map(|p| p.score).collect();
+    let lo = scores.iter().copied().fold(0.0f64, f64::min);
+    let hi = scores.iter().copied().fold(0.0f64, f64::max);
+    let pad = 0.08 * (hi - lo).max(1e-3);
+    let (lo, hi) = (lo - pad, hi + pad);
+    let x_end = points.len().max(1) as f64;
+    let root = BitMapBackend::new(path, (1100, 600)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FONT, 24))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(86)
+        .build_cartesian_2d(-0.5..x_end - 0.5, lo..hi)?;
+    chart
+        .configure_mesh()
+        .max_light_lines(0)
+        .bold_line_style(RGBColor(225, 225, 225))
+        .x_desc("trial")
+        .y_desc("score (normalized deepest violation; > 0 violated)")
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .draw()?;
+    let red = RGBColor(200, 30, 30);
+    chart
+        .draw_series(LineSeries::new(
+            [(-0.5, 0.0), (x_end - 0.5, 0.0)],
+            red.stroke_width(2),
+        ))?
+        .label("y = 0 (violation above)")
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], red.stroke_width(2)));
+    let blue = RGBColor(31, 119, 180);
+    chart
+        .draw_series(points.iter().filter(|p| !p.counterexample).filter_map(|p| {
+            p.score
+                .map(|s| Circle::new((p.index as f64, s), 3, blue.filled()))
+        }))?
+        .label("flown")
+        .legend(move |(x, y)| Circle::new((x + 10, y), 3, blue.filled()));
+    let grey = RGBColor(130, 130, 130);
+    let bottom = lo + 0.3 * pad;
+    chart
+        .draw_series(
+            points
+                .iter()
+                .filter(|p| p.score.is_none())
+                .map(|p| Cross::new((p.index as f64, bottom), 4, grey.stroke_width(2))),
+        )?
+        .label("refused (design or eq. 56)")
+        .legend(move |(x, y)| Cross::new((x + 10, y), 4, grey.stroke_width(2)));
+    chart
+        .draw_series(points.iter().filter(|p| p.counterexample).filter_map(|p| {
+            p.score
+                .map(|s| Circle::new((p.index as f64, s), 6, red.filled()))
+        }))?
+        .label("counterexample")
+        .legend(move |(x, y)| Circle::new((x + 10, y), 6, red.filled()));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(160, 160, 160))
+        .label_font((FONT, 15))
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
