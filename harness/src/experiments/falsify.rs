@@ -816,6 +816,8 @@ fn draw(
         .max_light_lines(0)
         .bold_line_style(RGBColor(225, 225, 225))
         .x_desc("trial")
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{:.3}", if y.abs() < 1e-12 { 0.0 } else { *y }))
         .y_desc("score (normalized deepest violation; > 0 violated)")
         .label_style((FONT, 15))
         .axis_desc_style((FONT, 17))
