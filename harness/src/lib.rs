@@ -6,6 +6,7 @@ pub mod collision;
 pub mod coverage;
 pub mod disturbance;
 pub mod error;
+pub mod experiments;
 pub mod figures;
 pub mod footprint;
 pub mod mpc;
