@@ -53,7 +53,9 @@ fn check_report(r: &FalsifyReport) {
 }
 
 #[test]
-fn the_paper_design_has_no_counterexample_in_a_short_search() {
+/// A short search at seed 1 (20 s flights) finds none; seed 3 at budget 200 does (README
+/// "The falsifier"): this pins the search and the scoring, not the certificate.
+fn the_paper_design_has_no_counterexample_in_a_short_seed_1_search() {
     let r = falsify(&paper(), &options(), &|_| {}).unwrap();
     check_report(&r);
     let dir = out_dir("paper");
