@@ -24,12 +24,12 @@
 /**
  * The design blob format this library reads (`uav_erg::design::data::FORMAT_VERSION`).
  */
-#define UAV_ERG_FORMAT_VERSION 1
+#define UAV_ERG_FORMAT_VERSION 2
 
 /**
  * The length of a design blob in bytes (`uav_erg::design::data::BLOB_LEN`).
  */
-#define UAV_ERG_BLOB_LEN 1184
+#define UAV_ERG_BLOB_LEN 1392
 
 /**
  * The result of every call.
@@ -200,6 +200,11 @@ typedef struct UavErgDesignData {
   double robust_iterations;
   double robust_level;
   double robust_bound;
+  /**
+   * The certificate ([`super::certificate::Certificate::to_array`];
+   * `CERTIFICATE_WORDS` = 26 words, a literal for the C header).
+   */
+  double certificate[26];
 } UavErgDesignData;
 
 /**
