@@ -32,11 +32,16 @@ fn margin_off_leaves_the_design_unchanged_and_on_tightens_walls_and_spheres() {
     // the bound is linear in d_max (same P)
     let d2 = robust_design(2.0).robust.unwrap();
     assert!((d2.bound - 2.0 * r.bound).abs() < 1e-9 * r.bound);
-    // walls moved by b, spheres grown by b; the ERG's P_W is the decaying P
+    // walls moved by b, spheres grown by b (beyond each design's own certificate
+    // tightening, design::certificate); the ERG's P_W is the decaying P
+    let (t0, t1) = (
+        nominal.certificate.position_tightening,
+        d.certificate.position_tightening,
+    );
     let (w0, w1) = (nominal.params.walls[0], d.params.walls[0]);
-    assert!((w0.d - w1.d - r.bound).abs() < 1e-12);
+    assert!(((w0.d + t0) - (w1.d + t1) - r.bound).abs() < 1e-12);
     let (s0, s1) = (nominal.params.spheres[0], d.params.spheres[0]);
-    assert!((s1.radius - s0.radius - r.bound).abs() < 1e-12);
+    assert!(((s1.radius - t1) - (s0.radius - t0) - r.bound).abs() < 1e-12);
     assert_eq!(d.p_w, r.lyap.p);
     assert!((d.cw_pinv_cw - r.lyap.q[(0, 0)]).abs() < 1e-15);
     // the decay rate the bound uses holds for P at both vertices

@@ -144,7 +144,7 @@ fn the_sampled_data_limit_refuses_4_5_ms_and_certifies_3_ms() {
         .as_array()
         .unwrap()
         .iter()
-        .find(|r| r["constraint"] == "sampled_data_inner_loop")
+        .find(|r| r["constraint"] == "sampled_data_cascade")
         .unwrap()
         .clone();
     let radius = row["numbers"]["spectral_radius"].as_f64().unwrap();

@@ -4,12 +4,15 @@
 //! what argument the margins in use rest on.
 //!
 //! What is computed here, and why (README "Where the guarantees end"):
-//! - **The sampled-data inner loop** ([`zoh_radius`]): the controller holds (T, tau)
-//!   over erg_step. Linearized at hover, per principal axis of J, the held PD
-//!   J omega' = -hp q - hd omega, q' = omega / 2 is the 2x2 map [`zoh_matrix`]; its
-//!   spectral radius must be below 1, else the loop rings out of every bound (at
-//!   erg_step 4.5 ms on the paper's vehicle h hd / J = 2.07, radius 1.07). Rigorous
-//!   for the linearization; a radius >= 1 is refused by [`super::Design::new`].
+//! - **The sampled-data cascade** ([`zoh_radius`]): the controller holds (T, tau)
+//!   over erg_step. Linearized at hover, each horizontal axis of the whole cascade
+//!   (outer PD, thrust vectoring, inner PD) is the 4x4 map [`cascade_zoh_matrix`], the
+//!   yaw axis the 2x2 [`zoh_matrix`]; every spectral radius must be below 1, else hover
+//!   is unstable as sampled: the inner loop rings at erg_step 4.5 ms on the paper's
+//!   vehicle (h hd / J = 2.07, radius 1.07), and an inner loop too slow for the outer
+//!   one (Theorem 1's "hp sufficiently large" failing, e.g. hp 12.2, hd 5.49: a pole at
+//!   hp / (2 hd) ~ 1.1 rad/s) diverges. Rigorous for the linearization; a radius >= 1
+//!   is refused by [`super::Design::new`].
 //! - **The cascade's excursion beyond the level sets of (43)** ([`held`]): P_W and P_T
 //!   are Lyapunov matrices of the inclusion (43), which drops the gravity term
 //!   g (I - R~) e3 and the skew part of R~ of the cascade (B.1) (erratum E11). From
@@ -101,7 +104,7 @@ impl Status {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Guarantee {
     /// `thrust`, `torque`, `attitude`, `wall[k]`, `sphere[k]` (1-based), `terminal`,
-    /// `small_gain_theorem1`, `sampled_data_inner_loop`, or a declared disturbance.
+    /// `small_gain_theorem1`, `sampled_data_cascade`, or a declared disturbance.
     pub constraint: String,
     /// `lyapunov`, `trajectory` or `robust`.
     pub margin: String,
@@ -267,17 +270,81 @@ fn radius2(m: &Matrix2<f64>) -> f64 {
     }
 }
 
-/// The sampled-data inner loop's spectral radius: the largest over J's principal
-/// moments of [`zoh_matrix`]'s.
-pub fn zoh_radius(design: &Design) -> f64 {
-    let p = &design.params;
-    let eig = nalgebra::SymmetricEigen::new(p.vehicle.j).eigenvalues;
-    eig.iter()
-        .map(|&j| radius2(&zoh_matrix(j, p.gains.hp, p.gains.hd, p.erg.erg_step)))
-        .fold(0.0, f64::max)
+/// The hover linearization of one horizontal axis of the whole cascade with the
+/// controller's zero-order hold: states (e, v, phi, omega), e' = v, v' = -g phi,
+/// phi' = omega, J omega' = tau, tau = -hp/2 (phi - (kp e + kd v)/g) - hd omega held
+/// over h (the outer loop's commanded tilt phi_C = (kp e + kd v)/g at hover, the inner
+/// loop's q~_I = (phi - phi_C)/2). The plant is a chain of integrators (A^4 = 0), so
+/// the discretization below is exact.
+pub fn cascade_zoh_matrix(
+    j: f64,
+    g: &crate::params::Gains,
+    grav: f64,
+    h: f64,
+) -> nalgebra::Matrix4<f64> {
+    use nalgebra::{Matrix4, RowVector4, Vector4};
+    let a = Matrix4::new(
+        0.0, 1.0, 0.0, 0.0, //
+        0.0, 0.0, -grav, 0.0, //
+        0.0, 0.0, 0.0, 1.0, //
+        0.0, 0.0, 0.0, 0.0,
+    );
+    let b = Vector4::new(0.0, 0.0, 0.0, 1.0 / j);
+    let (a2, i4) = (a * a, Matrix4::identity());
+    let a3 = a2 * a;
+    let phi = i4 + a * h + a2 * (h * h / 2.0) + a3 * (h * h * h / 6.0);
+    let gam = (i4 * h + a * (h * h / 2.0) + a2 * (h * h * h / 6.0) + a3 * (h.powi(4) / 24.0)) * b;
+    let k = RowVector4::new(
+        0.5 * g.hp * g.kp / grav,
+        0.5 * g.hp * g.kd / grav,
+        -0.5 * g.hp,
+        -g.hd,
+    );
+    phi + gam * k
 }
 
-/// The largest erg_step whose sampled-data inner loop has a radius below 1 (bisection).
+/// Spectral radius of a real 4x4 matrix (its complex eigenvalues, by a Schur
+/// decomposition with a bounded number of iterations: +inf if it does not converge,
+/// which refuses the design rather than hang).
+fn radius4(m: &nalgebra::Matrix4<f64>) -> f64 {
+    match nalgebra::linalg::Schur::try_new(*m, 1e-15, 2000) {
+        Some(schur) => schur
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, |a: f64, b| if b.is_nan() || b > a { b } else { a }),
+        None => f64::INFINITY,
+    }
+}
+
+/// The spectral radius of the sampled-data cascade linearized at hover: the largest of
+/// the horizontal axes' [`cascade_zoh_matrix`] and the yaw axis' [`zoh_matrix`] over J's
+/// principal moments, and of the vertical loop (e'' = -kp e - kd v, u held). Below 1:
+/// hover is locally exponentially stable for the controller as sampled (Lyapunov's
+/// indirect method); the paper's continuous-time analysis needs this and assumes it.
+pub fn zoh_radius(design: &Design) -> f64 {
+    let p = &design.params;
+    let (g, h, grav) = (&p.gains, p.erg.erg_step, p.vehicle.g);
+    let eig = nalgebra::SymmetricEigen::new(p.vehicle.j).eigenvalues;
+    let vertical = Matrix2::new(
+        1.0 - 0.5 * g.kp * h * h,
+        h - 0.5 * g.kd * h * h,
+        -g.kp * h,
+        1.0 - g.kd * h,
+    );
+    eig.iter()
+        .map(|&j| {
+            let horizontal = radius4(&cascade_zoh_matrix(j, g, grav, h));
+            horizontal.max(radius2(&zoh_matrix(j, g.hp, g.hd, h)))
+        })
+        .fold(
+            radius2(&vertical),
+            |a: f64, b| if b.is_nan() || b > a { b } else { a },
+        )
+}
+
+/// The largest erg_step whose sampled-data cascade has a radius below 1 (bisection;
+/// 0 if none).
 pub fn erg_step_limit(design: &Design) -> f64 {
     let mut d = design.clone();
     let (mut lo, mut hi) = (0.0, 0.2);
@@ -661,10 +728,10 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
     let seed = SEED as f64;
     rows.push(
         Guarantee::new(
-            "sampled_data_inner_loop",
+            "sampled_data_cascade",
             kind,
-            sampled_if(c.zoh_radius < ZOH_RADIUS_MAX),
-            "the inner loop linearized at hover with the PD torque held over erg_step (zero-order hold): spectral radius < 1 per principal axis of J (exact for the linearization; a radius >= 1 is refused)",
+            if c.zoh_radius < ZOH_RADIUS_MAX { Status::Proved } else { Status::NotCovered },
+            "local exponential stability of hover for the cascade as sampled (Lyapunov's indirect method): the linearization with (T, tau) held over erg_step (exact discretization, zoh_radius) has spectral radius < 1 on every axis; a radius >= 1 is refused",
         )
         .with("spectral_radius", c.zoh_radius)
         .with("erg_step_s", p.erg.erg_step)
@@ -860,6 +927,30 @@ mod tests {
         assert!(radius2(&zoh_matrix(j, hp, hd, 0.001)) < 1.0);
         assert!(radius2(&zoh_matrix(j, hp, hd, 0.003)) < 1.0);
         assert!(radius2(&zoh_matrix(j, hp, hd, 0.0045)) > 1.0);
+    }
+
+    #[test]
+    fn the_cascade_is_refused_where_the_inner_loop_is_too_slow_for_the_outer_one() {
+        use crate::params::{Gains, Params};
+        let mut p = Params::paper();
+        let d = crate::design::Design::new(&p).unwrap();
+        assert!(d.certificate.zoh_radius < 1.0);
+        // the falsifier's counterexample (README "The falsifier"): hp / (2 hd) ~ 1.1 rad/s
+        p.gains = Gains {
+            kp: 1.1920746820587427,
+            kd: 0.9637449005190165,
+            hp: 12.23109282675551,
+            hd: 5.493394193575596,
+        };
+        p.limits.dalpha = 22.10380040749007f64.to_radians();
+        let err = crate::design::Design::new(&p).unwrap_err().to_string();
+        assert!(
+            err.contains("erg_step") && err.contains("spectral radius"),
+            "{err}"
+        );
+        // the same cascade in continuous time: its 4x4 generator has a root in the RHP
+        let m = cascade_zoh_matrix(0.0082, &p.gains, 9.81, 1e-4);
+        assert!(radius4(&m) > 1.0);
     }
 
     #[test]

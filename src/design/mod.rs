@@ -202,11 +202,11 @@ impl Design {
             return Err(ParamError::invalid(
                 "erg_step",
                 format!(
-                    "{} s (spectral radius {zoh:.4}; below {:.6} s it is < 1)",
+                    "{} s (spectral radius {zoh:.4}; it is < 1 below erg_step = {:.6} s, 0: for no erg_step with these gains)",
                     d.params.erg.erg_step,
                     certificate::erg_step_limit(&d)
                 ),
-                "the inner loop with the torque held over erg_step must be stable (certificate::zoh_radius < 1)",
+                "hover must be stable for the cascade sampled at erg_step (the linearization's spectral radius certificate::zoh_radius < 1)",
             ));
         }
         let cert = certificate::certify(&d);
