@@ -25,8 +25,10 @@
 //!   usage (Lemma 1, Prop. 2 and Theorem 1's coupling, sampled) and, with the robust
 //!   margin, a second set under a constant disturbance of norm d_max.
 //! - **The trajectory margins' tightening** ([`predicted`]): from states on the boundary
-//!   of the set the prediction accepts (untightened), the true sampled-data closed loop
-//!   against the prediction's grid values, between grid points; the worst excess times
+//!   of the set the prediction accepts (untightened; half of them with the attitude near
+//!   q_C and small rates, as a governed flight has them, half in random directions) and
+//!   from states later on their own flights, the true sampled-data closed loop against
+//!   the prediction's grid values, between grid points; the worst excess times
 //!   [`SAFETY_FACTOR`] is this design's [`Tightening`] (no constant tuned on one
 //!   scenario). The terminal condition's tightening is measured at every checked grid
 //!   point, as the margins use the best of them.
@@ -61,20 +63,6 @@ pub const PREDICTED_SECONDS: f64 = 3.0;
 pub const MAX_SAMPLES_PER_FLIGHT: usize = 4000;
 /// Every sampled bound is applied times this factor.
 pub const SAFETY_FACTOR: f64 = 1.5;
-/// The trajectory tightening's floor: the excess measured on governed flights of the
-/// paper's vehicle (`tests/prediction.rs`, five scenarios) times a safety factor. The
-/// boundary states [`predicted`] samples under-estimate the excess of governed flights
-/// by up to ~10x on that vehicle (thrust): until a rigorous or flight-based bound
-/// replaces it, a design's tightening is the larger of its own sampled one and this
-/// (the guarantee row shows both). Open: README "Where the guarantees end".
-pub const TIGHTENING_FLOOR: Tightening = Tightening {
-    thrust: 0.05,
-    torque: 0.005,
-    alpha: 0.005,
-    position: 0.05,
-    terminal: 0.02,
-};
-
 /// Largest accepted spectral radius of the sampled-data inner loop.
 pub const ZOH_RADIUS_MAX: f64 = 1.0;
 
@@ -557,14 +545,20 @@ pub fn predicted(design: &Design) -> (Tightening, f64) {
     let accepted = |x: &State, qt: &UnitQuaternion<f64>| {
         let c0 = cascade_yaw(&p.vehicle, &p.gains, x, &Vector3::zeros(), qt);
         let s = trajectory::slacks(&d, x, &Vector3::zeros(), qt, &c0);
-        s.thrust >= 0.0 && s.torque >= 0.0 && s.alpha >= 0.0 && s.terminal >= 0.0
+        s.thrust >= 0.0 && s.torque >= 0.0 && s.alpha >= 0.0
     };
     // grid values of one prediction: (T, |tau|, q~_R, p, terminal fraction or NaN)
     let mut grid: Vec<(f64, f64, f64, Vector3<f64>, f64)> = Vec::with_capacity(n_grid + 1);
     // the true flight: (x, T, |tau|, alpha~) at every controller sample
     let mut truth: Vec<(State, f64, f64, f64)> = Vec::with_capacity(2 * samples + 1);
-    for _ in 0..PREDICTED_SAMPLES {
-        let dir = Direction::draw(&mut rng);
+    for n in 0..PREDICTED_SAMPLES {
+        let mut dir = Direction::draw(&mut rng);
+        if n % 2 == 1 {
+            // a governed flight's states: the attitude near q_C, the rates small (large
+            // position and velocity errors bound these boundary states, not the torque)
+            dir.angle *= 0.02;
+            dir.omega *= 0.02;
+        }
         let s = boundary(
             |s| {
                 let (x, qt) = state_at(&d, &dir, s);
@@ -619,14 +613,16 @@ pub fn predicted(design: &Design) -> (Tightening, f64) {
             }
         }
     }
-    let (f, fl) = (SAFETY_FACTOR, &TIGHTENING_FLOOR);
+    // SAFETY_FACTOR times the worst excess, plus the rounding of the compared values
+    let (f, lim) = (SAFETY_FACTOR, &p.limits);
+    let round = 1e-12;
     (
         Tightening {
-            thrust: (f * worst.thrust).max(fl.thrust),
-            torque: (f * worst.torque).max(fl.torque),
-            alpha: (f * worst.alpha).max(fl.alpha),
-            position: (f * worst.position).max(fl.position),
-            terminal: (f * worst.terminal).max(fl.terminal),
+            thrust: f * worst.thrust + round * lim.t_max,
+            torque: f * worst.torque + round * lim.tau_max,
+            alpha: f * worst.alpha + round * lim.dalpha,
+            position: f * worst.position + round,
+            terminal: f * worst.terminal + round,
         },
         PREDICTED_SAMPLES as f64,
     )
@@ -780,7 +776,6 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
         .with("tau_max_Nm", lim.tau_max)
         .with("gamma_tau", design.gamma_tau)
         .with("trajectory_tightening_Nm", c.tightening.torque)
-        .with("trajectory_floor_Nm", TIGHTENING_FLOOR.torque)
         .with("samples", h.samples)
         .with("seed", seed)
         .with("worst_ratio", h.torque_ratio),
@@ -831,7 +826,6 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
                 "the best checked grid point's normalized Lyapunov margin minus this design's sampled terminal tightening (measured at every checked point, as used) >= 0; the set is the Lyapunov margins' invariant set (their rows)",
             )
             .with("tightening", c.tightening.terminal)
-            .with("floor", TIGHTENING_FLOOR.terminal)
             .with("samples", c.predicted_samples)
             .with("seed", seed),
         );

@@ -199,13 +199,21 @@ impl Design {
         // sampled bounds of the paper's design, and the thresholds tightened by them
         let zoh = certificate::zoh_radius(&d);
         if zoh >= certificate::ZOH_RADIUS_MAX {
+            let limit = certificate::erg_step_limit(&d);
+            let value = if limit > 0.0 {
+                format!(
+                    "{} s (spectral radius {zoh:.6}; it is < 1 below erg_step = {limit:.6} s)",
+                    d.params.erg.erg_step
+                )
+            } else {
+                format!(
+                    "{} s (spectral radius {zoh:.6} for every erg_step: the inner loop is too slow for the outer one, raise hp or lower kp, kd)",
+                    d.params.erg.erg_step
+                )
+            };
             return Err(ParamError::invalid(
                 "erg_step",
-                format!(
-                    "{} s (spectral radius {zoh:.4}; it is < 1 below erg_step = {:.6} s, 0: for no erg_step with these gains)",
-                    d.params.erg.erg_step,
-                    certificate::erg_step_limit(&d)
-                ),
+                value,
                 "hover must be stable for the cascade sampled at erg_step (the linearization's spectral radius certificate::zoh_radius < 1)",
             ));
         }
