@@ -315,16 +315,21 @@ def check_circulation_a():
     assert cos < math.cos(math.radians(45)), (a, b)
 
 
+#: a slow inner loop (scenarios/paper_motors30.toml): sampled at 10 ms its cascade is
+#: stable, the paper's hp, hd are refused there (design::certificate::zoh_radius)
+SLOW = {"hp": 0.96, "hd": 0.12}
+
+
 def check_erg_step():
     # the controller samples every erg_step: with 10 ms, T changes only every 10th ms
-    rows = fly(0.2, controller_params={"erg_step": 0.01})
+    rows = fly(0.2, controller_params={**SLOW, "erg_step": 0.01})
     changes = np.nonzero(np.diff(cl.col(rows, "T")))[0] + 1
     assert len(changes) > 5 and np.all(changes % 10 == 0), changes
     base = np.nonzero(np.diff(cl.col(baseline_of(0.2), "T")))[0] + 1
     assert len(base) > 150  # every 1 ms sample by default
     # and w advances by erg_step * Delta_w per sample (eq. 29)
-    s = first({"erg_step": 0.01}, n=1, step=None)
-    s2 = samples({"erg_step": 0.01}, n=2, step=0.01)
+    s = first({**SLOW, "erg_step": 0.01}, n=1, step=None)
+    s2 = samples({**SLOW, "erg_step": 0.01}, n=2, step=0.01)
     assert s2[1]["w_y"] == pytest.approx(0.01 * s[0]["delta_w"], rel=1e-12)
 
 
@@ -488,6 +493,25 @@ def check_kappa_terminal():
     assert slow < fast, (fast, slow)
 
 
+def check_strict():
+    # an inner loop barely faster than the outer one (the falsifier's find, README "The
+    # falsifier"): the held-reference flights do not settle inside the safe set, so the
+    # guarantee table's rows are not covered: logged as warnings with strict = 0, an
+    # initialization error with strict = 1
+    params = {"kp": 0.9806, "kd": 0.73305, "hp": 19.2662, "hd": 5.8796,
+              "dalpha_deg": 36.9, "tau_max": 0.282}
+    log = cl.Log()
+    samples({**params, "strict": 0}, n=1, log=log, categories=["logDesign"])
+    text = "\n".join(m[3] for m in log.messages)
+    assert "guarantee: [not_covered] small_gain_theorem1 (lyapunov)" in text, text
+    assert "margins: lyapunov" in text
+    with pytest.raises(Exception, match="strict = 1"):
+        samples({**params, "strict": 1}, n=1)
+    # a covered design is accepted with strict = 1
+    first({"strict": 1})
+
+
+CHECKS["strict"] = check_strict
 CHECKS["dsm"] = check_dsm
 CHECKS["horizon_s"] = check_horizon_s
 CHECKS["kappa_terminal"] = check_kappa_terminal

@@ -52,7 +52,7 @@ use serde::Serialize;
 /// Seed of every sample drawn here.
 pub const SEED: u64 = 0x5eed_0018;
 /// Initial states sampled on the Lyapunov safe set's boundary.
-pub const HELD_SAMPLES: usize = 24;
+pub const HELD_SAMPLES: usize = 32;
 /// Initial states sampled on the boundary of the set the prediction accepts.
 pub const PREDICTED_SAMPLES: usize = 16;
 /// How long each held-reference flight lasts \[s\].
@@ -495,8 +495,14 @@ pub fn held(design: &Design, d_norm: f64) -> Held {
         final_fraction: f64::INFINITY,
         ..Held::default()
     };
-    for _ in 0..HELD_SAMPLES {
-        let dir = Direction::draw(&mut rng);
+    for n in 0..HELD_SAMPLES {
+        let mut dir = Direction::draw(&mut rng);
+        if n % 2 == 1 {
+            // as in a governed flight: the attitude near q_C, small rates; the outer
+            // loop's levels bound these states and move q_C the fastest
+            dir.angle *= 0.02;
+            dir.omega *= 0.02;
+        }
         let dist = d_norm * Vector3::from(rng.unit3());
         let s = boundary(
             |s| {
@@ -867,6 +873,16 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
                 .with("seed", seed)
                 .with("worst_ratio", dh.alpha_ratio),
         );
+    }
+    if h.final_fraction <= 0.0 {
+        // every sampled row rests on the held flights settling inside the safe set
+        for g in rows.iter_mut().filter(|g| g.status == Status::Sampled) {
+            g.status = Status::NotCovered;
+            g.basis = format!(
+                "the held-reference flights do not all end inside the safe set (small_gain_theorem1 not covered), so the sampled argument does not hold; was: {}",
+                g.basis
+            );
+        }
     }
     rows
 }

@@ -218,6 +218,18 @@ impl Design {
             ));
         }
         let cert = certificate::certify(&d);
+        if cert.alpha_tightening >= 0.5 * lim.dalpha {
+            return Err(ParamError::invalid(
+                "dalpha_deg",
+                format!(
+                    "{:.4} (the held-reference flights overshoot it by {:.4} deg: the margins would enforce {:.4} deg)",
+                    lim.dalpha.to_degrees(),
+                    (cert.alpha_tightening / certificate::SAFETY_FACTOR).to_degrees(),
+                    (lim.dalpha - cert.alpha_tightening).to_degrees()
+                ),
+                "the attitude's sampled overshoot must leave at least half of Delta-alpha to enforce (an inner loop too slow for the outer one: raise hp, or lower kp, kd)",
+            ));
+        }
         let t_eff = lim.t_max - cert.thrust_tightening - cert.robust_thrust;
         if t_eff <= veh.m * veh.g {
             return Err(ParamError::invalid(

@@ -169,6 +169,7 @@ variables! {
         N_SPHERES = V::int_param("n_spheres", 1, "Number of spheres (FMI 2.0: sphere1..sphere4 used; FMI 3.0: the length of sphere_center, sphere_R)").range(0.0, 4.0).structural(MAX_CONSTRAINTS),
         HOLD_UNTIL_MEASURED = V::int_param("hold_until_measured", 0, "1: before the first valid measurement, a step whose measured state (p, v, q, omega) is all zero (no measurement yet: q = 0 is not a rotation) holds the governor and outputs a zero command (active_constraint = 0) instead of failing, for masters without initial value propagation (fmpy simulate_ssp); 0: such a step is an error").range(0.0, 1.0),
         DSM = V::int_param("dsm", 0, "Dynamic safety margins: 0 Lyapunov (the paper's, section 5), 1 trajectory (predicted closed loop with (w, theta) held + Lyapunov terminal set)").range(0.0, 1.0),
+        STRICT = V::int_param("strict", 0, "1: a design whose guarantee table (logDesign) has a row not covered is an error in exitInitializationMode; 0: such rows are logged as warnings").range(0.0, 1.0),
     }
 }
 
@@ -462,6 +463,17 @@ impl Controller {
     fn design_for(values: &Values, log: &Logger) -> Result<Design, String> {
         let d = Design::new(&params_from(values)).map_err(|e| format!("offline design: {e}"))?;
         log_design(&d, log);
+        if values[I::STRICT] == 1 {
+            let rows: Vec<String> = uav_erg::design::certificate::not_covered(&d.guarantees)
+                .map(|g| format!("{} ({})", g.constraint, g.margin))
+                .collect();
+            if !rows.is_empty() {
+                return Err(format!(
+                    "offline design: strict = 1 and the guarantee table has rows not covered: {}",
+                    rows.join(", ")
+                ));
+            }
+        }
         Ok(d)
     }
 }
