@@ -93,14 +93,14 @@ fn controller_names_are_those_of_spec_section_9() {
     }
     params += " disturbance_accel_max observer_bandwidth"; // issue 10, appended
     params += " horizon_s kappa_terminal"; // issue 11, appended
-    params += " n_walls n_spheres hold_until_measured dsm";
+    params += " n_walls n_spheres hold_until_measured dsm strict"; // strict: issue 18
     assert_eq!(names::<Controller>(Causality::Parameter).join(" "), params);
     // FMI 3.0: the same, with arrays for the walls and spheres
     let fmi3 = names_in::<Controller>(Causality::Parameter, Standard::Fmi3).join(" ");
     let (head, _) = params.split_once(" wall1_c_x").unwrap();
     assert_eq!(
         fmi3,
-        format!("{head} wall_c wall_d sphere_center sphere_R disturbance_accel_max observer_bandwidth horizon_s kappa_terminal n_walls n_spheres hold_until_measured dsm")
+        format!("{head} wall_c wall_d sphere_center sphere_R disturbance_accel_max observer_bandwidth horizon_s kappa_terminal n_walls n_spheres hold_until_measured dsm strict")
     );
     assert_eq!(names::<Plant>(Causality::Output).join(" "), state);
     assert_eq!(
