@@ -299,7 +299,7 @@ fn radius4(m: &nalgebra::Matrix4<f64>) -> f64 {
         Some(schur) => schur
             .complex_eigenvalues()
             .iter()
-            .map(|z| z.norm())
+            .map(|z| (z.re * z.re + z.im * z.im).sqrt())
             .fold(0.0, |a: f64, b| if b.is_nan() || b > a { b } else { a }),
         None => f64::INFINITY,
     }
