@@ -386,12 +386,11 @@ fn fly(a: &FlyArgs) -> Result<(), HarnessError> {
     if let Some(r) = &flight.rotors {
         record::write_rotor_csv(&out.join("rotors.csv"), &r.samples)?;
     }
-    let mut summary = record::summary_json(&flight, scenario.sim.plant_step_s)?;
-    let uncovered = crate::coverage::not_covered_line(&crate::coverage::scenario_guarantees(
-        &scenario,
-        &flight.design,
-    ));
-    summary["not_covered"] = serde_json::json!(uncovered);
+    let summary = record::summary_json(&flight, &scenario)?;
+    let uncovered = summary["not_covered"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
     record::write_summary(&out.join("summary.json"), &summary)?;
     // the design the flight used, as `uav-erg design` prints it (the flight ran, so the
     // initial condition held)

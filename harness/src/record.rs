@@ -202,9 +202,22 @@ pub fn write_rotor_csv(path: &Path, samples: &[RotorSample]) -> Result<(), Harne
 /// `erg` (bool, false for `--no-erg`), `real_time_factor` and `controller_step_s`,
 /// `plant_step_s`, and `rotor_saturated_samples`, `max_rotor_command_ratio` (the
 /// quadrotor plant's [`crate::quad::plant::RotorStats`]; null on the other plants). JSON has no infinity: a distance with nothing to measure is null.
-pub fn summary_json(flight: &Flight, plant_step_s: f64) -> Result<serde_json::Value, HarnessError> {
+pub fn summary_json(
+    flight: &Flight,
+    scenario: &uav_erg::scenario::Scenario,
+) -> Result<serde_json::Value, HarnessError> {
+    let plant_step_s = scenario.sim.plant_step_s;
     let mut v = serde_json::to_value(&flight.summary)?;
     if let Some(m) = v.as_object_mut() {
+        // the guarantee rows not covered for this scenario (crate::coverage), "" if none
+        m.insert(
+            "not_covered".into(),
+            crate::coverage::not_covered_line(&crate::coverage::scenario_guarantees(
+                scenario,
+                &flight.design,
+            ))
+            .into(),
+        );
         m.insert("erg".into(), flight.erg.into());
         m.insert(
             "margins".into(),

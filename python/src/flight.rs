@@ -77,7 +77,7 @@ pub fn fly<'py>(
         }
         None => None,
     };
-    let summary = record::summary_json(&flight, s.sim.plant_step_s).map_err(error::harness)?;
+    let summary = record::summary_json(&flight, &s).map_err(error::harness)?;
     let rep = DesignReport {
         scenario: s,
         design: flight.design.clone(),
