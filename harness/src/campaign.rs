@@ -354,6 +354,29 @@ pub fn run_case_tuned(
     })
 }
 
+/// The case's clearance: its smallest wall or sphere distance \[m\] (+inf with neither).
+pub fn clearance(l: &CaseLine) -> f64 {
+    let d = |x: Option<f64>| x.unwrap_or(f64::INFINITY);
+    d(l.min_wall_distance_m).min(d(l.min_obstacle_distance_m))
+}
+
+/// The cases `--rerun-worst k` records: every case with a violating sample, and the k
+/// with the smallest clearance (ties by case number), in case order, each once.
+pub fn worst_cases(lines: &[CaseLine], k: usize) -> Vec<u64> {
+    let mut by_clearance: Vec<&CaseLine> = lines.iter().collect();
+    by_clearance.sort_by(|a, b| {
+        clearance(a)
+            .total_cmp(&clearance(b))
+            .then(a.case.cmp(&b.case))
+    });
+    let mut cases: Vec<u64> = by_clearance.iter().take(k).map(|l| l.case).collect();
+    let v = |l: &CaseLine| l.violations.safety() + l.violations.torque > 0;
+    cases.extend(lines.iter().filter(|l| v(l)).map(|l| l.case));
+    cases.sort_unstable();
+    cases.dedup();
+    cases
+}
+
 /// Quantile q of sorted data (nearest rank); None if empty.
 fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
     if sorted.is_empty() {

@@ -176,6 +176,62 @@ pub struct FlyArgs {
     /// (without it such a flight runs with a WARNING on the summary line).
     #[arg(long)]
     pub strict: bool,
+    /// Also write a Rerun recording (.rrd; README "Seeing a flight in 3-D") to FILE
+    /// [default: DIR/flight.rrd]. Needs the `rerun` cargo feature.
+    #[arg(long, value_name = "FILE.rrd", num_args = 0..=1)]
+    #[allow(clippy::option_option)]
+    pub rerun: Option<Option<PathBuf>>,
+}
+
+/// How to get a binary with the `rerun` feature (the one line `--rerun` prints
+/// without it).
+pub const RERUN_HOW: &str =
+    "cargo run --release --features rerun --bin uav-erg -- ... (or cargo build --release -p uav-erg-harness --features rerun)";
+
+/// Fail early (before flying) when a recording is asked for without the feature.
+pub fn rerun_available(flag: &'static str) -> Result<(), HarnessError> {
+    if cfg!(feature = "rerun") {
+        Ok(())
+    } else {
+        Err(HarnessError::FeatureMissing {
+            flag,
+            feature: "rerun",
+            how: RERUN_HOW,
+        })
+    }
+}
+
+/// The recording's path: `--rerun FILE`, or `DIR/flight.rrd` for a bare `--rerun`.
+fn rerun_path(arg: Option<&Path>, out: &Path) -> PathBuf {
+    arg.map_or_else(|| out.join("flight.rrd"), Path::to_path_buf)
+}
+
+/// Write `flight`'s recording to `path` (`rerun` feature).
+#[cfg(feature = "rerun")]
+pub fn write_rerun(
+    path: &Path,
+    scenario: &Scenario,
+    flight: &crate::plant::Flight,
+) -> Result<(), HarnessError> {
+    let info = crate::output::rerun::write(path, scenario, flight, Default::default())?;
+    println!(
+        "rerun: {} ({} samples, {} predictions, {:.1} MB)",
+        info.path.display(),
+        info.samples,
+        info.predictions,
+        info.bytes as f64 / 1e6
+    );
+    Ok(())
+}
+
+/// Without the `rerun` feature: the error [`rerun_available`] gives.
+#[cfg(not(feature = "rerun"))]
+pub fn write_rerun(
+    _path: &Path,
+    _scenario: &Scenario,
+    _flight: &crate::plant::Flight,
+) -> Result<(), HarnessError> {
+    rerun_available("--rerun")
 }
 
 #[derive(Debug, Args)]
@@ -225,6 +281,11 @@ pub struct CampaignArgs {
     /// (with `scenarios/paper_trajectory.toml`'s tuning).
     #[arg(long, value_enum, default_value_t = DsmArg::Lyapunov)]
     pub dsm: DsmArg,
+    /// After the campaign, fly again with recording on the K cases of smallest
+    /// clearance and every violating case, and write DIR/rerun/case-N.rrd. Needs the
+    /// `rerun` cargo feature.
+    #[arg(long, value_name = "K")]
+    pub rerun_worst: Option<usize>,
 }
 
 /// `--dsm`: the kind of dynamic safety margin.
@@ -244,6 +305,9 @@ impl From<DsmArg> for uav_erg::params::Dsm {
 }
 
 fn campaign(a: &CampaignArgs) -> Result<(), HarnessError> {
+    if a.rerun_worst.is_some() {
+        rerun_available("--rerun-worst")?;
+    }
     if let Some(file) = &a.robustness {
         let f = crate::robustness::RobustnessFile::from_file(file)?;
         let threads = a.threads.map_or(0, |t| t as usize);
@@ -270,7 +334,34 @@ fn campaign(a: &CampaignArgs) -> Result<(), HarnessError> {
     let (lines, agg) = crate::campaign::run_range_tuned(&opts, 0, tuning.as_ref())?;
     crate::campaign::write(&a.out, &lines, &agg)?;
     println!("{}", serde_json::to_string_pretty(&agg)?);
+    if let Some(k) = a.rerun_worst {
+        let cases = crate::campaign::worst_cases(&lines, k);
+        record_cases(a, &cases, tuning.as_ref())?;
+    }
     println!("-> {}", a.out.display());
+    Ok(())
+}
+
+/// `--rerun-worst`: fly `cases` again (same seed, recording on; parry geometry as
+/// `fly`) and write `DIR/rerun/case-N.rrd`.
+fn record_cases(
+    a: &CampaignArgs,
+    cases: &[u64],
+    tuning: Option<&uav_erg::params::ErgTuning>,
+) -> Result<(), HarnessError> {
+    let dir = a.out.join("rerun");
+    std::fs::create_dir_all(&dir).map_err(HarnessError::io(&dir))?;
+    let opts = FlyOptions {
+        plant: a.plant,
+        erg: true,
+        record: true,
+        progress: false,
+    };
+    for &case in cases {
+        let (scenario, _, _) = crate::campaign::generate_tuned(a.seed, case, tuning)?;
+        let flight = fly_scenario(&scenario, &opts)?;
+        write_rerun(&dir.join(format!("case-{case}.rrd")), &scenario, &flight)?;
+    }
     Ok(())
 }
 
@@ -362,6 +453,9 @@ fn design(a: &DesignArgs) -> Result<(), HarnessError> {
 }
 
 fn fly(a: &FlyArgs) -> Result<(), HarnessError> {
+    if a.rerun.is_some() {
+        rerun_available("--rerun")?;
+    }
     let scenario = load(&a.scenario)?;
     let out = a.out.clone().unwrap_or_else(|| {
         PathBuf::from("out").join(format!(
@@ -407,6 +501,9 @@ fn fly(a: &FlyArgs) -> Result<(), HarnessError> {
     std::fs::write(&design_txt, rep.text()).map_err(HarnessError::io(&design_txt))?;
     if !a.no_figures {
         figures::draw_all(&out, &scenario, &flight)?;
+    }
+    if let Some(arg) = &a.rerun {
+        write_rerun(&rerun_path(arg.as_deref(), &out), &scenario, &flight)?;
     }
     println!("{} -> {}", one_line(&flight), out.display());
     if !uncovered.is_empty() {

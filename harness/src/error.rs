@@ -26,6 +26,16 @@ pub enum HarnessError {
     /// Drawing a figure failed.
     #[error("figure {}: {reason}", path.display())]
     Figure { path: PathBuf, reason: String },
+    /// Writing a Rerun recording failed (`--rerun`, `--rerun-worst`).
+    #[error("rerun recording {}: {reason}", path.display())]
+    Rerun { path: PathBuf, reason: String },
+    /// A flag needs a cargo feature this binary was built without.
+    #[error("{flag} needs the `{feature}` feature: rebuild with `{how}`")]
+    FeatureMissing {
+        flag: &'static str,
+        feature: &'static str,
+        how: &'static str,
+    },
     /// Serializing JSON failed.
     #[error("json: {0}")]
     Json(#[from] serde_json::Error),

@@ -10,6 +10,7 @@ pub mod experiments;
 pub mod figures;
 pub mod footprint;
 pub mod mpc;
+pub mod output;
 pub mod plant;
 pub mod quad;
 pub mod rapier_plant;
