@@ -499,8 +499,7 @@ impl<'a> Writer<'a> {
                 format!("world/vehicle/rotors/{}", k + 1),
                 &rr::Arrows3D::from_vectors([v3(&v)])
                     .with_origins([v3(arm)])
-                    .with_colors([rgba(255, 140, 0, 255)])
-                    .with_labels([format!("{w:.0} rad/s")]),
+                    .with_colors([rgba(255, 140, 0, 255)]),
             )?;
         }
         let mut speeds = rs.w.to_vec();
