@@ -186,7 +186,7 @@ pub struct FlyArgs {
 /// How to get a binary with the `rerun` feature (the one line `--rerun` prints
 /// without it).
 pub const RERUN_HOW: &str =
-    "cargo run --release --features rerun --bin uav-erg -- ... (or cargo build --release -p uav-erg-harness --features rerun)";
+    "cargo run --release -p uav-erg-harness --features rerun --bin uav-erg -- ...";
 
 /// Fail early (before flying) when a recording is asked for without the feature.
 pub fn rerun_available(flag: &'static str) -> Result<(), HarnessError> {

@@ -45,9 +45,13 @@ pub fn trajectory_columns() -> Vec<&'static str> {
 /// `columns` (names), `data` (float64 array, one row per controller sample, the rows of
 /// trajectory.csv), `trajectory` ({column: 1-D array}), `summary` (summary.json),
 /// `design` (design.json), `rotors` (the quadrotor plant's rotors.csv as {column: 1-D
-/// array}; None on the other plants).
+/// array}; None on the other plants), `rerun` (the recording's path, or None).
+///
+/// `rerun`: also write the flight's Rerun recording there (the CLI's `--rerun`: the
+/// harness's writer, `uav_erg_harness::output::rerun`); needs `record` and an
+/// extension module built with the `rerun` feature ([`HAS_RERUN`]).
 #[pyfunction]
-#[pyo3(signature = (scenario, plant="ideal", erg=true, record=true, progress=false))]
+#[pyo3(signature = (scenario, plant="ideal", erg=true, record=true, progress=false, rerun=None))]
 pub fn fly<'py>(
     py: Python<'py>,
     scenario: &Scenario,
@@ -55,7 +59,11 @@ pub fn fly<'py>(
     erg: bool,
     record: bool,
     progress: bool,
+    rerun: Option<std::path::PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    if rerun.is_some() {
+        rerun_available(record)?;
+    }
     let kind = plant_kind(plant)?;
     let s = scenario.inner.clone();
     let opts = FlyOptions {
@@ -67,6 +75,11 @@ pub fn fly<'py>(
     let (flight, s) = py
         .detach(move || fly_scenario(&s, &opts).map(|f| (f, s)))
         .map_err(error::harness)?;
+    if let Some(path) = &rerun {
+        let (f, sc) = (&flight, &s);
+        py.detach(|| write_rerun(path, sc, f))
+            .map_err(error::harness)?;
+    }
     let columns = trajectory_columns();
     let (data, traj) = table(py, &columns, flight.samples.iter().map(record::row))?;
     // the quadrotor's rotors.csv, as {column: array}; None on the other plants
@@ -88,9 +101,55 @@ pub fn fly<'py>(
     out.set_item("data", data)?;
     out.set_item("trajectory", traj)?;
     out.set_item("rotors", rotors)?;
+    out.set_item("rerun", rerun)?;
     out.set_item("summary", dict_of(py, &summary)?)?;
     out.set_item("design", dict_of(py, &rep.json())?)?;
     Ok(out)
+}
+
+/// Whether this extension module was built with the `rerun` feature.
+pub const HAS_RERUN: bool = cfg!(feature = "rerun");
+
+/// How to build the extension module with the `rerun` feature.
+const RERUN_HOW: &str = "MATURIN_PEP517_ARGS=\"--features rerun\" pip install ./python";
+
+/// `fly(..., rerun=...)`'s preconditions: the feature, and recorded samples.
+fn rerun_available(record: bool) -> PyResult<()> {
+    if !HAS_RERUN {
+        return Err(error::harness(
+            uav_erg_harness::HarnessError::FeatureMissing {
+                flag: "fly(rerun=...)",
+                feature: "rerun",
+                how: RERUN_HOW,
+            },
+        ));
+    }
+    if !record {
+        return Err(error::invalid(
+            "rerun",
+            "record=False",
+            "a recording needs the flight's samples: record=True",
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(feature = "rerun")]
+fn write_rerun(
+    path: &std::path::Path,
+    scenario: &uav_erg::scenario::Scenario,
+    flight: &uav_erg_harness::plant::Flight,
+) -> Result<(), uav_erg_harness::HarnessError> {
+    uav_erg_harness::output::rerun::write(path, scenario, flight, Default::default()).map(|_| ())
+}
+
+#[cfg(not(feature = "rerun"))]
+fn write_rerun(
+    _path: &std::path::Path,
+    _scenario: &uav_erg::scenario::Scenario,
+    _flight: &uav_erg_harness::plant::Flight,
+) -> Result<(), uav_erg_harness::HarnessError> {
+    Ok(())
 }
 
 /// Rows of f64 as a float64 array (one row per entry) and as {column: 1-D array}.

@@ -32,6 +32,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(robustness::robustness_cases, m)?)?;
     m.add_function(wrap_pyfunction!(robustness::robustness_merge, m)?)?;
     m.add("UNIT_QUATERNION_TOL", classes::UNIT_TOL)?;
+    m.add("HAS_RERUN", flight::HAS_RERUN)?;
     error::register(m)?;
     Ok(())
 }

@@ -20,6 +20,7 @@ Ray), :mod:`uav_erg.tune` (ERG tuning on Ray Tune).
 """
 
 from ._native import (
+    HAS_RERUN,
     UNIT_QUATERNION_TOL,
     Campaign,
     Design,
@@ -44,6 +45,7 @@ from ._native import (
 )
 
 __all__ = [
+    "HAS_RERUN",
     "UNIT_QUATERNION_TOL",
     "Campaign",
     "Design",

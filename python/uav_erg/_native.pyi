@@ -12,6 +12,8 @@ StateLike = Sequence[float] | npt.NDArray[np.float64] | Mapping[str, Sequence[fl
 Vec3 = Sequence[float] | npt.NDArray[np.float64]
 
 UNIT_QUATERNION_TOL: float
+HAS_RERUN: bool
+"""Whether the extension module was built with the `rerun` feature (fly(..., rerun=path))."""
 
 class UavErgError(Exception): ...
 
@@ -91,6 +93,7 @@ class Flight(TypedDict):
     summary: dict[str, Any]
     design: dict[str, Any]
     rotors: dict[str, npt.NDArray[np.float64]] | None
+    rerun: PathLike[str] | None
 
 def fly(
     scenario: Scenario,
@@ -98,6 +101,7 @@ def fly(
     erg: bool = True,
     record: bool = True,
     progress: bool = False,
+    rerun: str | PathLike[str] | None = None,
 ) -> Flight: ...
 def plant_names() -> list[str]: ...
 def robustness_classes(file_text: str) -> list[str]: ...
