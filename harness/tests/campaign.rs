@@ -95,3 +95,23 @@ fn generated_scenarios_meet_the_assumptions() {
         }
     }
 }
+
+#[test]
+fn rerun_worst_picks_the_smallest_clearances_and_every_violating_case() {
+    let (mut lines, _) = campaign::run(&opts(6, 1, 5)).unwrap();
+    let mut by: Vec<(f64, u64)> = lines
+        .iter()
+        .map(|l| (campaign::clearance(l), l.case))
+        .collect();
+    by.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut want: Vec<u64> = by.iter().take(2).map(|c| c.1).collect();
+    want.sort_unstable();
+    assert_eq!(campaign::worst_cases(&lines, 2), want);
+    assert!(campaign::worst_cases(&lines, 0).is_empty());
+    assert_eq!(campaign::worst_cases(&lines, 100).len(), 6);
+    // a violating case is recorded whatever its clearance
+    let far = by.last().unwrap().1;
+    let l = lines.iter_mut().find(|l| l.case == far).unwrap();
+    l.violations.wall = 1;
+    assert!(campaign::worst_cases(&lines, 0) == vec![far]);
+}

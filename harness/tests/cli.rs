@@ -569,3 +569,53 @@ fn bad_rotor_input_exits_2_naming_field_value_and_rule() {
     });
     assert_one_line_error(&p, &["tau_motor", "unknown field"]);
 }
+
+/// Without the `rerun` feature, `--rerun` and `--rerun-worst` exit 2 (before flying)
+/// with the one line that says how to rebuild.
+#[cfg(not(feature = "rerun"))]
+#[test]
+fn rerun_without_the_feature_exits_2_with_how_to_enable_it() {
+    let out = out_dir("rerun-off");
+    for args in [
+        vec![
+            "fly",
+            paper().to_str().unwrap(),
+            "--rerun",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        vec![
+            "campaign",
+            "--cases",
+            "1",
+            "--rerun-worst",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    ] {
+        let o = uav_erg(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let e = stderr(&o);
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(
+            e.contains("needs the `rerun` feature") && e.contains("--features rerun"),
+            "{e}"
+        );
+    }
+    assert!(!out.exists(), "nothing written");
+}
+
+/// With the feature: a short flight's recording next to trajectory.csv.
+#[cfg(feature = "rerun")]
+#[test]
+fn rerun_writes_flight_rrd_beside_the_csv() {
+    let out = out_dir("rerun-on");
+    let o = fly(&paper(), &out, &["--rerun", "--no-figures"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rrd = out.join("flight.rrd");
+    assert!(std::fs::metadata(&rrd)
+        .map(|m| m.len() > 1000)
+        .unwrap_or(false));
+    assert!(stdout(&o).contains("rerun: "), "{}", stdout(&o));
+}
