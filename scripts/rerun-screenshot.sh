@@ -4,7 +4,7 @@
 # `rerun` cargo feature), then open it in rerun-sdk's native viewer under Xvfb (software
 # Vulkan, mesa's llvmpipe) with the layout of scripts/rerun_blueprint.py and save a
 # screenshot. Needs .venv with python/requirements-test.txt (scripts/test-python.sh) and
-# `apt-get install -y xvfb xauth mesa-vulkan-drivers`.
+# `apt-get install -y xvfb xauth mesa-vulkan-drivers` (and xdotool).
 # Usage: bash scripts/rerun-screenshot.sh [OUT.png]
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -19,7 +19,9 @@ export RERUN_ANALYTICS=0
 rm -rf "$DIR/split" && mkdir -p "$DIR/split"
 "$VENV/bin/rerun" rrd split -o "$DIR/split" --timeline sim_time -t 7000000000 "$DIR/flight.rrd"
 "$VENV/bin/python" scripts/rerun_blueprint.py "$DIR/layout.rbl"
-xvfb-run -a -s "-screen 0 1920x1080x24" \
-  "$VENV/bin/rerun" "$DIR"/split/flight_0ns__7s.rrd "$DIR/layout.rbl" \
-  --screenshot-to "$PNG" --window-size 1600x900
+# the pointer moved off the views (xdotool, if installed) so that no hover tooltip shows
+xvfb-run -a -s "-screen 0 1920x1080x24" sh -c '
+  (sleep 5; command -v xdotool >/dev/null && xdotool mousemove 1900 1070) &
+  exec "$0" "$1" "$2" --screenshot-to "$3" --window-size 1600x900' \
+  "$VENV/bin/rerun" "$DIR"/split/flight_0ns__7s.rrd "$DIR/layout.rbl" "$PNG"
 echo "-> $PNG"

@@ -23,13 +23,13 @@ def blueprint() -> rrb.Blueprint:
             position=[-62.0, 2.0, -40.0], look_target=[-4.0, 34.0, 0.0], eye_up=UP
         ),
     )
-    # the vehicle close up at 7 s, the camera following it
+    # the vehicle close up at 7 s (a fixed eye: in the viewer, double-click
+    # /world/vehicle to follow it)
     vehicle = rrb.Spatial3DView(
         origin="/world",
         name="vehicle, rotors, w and the prediction",
         eye_controls=rrb.EyeControls3D(
-            position=[-16.0, 20.0, -4.0], look_target=[-10.3, 25.2, -0.6], eye_up=UP,
-            tracking_entity="/world/vehicle",
+            position=[-16.0, 20.0, -4.0], look_target=[-10.3, 25.2, -0.6], eye_up=UP
         ),
     )
     plots = rrb.Vertical(
