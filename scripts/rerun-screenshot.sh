@@ -24,4 +24,10 @@ xvfb-run -a -s "-screen 0 1920x1080x24" sh -c '
   (sleep 5; command -v xdotool >/dev/null && xdotool mousemove 1900 1070) &
   exec "$0" "$1" "$2" --screenshot-to "$3" --window-size 1600x900' \
   "$VENV/bin/rerun" "$DIR"/split/flight_0ns__7s.rrd "$DIR/layout.rbl" "$PNG"
+# the viewer renders at scale 2: halve it (Pillow, a rerun-sdk dependency) to ~0.6 MB
+"$VENV/bin/python" -c '
+import sys
+from PIL import Image
+im = Image.open(sys.argv[1]).convert("RGB")
+im.resize((im.width // 2, im.height // 2), Image.LANCZOS).save(sys.argv[1], optimize=True)' "$PNG"
 echo "-> $PNG"
