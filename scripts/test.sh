@@ -30,7 +30,7 @@ if [ -f scripts/test-fmu.sh ]; then
   bash scripts/test-fmu.sh
 fi
 if [ -f scripts/test-python.sh ]; then
-  echo "== Python package tests (uav_erg: PyO3, Ray, RotorPy)"
+  echo "== Python package tests (uav_erg: PyO3, Ray, RotorPy; Rerun recordings: python/tests/test_rerun.py builds the rerun feature)"
   bash scripts/test-python.sh
 fi
 if [ -f scripts/test-quad.sh ]; then

@@ -284,7 +284,7 @@ pub struct CampaignArgs {
     /// After the campaign, fly again with recording on the K cases of smallest
     /// clearance and every violating case, and write DIR/rerun/case-N.rrd. Needs the
     /// `rerun` cargo feature.
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", conflicts_with = "robustness")]
     pub rerun_worst: Option<usize>,
 }
 
