@@ -54,6 +54,10 @@ def _build_rerun_cli(dest: Path) -> Path:
 @pytest.fixture(scope="module")
 def flight(tmp_path_factory) -> Path:
     """DIR of `fly paper_trajectory --plant quadrotor --rerun --no-figures`."""
+    if not (os.environ.get("UAV_ERG_RERUN_CLI") or os.environ.get("UAV_ERG_RERUN_TEST") == "1"):
+        # the feature's cold build adds ~20 min to the suite (README "Seeing a flight in
+        # 3-D"): opt in with UAV_ERG_RERUN_TEST=1, or give a built binary
+        pytest.skip("set UAV_ERG_RERUN_TEST=1 (builds the rerun feature) or UAV_ERG_RERUN_CLI")
     tmp = tmp_path_factory.mktemp("rerun")
     exe = Path(os.environ.get("UAV_ERG_RERUN_CLI") or _build_rerun_cli(tmp / "uav-erg"))
     out = tmp / "out"
