@@ -187,6 +187,29 @@ pub struct DesignChoices {
     pub eta: Option<f64>,
 }
 
+/// The measurement noise the controller is fed (zero: exact sensing), per axis, as the
+/// scenario's `[sensing]` declares it: the design reserves margin for it
+/// (`design::noise`, SPEC section 15).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct MeasurementNoise {
+    /// Standard deviations of the position \[m\], velocity \[m/s\], attitude (a small body
+    /// rotation) \[rad\] and angular-rate \[rad/s\] noise, per axis.
+    pub sigma_p: f64,
+    pub sigma_v: f64,
+    pub sigma_attitude: f64,
+    pub sigma_omega: f64,
+}
+
+impl MeasurementNoise {
+    /// Whether every standard deviation is zero.
+    pub fn is_zero(&self) -> bool {
+        self.sigma_p == 0.0
+            && self.sigma_v == 0.0
+            && self.sigma_attitude == 0.0
+            && self.sigma_omega == 0.0
+    }
+}
+
 /// Everything the offline design and the per-sample step need.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Params {
@@ -197,6 +220,9 @@ pub struct Params {
     pub erg: ErgTuning,
     pub walls: Vec<Wall>,
     pub spheres: Vec<Sphere>,
+    /// The sensing noise the margins reserve for (zero by default).
+    #[serde(default)]
+    pub noise: MeasurementNoise,
 }
 
 impl Vehicle {
@@ -293,6 +319,7 @@ impl Params {
                 center: Vector3::new(0.0, 23.0, 0.0),
                 radius: 8.0,
             }],
+            noise: MeasurementNoise::default(),
         }
     }
 
@@ -420,6 +447,24 @@ impl Params {
                 "observer_bandwidth",
                 e.observer_bandwidth,
                 "the trajectory margins predict the loop without the observer's feed-forward: use dsm = \"lyapunov\" with the observer, or observer_bandwidth = 0",
+            ));
+        }
+        let n = &p.noise;
+        for (name, x) in [
+            ("noise.sigma_p", n.sigma_p),
+            ("noise.sigma_v", n.sigma_v),
+            ("noise.sigma_attitude", n.sigma_attitude),
+            ("noise.sigma_omega", n.sigma_omega),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(ParamError::invalid(name, x, "must be finite and >= 0"));
+            }
+        }
+        if n.sigma_attitude > 30f64.to_radians() {
+            return Err(ParamError::invalid(
+                "noise.sigma_attitude",
+                n.sigma_attitude,
+                "the attitude noise must be a small rotation (at most 30 deg per axis)",
             ));
         }
         if e.delta >= e.zeta {

@@ -376,6 +376,13 @@ impl Scenario {
                     radius: s.r + rad,
                 })
                 .collect(),
+            // the design reserves margin for the declared sensing noise (design::noise)
+            noise: crate::params::MeasurementNoise {
+                sigma_p: self.sensing.sigma_p,
+                sigma_v: self.sensing.sigma_v,
+                sigma_attitude: self.sensing.sigma_attitude_deg.to_radians(),
+                sigma_omega: self.sensing.sigma_omega,
+            },
         }
     }
 

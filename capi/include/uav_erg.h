@@ -24,12 +24,14 @@
 /**
  * The design blob format this library reads (`uav_erg::design::data::FORMAT_VERSION`).
  */
-#define UAV_ERG_FORMAT_VERSION 2
+#define UAV_ERG_FORMAT_VERSION 3
 
 /**
  * The length of a design blob in bytes (`uav_erg::design::data::BLOB_LEN`).
  */
-#define UAV_ERG_BLOB_LEN 1392
+#define UAV_ERG_BLOB_LEN 1456
+
+#define NoiseReserve_WORDS 4
 
 /**
  * The result of every call.
@@ -151,6 +153,15 @@ typedef struct UavErgDesignData {
   double disturbance_accel_max;
   double observer_bandwidth;
   /**
+   * The measurement noise the margins reserve for ([`crate::params::MeasurementNoise`]):
+   * standard deviations per axis of position (m), velocity (m/s), attitude (rad) and
+   * angular rate (rad/s).
+   */
+  double noise_sigma_p;
+  double noise_sigma_v;
+  double noise_sigma_attitude;
+  double noise_sigma_omega;
+  /**
    * The kind of dynamic safety margins: 0 Lyapunov, 1 trajectory ([`Dsm`]), and the
    * trajectory margins' horizon (s) and terminal kappa.
    */
@@ -202,9 +213,9 @@ typedef struct UavErgDesignData {
   double robust_bound;
   /**
    * The certificate ([`super::certificate::Certificate::to_array`];
-   * `CERTIFICATE_WORDS` = 26 words, a literal for the C header).
+   * `CERTIFICATE_WORDS` = 30 words, a literal for the C header).
    */
-  double certificate[26];
+  double certificate[30];
 } UavErgDesignData;
 
 /**

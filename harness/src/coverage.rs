@@ -8,16 +8,20 @@
 //!   mismatch, position, velocity and attitude noise) is covered only by the robust
 //!   margin: its residual acceleration |d - d^| must stay within d_max. The residual is
 //!   estimated from the section ([`outer_residual`]): the wind's drag on the hovering
-//!   rotors at the mean wind plus 3 sigma of turbulence, the mass error at T_max, the
-//!   noise at 5 sigma per axis through the gains (and the observer); with the observer
+//!   rotors at the mean wind plus 3 sigma of turbulence, the mass error at T_max, and
+//!   (only when the design was not told of it) the noise at 5 sigma per axis through
+//!   the gains and the observer; with the observer
 //!   on, a constant part counts by the deviation its initial jump causes before the
 //!   observer has converged (d0 lambda / (L - lambda) max_t (e^-lambda t - e^-L t)),
 //!   turbulence by the observer's high-pass at the turbulence's corner frequency.
 //!   Residual > d_max, or no robust margin: the rows of thrust, attitude, walls and
 //!   spheres become not covered;
 //! - a disturbance acting on the **inner loop** (rotor faults, inertia or arm mismatch,
-//!   attitude-rate noise, a sensing delay) is covered by no margin: the torque and
-//!   attitude rows become not covered.
+//!   a sensing delay, attitude and rate noise the design was not told of) is covered by
+//!   no margin: the torque and attitude rows become not covered;
+//! - the declared `[sensing]` noise is the design's own (`Scenario::params` passes it as
+//!   `Params::noise`): its reserves (`uav_erg::design::noise`) cover it, and the design's
+//!   `sensing_noise` row says at which quantile.
 //!
 //! An estimate, not a proof: the rows it leaves standing keep their own status.
 
@@ -89,6 +93,9 @@ fn declared(s: &Scenario, d: &Design) -> Vec<Declared> {
     }
     let sn = &s.sensing;
     if !sn.is_exact() {
+        // the noise is the design's own when it was declared to it (Scenario::params):
+        // then its reserves cover it (uav_erg::design::noise) and only a delay is left
+        let declared = d.params.noise == s.params().noise;
         let k = 5.0 * 3f64.sqrt(); // 5 sigma on each of three axes
         let gains = &p.gains;
         let l = p.erg.observer_bandwidth;
@@ -96,16 +103,23 @@ fn declared(s: &Scenario, d: &Design) -> Vec<Declared> {
             * (gains.kp * sn.sigma_p
                 + (gains.kd + l) * sn.sigma_v
                 + g * sn.sigma_attitude_deg.to_radians());
-        let inner = (sn.sigma_attitude_deg > 0.0 || sn.sigma_omega > 0.0 || sn.delay_samples > 0)
-            .then(|| {
+        let noisy_inner = !declared && (sn.sigma_attitude_deg > 0.0 || sn.sigma_omega > 0.0);
+        let inner = (noisy_inner || sn.delay_samples > 0).then(|| {
+            if declared {
+                format!(
+                    "a delay of {} samples (the noise is covered by the design's reserves)",
+                    sn.delay_samples
+                )
+            } else {
                 format!(
                     "attitude noise {} deg, rate noise {} rad/s, delay {} samples",
                     sn.sigma_attitude_deg, sn.sigma_omega, sn.delay_samples
                 )
-            });
+            }
+        });
         out.push(Declared {
             section: "sensing",
-            outer: (noise > 0.0).then_some((noise, 0.0)),
+            outer: (!declared && noise > 0.0).then_some((noise, 0.0)),
             inner,
         });
     }

@@ -238,10 +238,20 @@ fn fly_case(s: &Scenario, design: &Design, plant: PlantKind) -> Result<Run, Harn
     })
 }
 
+/// The case's parameters with the design told of no sensing noise: the campaign measures
+/// what the classes' disturbances do to the designs of the paper's vehicle where no
+/// certificate covers them (README "Robustness campaign"); a scenario flown with
+/// `uav-erg fly` declares its `[sensing]` noise to its design (`uav_erg::design::noise`).
+fn untold(s: &Scenario) -> uav_erg::params::Params {
+    let mut p = s.params();
+    p.noise = Default::default();
+    p
+}
+
 /// The design with the robust margin for the case's geometry (None: the tightened
 /// constraints are not admissible for this case).
 fn margin_design(s: &Scenario, d_max: f64, bw: f64) -> Option<Design> {
-    let mut p = s.params();
+    let mut p = untold(s);
     p.erg.disturbance_accel_max = d_max;
     p.erg.observer_bandwidth = bw;
     let base = base_design(&p.gains, d_max)?;
@@ -319,9 +329,9 @@ pub fn run_case(
                 rule: "the paper vehicle's design must exist with these gains",
             })
         })?;
-        base.with_constraints(&s.params())?
+        base.with_constraints(&untold(&s))?
     } else if file.observer_bandwidth > 0.0 {
-        design.with_constraints(&s.params())?
+        design.with_constraints(&untold(&s))?
     } else {
         design
     };

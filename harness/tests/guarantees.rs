@@ -60,11 +60,17 @@ fn every_shipped_scenario_prints_its_guarantee_table() {
             assert!(!r["basis"].as_str().unwrap().is_empty());
         }
         let name = v["scenario"].as_str().unwrap();
-        if ["paper", "paper_trajectory"].contains(&name) {
+        if ["paper", "paper_trajectory", "paper_wind"].contains(&name) {
             assert!(
                 rows.iter().all(|r| r["status"] != "not_covered"),
                 "{name}: {rows:?}"
             );
+        }
+        if name == "paper_wind" {
+            // its wind within d_max, its sensing noise reserved for (design::noise)
+            for c in ["wind", "sensing_noise"] {
+                assert!(rows.iter().any(|r| r["constraint"] == c), "{c}");
+            }
         }
     }
 }
@@ -213,4 +219,27 @@ fn a_declared_wind_no_margin_covers_is_not_covered_and_strict_refuses_it() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("not covered: thrust"));
+}
+
+/// paper_wind on the motor-level plant (8 m/s wind, Dryden turbulence, sensor noise,
+/// 30 ms motors): certified by its table (wind within d_max, noise reserved for) and
+/// flown with zero violations and nothing reported not covered.
+#[test]
+fn paper_wind_is_covered_and_flies_with_zero_violations() {
+    let dir = tmp("paper_wind");
+    let out = bin()
+        .args(["fly", "scenarios/paper_wind.toml", "--plant", "quadrotor", "--strict", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(v["margins"], "lyapunov+robust");
+    assert_eq!(v["not_covered"], "", "{}", v["not_covered"]);
+    assert_eq!(v["reached"], true);
+    let viol = &v["violations"];
+    for k in ["thrust", "torque", "wall", "obstacle", "attitude"] {
+        assert_eq!(viol[k], 0, "{k}: {viol}");
+    }
 }

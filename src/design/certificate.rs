@@ -36,6 +36,7 @@
 //! Everything is deterministic ([`SEED`], fixed counts) and carried by the design blob
 //! ([`Certificate::to_array`]), so a design loaded from data has the same table.
 
+use super::noise::NoiseReserve;
 use super::Design;
 use crate::control::{cascade_yaw, error_angle_of};
 use crate::erg::lyapunov::{self, quad};
@@ -193,10 +194,14 @@ pub struct Certificate {
     /// held-reference flights keep alpha~ <= Delta-alpha: a slow inner loop lets q_C
     /// move faster than Theorem 1's 'hp sufficiently large' allows; at most 4 halvings).
     pub gamma_dalpha_scale: f64,
+    /// The margins reserved for the declared sensing noise ([`super::noise`]).
+    pub noise: NoiseReserve,
 }
 
 /// Words of [`Certificate::to_array`].
-pub const CERTIFICATE_WORDS: usize = 7 + 2 * Held::WORDS + 5;
+pub const CERTIFICATE_WORDS: usize = 7 + 2 * Held::WORDS + 5 + NoiseReserve::WORDS;
+/// Where the last words start: alpha_tightening, gamma_dalpha_scale, the noise reserve.
+const TAIL: usize = 10 + 2 * Held::WORDS;
 
 impl Certificate {
     /// The certificate as words, in a fixed order (the design blob's `certificate`).
@@ -211,8 +216,9 @@ impl Certificate {
         a[5..10].copy_from_slice(&[t.thrust, t.torque, t.alpha, t.position, t.terminal]);
         a[10..10 + Held::WORDS].copy_from_slice(&self.held.to_array());
         a[10 + Held::WORDS..10 + 2 * Held::WORDS].copy_from_slice(&self.disturbed.to_array());
-        a[CERTIFICATE_WORDS - 2] = self.alpha_tightening;
-        a[CERTIFICATE_WORDS - 1] = self.gamma_dalpha_scale;
+        a[TAIL] = self.alpha_tightening;
+        a[TAIL + 1] = self.gamma_dalpha_scale;
+        a[TAIL + 2..].copy_from_slice(&self.noise.to_array());
         a
     }
 
@@ -233,8 +239,9 @@ impl Certificate {
             },
             held: Held::from_array(&a[10..10 + Held::WORDS]),
             disturbed: Held::from_array(&a[10 + Held::WORDS..10 + 2 * Held::WORDS]),
-            alpha_tightening: a[CERTIFICATE_WORDS - 2],
-            gamma_dalpha_scale: a[CERTIFICATE_WORDS - 1],
+            alpha_tightening: a[TAIL],
+            gamma_dalpha_scale: a[TAIL + 1],
+            noise: NoiseReserve::from_array(&a[TAIL + 2..]),
         }
     }
 }
@@ -687,10 +694,25 @@ pub fn certify(design: &Design) -> Certificate {
     let robust_thrust = design
         .robust
         .map_or(0.0, |r| m * c_t.dot(&(r.lyap.q * c_t)).sqrt() * r.level);
-    let (tightening, predicted_samples) = match p.erg.dsm {
+    let noise = super::noise::reserve(
+        p,
+        &design.p_w,
+        design.cw_pinv_cw,
+        &design.p_t,
+        ct_q_ct * ct_q_ct,
+    );
+    let (mut tightening, predicted_samples) = match p.erg.dsm {
         Dsm::Trajectory => predicted(design),
         Dsm::Lyapunov => (Tightening::default(), 0.0),
     };
+    if p.erg.dsm == Dsm::Trajectory {
+        // the predictions start from the measured state: the same reserves (module docs
+        // of design::noise; the outer loop's P-norm error does not grow along (43)); the
+        // walls and spheres carry the position reserve already (Design::tightened)
+        tightening.thrust += noise.thrust;
+        tightening.torque += noise.torque;
+        tightening.alpha += noise.alpha;
+    }
     let growth_w = held_nominal.growth_w;
     Certificate {
         zoh_radius: zoh_radius(design),
@@ -703,6 +725,7 @@ pub fn certify(design: &Design) -> Certificate {
         tightening,
         alpha_tightening,
         gamma_dalpha_scale,
+        noise,
     }
 }
 
@@ -752,7 +775,7 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
         .with("smallest_final_fraction", h.final_fraction),
     );
     // thrust
-    let t_eff = lim.t_max - c.thrust_tightening - c.robust_thrust;
+    let t_eff = lim.t_max - c.thrust_tightening - c.robust_thrust - c.noise.thrust;
     let thrust_basis = match p.erg.dsm {
         Dsm::Lyapunov => "eq. 44-45: V_T <= Gamma_T gives T <= T_max exactly (T = m |kp e + kd v + g e3|); the level sets of P_T are invariant for (43) (LMI, E2), the cascade's growth of sqrt(V_T) beyond them (gravity and skew of R~, E11) sampled and subtracted from T_max",
         Dsm::Trajectory => "the predicted thrust's maximum plus this design's sampled tightening (the true sampled-data loop between grid points) below T_max; the terminal set is the Lyapunov margins' (their thrust row)",
@@ -768,6 +791,7 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
         .with("T_max_effective_N", t_eff)
         .with("thrust_tightening_N", c.thrust_tightening)
         .with("trajectory_tightening_N", c.tightening.thrust)
+        .with("noise_reserve_N", c.noise.thrust)
         .with("samples", h.samples)
         .with("seed", seed)
         .with("worst_ratio", h.thrust_ratio),
@@ -782,6 +806,7 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
         .with("tau_max_Nm", lim.tau_max)
         .with("gamma_tau", design.gamma_tau)
         .with("trajectory_tightening_Nm", c.tightening.torque)
+        .with("noise_reserve_Nm", c.noise.torque)
         .with("samples", h.samples)
         .with("seed", seed)
         .with("worst_ratio", h.torque_ratio),
@@ -797,6 +822,7 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
         .with("alpha_tightening_deg", c.alpha_tightening.to_degrees())
         .with("gamma_dalpha_scale", c.gamma_dalpha_scale)
         .with("trajectory_tightening_deg", c.tightening.alpha.to_degrees())
+        .with("noise_reserve_deg", c.noise.alpha.to_degrees())
         .with("samples", h.samples)
         .with("seed", seed)
         .with("worst_ratio", h.alpha_ratio),
@@ -822,6 +848,27 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
             c,
             seed,
         ));
+    }
+    if !p.noise.is_zero() {
+        let n = &p.noise;
+        let k = super::noise::NOISE_QUANTILE;
+        rows.push(
+            Guarantee::new(
+                "sensing_noise",
+                kind,
+                Status::Proved,
+                &format!("the declared Gaussian measurement noise, each 3-axis vector bounded at {k} sigma in norm (probability {:.1e} per sample and vector of exceeding it; the outer loop's noise-driven deviation at {k} sigma of its stationary covariance): the margins see x + n, the constraints bind x; walls and spheres moved, T_max, tau_max and Delta-alpha reduced by the reserves (design::noise: P-norm triangle inequality for the outer loop (43), the Lipschitz bounds of eq. 14 for the inner loop); the thrust, torque, attitude, wall and sphere rows keep their own status", super::noise::PER_SAMPLE_EXCEEDANCE),
+            )
+            .with("quantile_sigma", k)
+            .with("sigma_p_m", n.sigma_p)
+            .with("sigma_v_mps", n.sigma_v)
+            .with("sigma_attitude_deg", n.sigma_attitude.to_degrees())
+            .with("sigma_omega_radps", n.sigma_omega)
+            .with("thrust_reserve_N", c.noise.thrust)
+            .with("torque_reserve_Nm", c.noise.torque)
+            .with("attitude_reserve_deg", c.noise.alpha.to_degrees())
+            .with("position_reserve_m", c.noise.position),
+        );
     }
     if p.erg.dsm == Dsm::Trajectory {
         rows.push(
@@ -891,6 +938,7 @@ fn position_row(name: &str, kind: &str, basis: &str, c: &Certificate, seed: f64)
     Guarantee::new(name, kind, Status::Sampled, basis)
         .with("position_tightening_m", c.position_tightening)
         .with("trajectory_tightening_m", c.tightening.position)
+        .with("noise_reserve_m", c.noise.position)
         .with("samples", c.held.samples)
         .with("seed", seed)
         .with("growth_sqrt_v_w", c.held.growth_w)
@@ -990,6 +1038,12 @@ mod tests {
             disturbed: Held::default(),
             alpha_tightening: 0.01,
             gamma_dalpha_scale: 0.5,
+            noise: NoiseReserve {
+                thrust: 0.4,
+                torque: 0.05,
+                alpha: 0.02,
+                position: 0.3,
+            },
         };
         assert_eq!(Certificate::from_array(&c.to_array()), c);
     }

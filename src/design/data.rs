@@ -42,7 +42,7 @@
 //! ```
 
 use super::certificate::{Certificate, CERTIFICATE_WORDS};
-const _: () = assert!(CERTIFICATE_WORDS == 26);
+const _: () = assert!(CERTIFICATE_WORDS == 30);
 use super::lmi::LyapunovMatrix;
 use super::robust::RobustMargin;
 use super::Design;
@@ -59,7 +59,7 @@ pub const MAX_WALLS: usize = 8;
 /// The most spherical no-fly zones a [`DesignData`] holds.
 pub const MAX_SPHERES: usize = 8;
 /// The binary format's version: bumped whenever the layout or a field's meaning changes.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// The blob's first 8 bytes.
 pub const MAGIC: [u8; 8] = *b"UAVERGD\0";
 /// Header bytes before the payload.
@@ -122,6 +122,13 @@ pub struct DesignData {
     pub erg_step: f64,
     pub disturbance_accel_max: f64,
     pub observer_bandwidth: f64,
+    /// The measurement noise the margins reserve for ([`crate::params::MeasurementNoise`]):
+    /// standard deviations per axis of position (m), velocity (m/s), attitude (rad) and
+    /// angular rate (rad/s).
+    pub noise_sigma_p: f64,
+    pub noise_sigma_v: f64,
+    pub noise_sigma_attitude: f64,
+    pub noise_sigma_omega: f64,
     /// The kind of dynamic safety margins: 0 Lyapunov, 1 trajectory ([`Dsm`]), and the
     /// trajectory margins' horizon (s) and terminal kappa.
     pub dsm: f64,
@@ -159,8 +166,8 @@ pub struct DesignData {
     pub robust_level: f64,
     pub robust_bound: f64,
     /// The certificate ([`super::certificate::Certificate::to_array`];
-    /// `CERTIFICATE_WORDS` = 26 words, a literal for the C header).
-    pub certificate: [f64; 26],
+    /// `CERTIFICATE_WORDS` = 30 words, a literal for the C header).
+    pub certificate: [f64; 30],
 }
 
 /// Equal bit for bit (a NaN equals the same NaN, 0 differs from -0).
@@ -266,6 +273,10 @@ impl DesignData {
             ("erg_step", &mut s.erg_step),
             ("disturbance_accel_max", &mut s.disturbance_accel_max),
             ("observer_bandwidth", &mut s.observer_bandwidth),
+            ("noise_sigma_p", &mut s.noise_sigma_p),
+            ("noise_sigma_v", &mut s.noise_sigma_v),
+            ("noise_sigma_attitude", &mut s.noise_sigma_attitude),
+            ("noise_sigma_omega", &mut s.noise_sigma_omega),
             ("dsm", &mut s.dsm),
             ("horizon_s", &mut s.horizon_s),
             ("kappa_terminal", &mut s.kappa_terminal),
@@ -376,6 +387,10 @@ impl DesignData {
             erg_step: e.erg_step,
             disturbance_accel_max: e.disturbance_accel_max,
             observer_bandwidth: e.observer_bandwidth,
+            noise_sigma_p: p.noise.sigma_p,
+            noise_sigma_v: p.noise.sigma_v,
+            noise_sigma_attitude: p.noise.sigma_attitude,
+            noise_sigma_omega: p.noise.sigma_omega,
             dsm: match e.dsm {
                 Dsm::Lyapunov => 0.0,
                 Dsm::Trajectory => 1.0,
@@ -510,6 +525,12 @@ impl DesignData {
                     radius: s[3],
                 })
                 .collect(),
+            noise: crate::params::MeasurementNoise {
+                sigma_p: self.noise_sigma_p,
+                sigma_v: self.noise_sigma_v,
+                sigma_attitude: self.noise_sigma_attitude,
+                sigma_omega: self.noise_sigma_omega,
+            },
         };
         // the rules of Params::validated; the values are kept as they are (validating
         // again would renormalize the wall normals and could move their last bits)
@@ -712,6 +733,10 @@ impl DesignData {
             erg_step: 0.0,
             disturbance_accel_max: 0.0,
             observer_bandwidth: 0.0,
+            noise_sigma_p: 0.0,
+            noise_sigma_v: 0.0,
+            noise_sigma_attitude: 0.0,
+            noise_sigma_omega: 0.0,
             dsm: 0.0,
             horizon_s: 0.0,
             kappa_terminal: 0.0,

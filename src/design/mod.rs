@@ -17,6 +17,7 @@ pub mod certificate;
 pub mod data;
 pub mod inner;
 pub mod lmi;
+pub mod noise;
 pub mod outer;
 pub mod robust;
 
@@ -155,8 +156,23 @@ impl Design {
         }
         let phi_in_gain = inner::phi_in_gain(&g, eta, &veh.j);
 
-        // 5. Gamma_tau (eq. 35, E3) and restriction (37)
-        let gt = inner::gamma_tau(&g, eta, &veh.j, lim.tau_max);
+        // 5. Gamma_tau (eq. 35, E3) and restriction (37), tau_max less the sensing
+        // noise's torque (design::noise)
+        let tau_noise = noise::torque_reserve(&params);
+        if tau_noise >= 0.5 * lim.tau_max {
+            return Err(ParamError::invalid(
+                "tau_max",
+                format!(
+                    "{} N m (the sensing noise's torque at {} sigma, hp {} sigma_att / 2 + hd {} sigma_omega, is {tau_noise:.4} N m)",
+                    lim.tau_max,
+                    noise::NOISE_QUANTILE,
+                    noise::NOISE_QUANTILE,
+                    noise::NOISE_QUANTILE
+                ),
+                "the torque reserved for the sensing noise must leave at least half of tau_max (lower the noise or hp, hd)",
+            ));
+        }
+        let gt = inner::gamma_tau(&g, eta, &veh.j, lim.tau_max - tau_noise);
         let phi_in_gamma_tau = inner::phi_in(gt.gamma_tau, phi_in_gain);
 
         // 6. P_W, P_T (eq. 47, 42) and Gamma_T (eq. 44)
@@ -218,28 +234,31 @@ impl Design {
             ));
         }
         let cert = certificate::certify(&d);
-        if cert.alpha_tightening >= 0.5 * lim.dalpha {
+        if cert.alpha_tightening + cert.noise.alpha >= 0.5 * lim.dalpha {
             return Err(ParamError::invalid(
                 "dalpha_deg",
                 format!(
-                    "{:.4} (the held-reference flights overshoot it by {:.4} deg: the margins would enforce {:.4} deg)",
+                    "{:.4} (the held-reference flights overshoot it by {:.4} deg and the attitude noise takes {:.4} deg: the margins would enforce {:.4} deg)",
                     lim.dalpha.to_degrees(),
                     (cert.alpha_tightening / certificate::SAFETY_FACTOR).to_degrees(),
-                    (lim.dalpha - cert.alpha_tightening).to_degrees()
+                    cert.noise.alpha.to_degrees(),
+                    (lim.dalpha - cert.alpha_tightening - cert.noise.alpha).to_degrees()
                 ),
-                "the attitude's sampled overshoot must leave at least half of Delta-alpha to enforce (an inner loop too slow for the outer one: raise hp, or lower kp, kd)",
+                "the attitude's sampled overshoot and noise reserve must leave at least half of Delta-alpha to enforce (an inner loop too slow for the outer one: raise hp, or lower kp, kd; or less attitude noise)",
             ));
         }
-        let t_eff = lim.t_max - cert.thrust_tightening - cert.robust_thrust;
+        let t_eff =
+            lim.t_max - cert.thrust_tightening - cert.robust_thrust - cert.noise.thrust;
         if t_eff <= veh.m * veh.g {
             return Err(ParamError::invalid(
                 "T_max",
                 format!(
-                    "{} N (minus {:.4} N for the cascade's excursion and {:.4} N for d_max = {} leaves {:.4} N <= m g = {:.4} N)",
+                    "{} N (minus {:.4} N for the cascade's excursion, {:.4} N for d_max = {} and {:.4} N for the sensing noise leaves {:.4} N <= m g = {:.4} N)",
                     lim.t_max,
                     cert.thrust_tightening,
                     cert.robust_thrust,
                     d.params.erg.disturbance_accel_max,
+                    cert.noise.thrust,
                     t_eff,
                     veh.m * veh.g
                 ),
@@ -273,6 +292,7 @@ impl Design {
             || params.erg.erg_step != p.erg.erg_step
             || params.erg.dsm != p.erg.dsm
             || params.erg.horizon_s != p.erg.horizon_s
+            || params.noise != p.noise
         {
             return Design::new(params);
         }
@@ -285,7 +305,9 @@ impl Design {
     /// robust margin's bound (when on).
     #[cfg(feature = "std")]
     fn tightened(mut self) -> Design {
-        let b = self.certificate.position_tightening + self.robust.map_or(0.0, |r| r.bound);
+        let b = self.certificate.position_tightening
+            + self.certificate.noise.position
+            + self.robust.map_or(0.0, |r| r.bound);
         if b > 0.0 {
             for w in &mut self.params.walls {
                 w.d -= b; // c^T p + d >= b, |c| = 1 after validation
@@ -448,10 +470,11 @@ impl Design {
     }
 
     /// The bound eq. 33-34 enforce on phi_In(V_In): Delta-alpha minus the certificate's
-    /// sampled attitude overshoot ([`certificate::Certificate::alpha_tightening`]).
+    /// sampled attitude overshoot ([`certificate::Certificate::alpha_tightening`]) and
+    /// the attitude noise's reserve ([`noise`]).
     #[inline(always)]
     pub fn dalpha_enforced(&self) -> f64 {
-        self.params.limits.dalpha - self.certificate.alpha_tightening
+        self.params.limits.dalpha - self.certificate.alpha_tightening - self.certificate.noise.alpha
     }
 
     /// All theory conditions hold.

@@ -278,6 +278,9 @@ pub fn params_from(v: &Values) -> Params {
                 radius: row::<1>(v.array(R::SPHERE_R), k)[0],
             })
             .collect(),
+        // the FMU is fed the importer's measurements: no noise is declared to the design
+        // (README "Where the guarantees end")
+        noise: Default::default(),
     }
 }
 

@@ -1,0 +1,199 @@
+//! The margins reserved for the declared sensing noise (SPEC section 15, README
+//! "Where the guarantees end"): what a measurement `x + n` the controller is fed costs
+//! each constraint, per design.
+//!
+//! The controller and the margins see the measured state; the constraints are on the
+//! true one. Gaussian noise is unbounded, so every reserve holds at a stated quantile:
+//! each 3-axis noise vector (position, velocity, attitude, rate) is bounded by
+//! [`NOISE_QUANTILE`] standard deviations in norm (the chi(3) survival at 7 is 1.3e-10
+//! per sample and vector), the outer loop's noise-driven deviation by the same quantile
+//! on its stationary covariance (chi(6) survival at 49: 7.5e-9).
+//!
+//! - **Walls, spheres and thrust** (outer loop, linear (43)): the margins keep
+//!   sqrt(V(x_meas)) <= sqrt(Gamma); the true state differs by the measurement error n and
+//!   by the deviation delta the noise drives through the loop, so
+//!   sqrt(V(x_true)) <= sqrt(V(x_meas)) + |n|_P + |delta|_P (triangle inequality in the
+//!   P-norm, |.|_P <= sqrt(lambda_max(P)) |.|). A wall is tightened by
+//!   sqrt(c^T P_W^-1 c) times that (Gamma_W is the squared distance over c^T P_W^-1 c,
+//!   eq. 48); T_max by m sqrt(c_T^T P_T^-1 c_T) times it (eq. 44), plus the observer's
+//!   feed-through m L |n_v| (d^ = z + L v_meas, `observer`).
+//! - **Torque and attitude** (inner loop): the command tau = -hp q~_I - hd omega (eq. 14)
+//!   of the measured state differs from the true state's by at most hp |n_q| / 2 + hd
+//!   |n_omega| (|q~_I' - q~_I| <= |q' - q| = 2 sin(|n_q| / 4) <= |n_q| / 2 for a body
+//!   rotation n_q), and the measured attitude error from the true one by at most |n_q|:
+//!   tau_max and Delta-alpha are reduced by these.
+//! - **The deviation delta**: per axis, the outer loop sampled at erg_step with the
+//!   noise's acceleration a_n = kp n_p + (kd + L) n_v held over a sample (exact for the
+//!   double integrator) is x+ = M x + G a_n; its stationary covariance solves
+//!   S = M S M^T + sigma_a^2 G G^T ([`stationary_covariance`]).
+//!
+//! Not covered here: a sensing delay (`[sensing] delay_samples`), and the inner loop's
+//! own noise-driven deviation (the torque noise is white and the inner loop is fast: a
+//! second-order effect, measured in the campaigns).
+
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
+use crate::params::Params;
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+
+/// Standard deviations per noise vector at which every reserve is computed.
+pub const NOISE_QUANTILE: f64 = 7.0;
+/// chi(3) survival at [`NOISE_QUANTILE`]: the probability, per sample and noise vector,
+/// that its norm exceeds the quantile (erfc(7 / sqrt 2) + sqrt(2 / pi) 7 e^-24.5).
+pub const PER_SAMPLE_EXCEEDANCE: f64 = 1.3e-10;
+
+/// The reserves of one design (all zero without noise).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NoiseReserve {
+    /// Subtracted from T_max in Gamma_T \[N\].
+    pub thrust: f64,
+    /// Subtracted from tau_max in Gamma_tau \[N m\].
+    pub torque: f64,
+    /// Subtracted from Delta-alpha in the enforced bound \[rad\].
+    pub alpha: f64,
+    /// Walls moved and spheres grown by this \[m\].
+    pub position: f64,
+}
+
+impl NoiseReserve {
+    pub const WORDS: usize = 4;
+    pub fn to_array(self) -> [f64; Self::WORDS] {
+        [self.thrust, self.torque, self.alpha, self.position]
+    }
+    pub fn from_array(a: &[f64]) -> NoiseReserve {
+        NoiseReserve {
+            thrust: a[0],
+            torque: a[1],
+            alpha: a[2],
+            position: a[3],
+        }
+    }
+}
+
+/// The outer loop (43) at alpha~ = 0 sampled at h with the command held: per axis
+/// x+ = M x + G a (exact for the double integrator p'' = -kp e - kd v + a).
+pub fn outer_sampled(kp: f64, kd: f64, h: f64) -> (Matrix2<f64>, Vector2<f64>) {
+    let m = Matrix2::new(
+        1.0 - 0.5 * h * h * kp,
+        h - 0.5 * h * h * kd,
+        -h * kp,
+        1.0 - h * kd,
+    );
+    (m, Vector2::new(0.5 * h * h, h))
+}
+
+/// The stationary covariance S = M S M^T + q G G^T (a symmetric 2x2, solved as the 3x3
+/// linear system of its entries); None when M is not Schur stable.
+pub fn stationary_covariance(m: &Matrix2<f64>, g: &Vector2<f64>, q: f64) -> Option<Matrix2<f64>> {
+    let (a, b, c, d) = (m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]);
+    // unknowns (s11, s12, s22); (M S M^T)_11 = a^2 s11 + 2ab s12 + b^2 s22, etc.
+    let lhs = Matrix3::new(
+        1.0 - a * a,
+        -2.0 * a * b,
+        -b * b,
+        -a * c,
+        1.0 - (a * d + b * c),
+        -b * d,
+        -c * c,
+        -2.0 * c * d,
+        1.0 - d * d,
+    );
+    let rhs = q * Vector3::new(g[0] * g[0], g[0] * g[1], g[1] * g[1]);
+    let s = lhs.lu().solve(&rhs)?;
+    let cov = Matrix2::new(s[0], s[1], s[1], s[2]);
+    (s[0] >= 0.0 && s[2] >= 0.0 && s[0] * s[2] >= s[1] * s[1] * (1.0 - 1e-9)).then_some(cov)
+}
+
+/// sqrt(lambda_max) of a symmetric positive semidefinite 2x2.
+fn sqrt_lambda_max(p: &Matrix2<f64>) -> f64 {
+    let (a, b, d) = (p[(0, 0)], p[(0, 1)], p[(1, 1)]);
+    let half = 0.5 * (a + d);
+    let r = (0.25 * (a - d) * (a - d) + b * b).sqrt();
+    (half + r).max(0.0).sqrt()
+}
+
+/// |(n_p, n_v)|_P and |delta|_P at the quantile for P (per axis 2x2, the 6x6 form
+/// P (x) I3): the measurement error's and the deviation's P-norm bounds.
+fn p_norm_bound(params: &Params, p: &Matrix2<f64>, cov: &Matrix2<f64>) -> f64 {
+    let n = &params.noise;
+    let k = NOISE_QUANTILE;
+    let measured = k * (n.sigma_p * n.sigma_p + n.sigma_v * n.sigma_v).sqrt();
+    // E|delta|_P^2 = 3 tr(P S); chi(6)-type bound: k sqrt(3 tr(P S)) (see module docs)
+    let deviation = k * (3.0 * (p * cov).trace()).max(0.0).sqrt();
+    sqrt_lambda_max(p) * measured + deviation
+}
+
+/// The torque reserve hp k sigma_att / 2 + hd k sigma_omega \[N m\] (module docs).
+pub fn torque_reserve(params: &Params) -> f64 {
+    let (n, g, k) = (&params.noise, &params.gains, NOISE_QUANTILE);
+    g.hp * k * n.sigma_attitude / 2.0 + g.hd * k * n.sigma_omega
+}
+
+/// The reserves for `params.noise` of a design with Lyapunov matrices `p_w`, `p_t`
+/// (eq. 47, 42), c_W^T P_W^-1 c_W and c_T^T P_T^-1 c_T.
+pub fn reserve(
+    params: &Params,
+    p_w: &Matrix2<f64>,
+    cw_pinv_cw: f64,
+    p_t: &Matrix2<f64>,
+    ct_pinv_ct: f64,
+) -> NoiseReserve {
+    let n = &params.noise;
+    if n.is_zero() {
+        return NoiseReserve::default();
+    }
+    let k = NOISE_QUANTILE;
+    let g = &params.gains;
+    let l = params.erg.observer_bandwidth;
+    let h = params.erg.erg_step;
+    let sigma_a2 = (g.kp * n.sigma_p).powi(2) + ((g.kd + l) * n.sigma_v).powi(2);
+    let (m, gv) = outer_sampled(g.kp, g.kd, h);
+    // a loop that is not Schur stable is refused before (certificate::zoh_radius); an
+    // unbounded deviation here is reported as infinite, never as zero
+    let cov = stationary_covariance(&m, &gv, sigma_a2)
+        .unwrap_or_else(|| Matrix2::from_element(f64::INFINITY));
+    let mass = params.vehicle.m;
+    NoiseReserve {
+        thrust: mass * ct_pinv_ct.sqrt() * p_norm_bound(params, p_t, &cov)
+            + mass * l * k * n.sigma_v,
+        torque: torque_reserve(params),
+        alpha: k * n.sigma_attitude,
+        position: cw_pinv_cw.sqrt() * p_norm_bound(params, p_w, &cov),
+    }
+}
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use super::*;
+    use crate::rng::SplitMix64;
+
+    /// The stationary covariance is what a long noisy run of the sampled loop shows.
+    #[test]
+    fn stationary_covariance_matches_a_simulated_loop() {
+        let mut rng = SplitMix64::new(3);
+        for (kp, kd, h) in [(1.0966, 1.4661, 1e-3), (4.0, 3.0, 0.01), (0.3, 0.5, 0.05)] {
+            let (m, g) = outer_sampled(kp, kd, h);
+            let s = stationary_covariance(&m, &g, 1.0).unwrap();
+            let mut x = Vector2::zeros();
+            let (mut acc, n) = (Matrix2::zeros(), 2_000_000);
+            for i in 0..n + 10_000 {
+                x = m * x + g * rng.normal();
+                if i >= 10_000 {
+                    acc += x * x.transpose();
+                }
+            }
+            let emp = acc / n as f64;
+            let scale = (s[(0, 0)] * s[(1, 1)]).sqrt();
+            for (a, b, tol) in [
+                (emp[(0, 0)], s[(0, 0)], 0.1 * s[(0, 0)]),
+                (emp[(1, 1)], s[(1, 1)], 0.1 * s[(1, 1)]),
+                (emp[(0, 1)], s[(0, 1)], 0.1 * scale),
+            ] {
+                assert!(
+                    (a - b).abs() <= tol,
+                    "kp {kp} kd {kd} h {h}: empirical {emp} vs {s}"
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,214 @@
+//! The sensing-noise reserves (`uav_erg::design::noise`), sampled as an adversary would:
+//! every bound against the quantity it bounds, over the gains and noise the validator
+//! accepts (kept where the reserve leaves a design: 7 sigma of attitude noise under
+//! 20 deg), at random and at the worst directions, and the bounds' tightness checked so
+//! that a vacuous bound (a factor too large) fails as well as one too small.
+
+use nalgebra::{Matrix2, UnitQuaternion, Vector2, Vector3};
+use uav_erg::control::{attitude_error, attitude_pd, error_angle};
+use uav_erg::design::noise::{self, NOISE_QUANTILE, PER_SAMPLE_EXCEEDANCE};
+use uav_erg::design::Design;
+use uav_erg::params::{Gains, MeasurementNoise, Params};
+use uav_erg::rng::SplitMix64;
+
+fn unit(rng: &mut SplitMix64) -> Vector3<f64> {
+    Vector3::from(rng.unit3())
+}
+
+fn random_rotation(rng: &mut SplitMix64, max_angle: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_scaled_axis(unit(rng) * (rng.uniform() * max_angle))
+}
+
+/// |tau(x_meas) - tau(x)| <= hp k sigma_att / 2 + hd k sigma_omega (eq. 14), the attitude
+/// noise a body rotation of norm up to k sigma_att and the rate noise up to k sigma_omega.
+#[test]
+fn the_torque_reserve_bounds_the_noise_torque() {
+    let mut rng = SplitMix64::new(21);
+    let k = NOISE_QUANTILE;
+    let mut worst: f64 = 0.0;
+    for i in 0..40_000 {
+        let gains = Gains {
+            kp: 1.0,
+            kd: 1.0,
+            hp: rng.range(0.05, 60.0),
+            hd: rng.range(0.01, 12.0),
+        };
+        let mut p = Params::paper();
+        p.gains = gains;
+        p.noise = MeasurementNoise {
+            sigma_attitude: rng.range(0.0, 20f64.to_radians() / k),
+            sigma_omega: rng.range(0.0, 0.5),
+            ..MeasurementNoise::default()
+        };
+        let reserve = noise::torque_reserve(&p);
+        let q_c = random_rotation(&mut rng, std::f64::consts::PI);
+        let q = q_c * random_rotation(&mut rng, 120f64.to_radians());
+        let omega = unit(&mut rng) * rng.range(0.0, 20.0);
+        // half the draws at the quantile exactly (the worst norm), half inside it
+        let scale = if i % 2 == 0 { 1.0 } else { rng.uniform() };
+        let n_q = unit(&mut rng) * (scale * k * p.noise.sigma_attitude);
+        let n_w = unit(&mut rng) * (scale * k * p.noise.sigma_omega);
+        let q_meas = q * UnitQuaternion::from_scaled_axis(n_q);
+        let tau = attitude_pd(&gains, &attitude_error(&q_c, &q), &omega);
+        let tau_meas = attitude_pd(&gains, &attitude_error(&q_c, &q_meas), &(omega + n_w));
+        let diff = (tau_meas - tau).norm();
+        assert!(
+            diff <= reserve * (1.0 + 1e-12) + 1e-15,
+            "hp {} hd {}: |d tau| = {diff} > reserve {reserve}",
+            gains.hp,
+            gains.hd
+        );
+        if reserve > 0.0 {
+            worst = worst.max(diff / reserve);
+        }
+    }
+    // the bound is nearly reached (aligned noise), not a factor too large
+    assert!(worst > 0.9, "worst ratio {worst}");
+}
+
+/// The measured attitude error differs from the true one by at most the noise's angle.
+#[test]
+fn the_attitude_reserve_bounds_the_measured_error_angle() {
+    let mut rng = SplitMix64::new(22);
+    let mut worst: f64 = 0.0;
+    for _ in 0..40_000 {
+        let sigma = rng.range(1e-4, 20f64.to_radians() / NOISE_QUANTILE);
+        let mut p = Params::paper();
+        p.noise.sigma_attitude = sigma;
+        let q_c = random_rotation(&mut rng, std::f64::consts::PI);
+        let q = q_c * random_rotation(&mut rng, 120f64.to_radians());
+        let n = unit(&mut rng) * (NOISE_QUANTILE * sigma);
+        let q_meas = q * UnitQuaternion::from_scaled_axis(n);
+        let d = (error_angle(&attitude_error(&q_c, &q_meas)) - error_angle(&attitude_error(&q_c, &q)))
+            .abs();
+        let reserve = NOISE_QUANTILE * sigma;
+        assert!(d <= reserve * (1.0 + 1e-9), "{d} > {reserve}");
+        worst = worst.max(d / reserve);
+    }
+    assert!(worst > 0.99, "worst ratio {worst}");
+}
+
+/// sqrt of [e; v]^T (P (x) I3) [e; v].
+fn p_norm(p: &Matrix2<f64>, e: &Vector3<f64>, v: &Vector3<f64>) -> f64 {
+    (p[(0, 0)] * e.norm_squared() + 2.0 * p[(0, 1)] * e.dot(v) + p[(1, 1)] * v.norm_squared())
+        .max(0.0)
+        .sqrt()
+}
+
+/// The walls' and the thrust's reserves bound what the measurement error moves
+/// sqrt(V_W) and sqrt(V_T) by (the margins' levels, in metres and newtons), for designs
+/// with random gains, noise, erg_step and observer; the worst direction (P's largest
+/// eigenvector) nearly reaches the measurement part of the bound.
+#[test]
+fn the_outer_reserves_bound_the_measured_lyapunov_levels() {
+    let mut rng = SplitMix64::new(23);
+    let k = NOISE_QUANTILE;
+    let (mut designs, mut worst_w, mut worst_t) = (0, 0.0f64, 0.0f64);
+    while designs < 40 {
+        let mut p = Params::paper();
+        p.gains.kp = rng.range(0.3, 4.0);
+        p.gains.kd = rng.range(0.5, 4.0);
+        p.erg.erg_step = rng.range(5e-4, 4e-3);
+        p.erg.observer_bandwidth = if rng.uniform() < 0.5 { 0.0 } else { rng.range(0.5, 5.0) };
+        p.noise = MeasurementNoise {
+            sigma_p: rng.range(0.0, 0.05),
+            sigma_v: rng.range(0.0, 0.1),
+            sigma_attitude: rng.range(0.0, 0.3f64.to_radians()),
+            sigma_omega: rng.range(0.0, 0.01),
+        };
+        let Ok(d) = Design::new(&p) else { continue };
+        designs += 1;
+        let r = d.certificate.noise;
+        let c_t = Vector2::new(p.gains.kp, p.gains.kd);
+        let ct_pinv_ct = c_t.dot(&(d.p_t.try_inverse().unwrap() * c_t));
+        // the reserves' measurement parts, per unit of P-norm
+        let (ew, et) = (
+            r.position / d.cw_pinv_cw.sqrt(),
+            (r.thrust - p.vehicle.m * p.erg.observer_bandwidth * k * p.noise.sigma_v)
+                / (p.vehicle.m * ct_pinv_ct.sqrt()),
+        );
+        let np = k * p.noise.sigma_p;
+        let nv = k * p.noise.sigma_v;
+        for (pm, bound, worst) in [(&d.p_w, ew, &mut worst_w), (&d.p_t, et, &mut worst_t)] {
+            let eig = pm.symmetric_eigen();
+            let imax = if eig.eigenvalues[0] > eig.eigenvalues[1] { 0 } else { 1 };
+            let top = eig.eigenvectors.column(imax).into_owned();
+            for j in 0..400 {
+                let e = unit(&mut rng) * rng.range(0.0, 20.0);
+                let v = unit(&mut rng) * rng.range(0.0, 10.0);
+                let (dp, dv) = if j == 0 {
+                    // the worst direction: (n_p, n_v) along P's top eigenvector
+                    let dir = unit(&mut rng);
+                    let s = (np * np + nv * nv).sqrt();
+                    (dir * (s * top[0]), dir * (s * top[1]))
+                } else {
+                    (unit(&mut rng) * np, unit(&mut rng) * nv)
+                };
+                let moved = (p_norm(pm, &(e + dp), &(v + dv)) - p_norm(pm, &e, &v)).abs();
+                assert!(
+                    moved <= bound * (1.0 + 1e-9) + 1e-12,
+                    "kp {} kd {}: level moved {moved} > reserve {bound}",
+                    p.gains.kp,
+                    p.gains.kd
+                );
+                if bound > 0.0 {
+                    *worst = worst.max(moved / bound);
+                }
+            }
+        }
+    }
+    // the deviation part is small at these noise levels: the worst direction nearly
+    // reaches the whole bound
+    assert!(worst_w > 0.5 && worst_t > 0.5, "worst ratios {worst_w} {worst_t}");
+}
+
+/// PER_SAMPLE_EXCEEDANCE is the chi(3) survival at the quantile (the norm of a 3-axis
+/// standard Gaussian beyond 7), integrated numerically here.
+#[test]
+fn the_stated_exceedance_is_the_chi3_survival_at_the_quantile() {
+    let k = NOISE_QUANTILE;
+    let (n, top) = (200_000, k + 10.0);
+    let h = (top - k) / n as f64;
+    let f = |r: f64| (2.0 / std::f64::consts::PI).sqrt() * r * r * (-0.5 * r * r).exp();
+    let mut s = 0.5 * (f(k) + f(top));
+    for i in 1..n {
+        s += f(k + i as f64 * h);
+    }
+    let survival = s * h;
+    assert!(
+        (survival / PER_SAMPLE_EXCEEDANCE - 1.0).abs() < 0.05,
+        "chi(3) survival at {k}: {survival:e} vs stated {PER_SAMPLE_EXCEEDANCE:e}"
+    );
+}
+
+/// A design told of no noise reserves nothing, and the reserves grow with the noise.
+#[test]
+fn the_reserves_are_zero_without_noise_and_grow_with_it() {
+    // the inner loop of scenarios/paper_motors30.toml (the paper's hp = 22.5, hd = 3.78
+    // turn this noise into 0.54 N m of torque: refused, below)
+    let mut p = Params::paper();
+    p.gains.hp = 0.96;
+    p.gains.hd = 0.12;
+    let exact = Design::new(&p).unwrap();
+    assert_eq!(exact.certificate.noise, Default::default());
+    p.noise = MeasurementNoise {
+        sigma_p: 0.02,
+        sigma_v: 0.05,
+        sigma_attitude: 0.3f64.to_radians(),
+        sigma_omega: 0.005,
+    };
+    let a = Design::new(&p).unwrap();
+    p.noise.sigma_v = 0.1;
+    let b = Design::new(&p).unwrap();
+    let (ra, rb) = (a.certificate.noise, b.certificate.noise);
+    assert!(ra.position > 0.0 && ra.thrust > 0.0 && ra.torque > 0.0 && ra.alpha > 0.0);
+    assert!(rb.position > ra.position && rb.thrust > ra.thrust);
+    // applied: the enforced attitude bound, the walls and Gamma_T
+    assert!(a.dalpha_enforced() < exact.dalpha_enforced());
+    assert!(a.params.walls[0].d < exact.params.walls[0].d);
+    assert!(a.gamma_t < exact.gamma_t && a.gamma_tau < exact.gamma_tau);
+    // noise too large for tau_max: refused, naming the field
+    p.gains = Params::paper().gains;
+    let e = Design::new(&p).unwrap_err().to_string();
+    assert!(e.contains("tau_max") && e.contains("sensing noise"), "{e}");
+}
