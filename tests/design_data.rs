@@ -129,7 +129,10 @@ fn other_versions_and_inconsistent_values_are_refused() {
     let crc = crc32(&b[..BLOB_LEN - 4]);
     b[BLOB_LEN - 4..].copy_from_slice(&crc.to_le_bytes());
     let e = DesignData::from_bytes(&b).unwrap_err();
-    let expect = format!("format version {}, this build reads version {FORMAT_VERSION}", FORMAT_VERSION + 1);
+    let expect = format!(
+        "format version {}, this build reads version {FORMAT_VERSION}",
+        FORMAT_VERSION + 1
+    );
     assert!(e.to_string().contains(&expect), "{e}");
     // well-formed blobs of broken designs: refused by their values, naming the field
     type Break = fn(&mut DesignData);

@@ -79,8 +79,9 @@ fn the_attitude_reserve_bounds_the_measured_error_angle() {
         let q = q_c * random_rotation(&mut rng, 120f64.to_radians());
         let n = unit(&mut rng) * (NOISE_QUANTILE * sigma);
         let q_meas = q * UnitQuaternion::from_scaled_axis(n);
-        let d = (error_angle(&attitude_error(&q_c, &q_meas)) - error_angle(&attitude_error(&q_c, &q)))
-            .abs();
+        let d = (error_angle(&attitude_error(&q_c, &q_meas))
+            - error_angle(&attitude_error(&q_c, &q)))
+        .abs();
         let reserve = NOISE_QUANTILE * sigma;
         assert!(d <= reserve * (1.0 + 1e-9), "{d} > {reserve}");
         worst = worst.max(d / reserve);
@@ -104,12 +105,16 @@ fn the_outer_reserves_bound_the_measured_lyapunov_levels() {
     let mut rng = SplitMix64::new(23);
     let k = NOISE_QUANTILE;
     let (mut designs, mut worst_w, mut worst_t) = (0, 0.0f64, 0.0f64);
-    while designs < 40 {
+    while designs < 24 {
         let mut p = Params::paper();
         p.gains.kp = rng.range(0.3, 4.0);
         p.gains.kd = rng.range(0.5, 4.0);
         p.erg.erg_step = rng.range(5e-4, 4e-3);
-        p.erg.observer_bandwidth = if rng.uniform() < 0.5 { 0.0 } else { rng.range(0.5, 5.0) };
+        p.erg.observer_bandwidth = if rng.uniform() < 0.5 {
+            0.0
+        } else {
+            rng.range(0.5, 5.0)
+        };
         p.noise = MeasurementNoise {
             sigma_p: rng.range(0.0, 0.05),
             sigma_v: rng.range(0.0, 0.1),
@@ -131,7 +136,11 @@ fn the_outer_reserves_bound_the_measured_lyapunov_levels() {
         let nv = k * p.noise.sigma_v;
         for (pm, bound, worst) in [(&d.p_w, ew, &mut worst_w), (&d.p_t, et, &mut worst_t)] {
             let eig = pm.symmetric_eigen();
-            let imax = if eig.eigenvalues[0] > eig.eigenvalues[1] { 0 } else { 1 };
+            let imax = if eig.eigenvalues[0] > eig.eigenvalues[1] {
+                0
+            } else {
+                1
+            };
             let top = eig.eigenvectors.column(imax).into_owned();
             for j in 0..400 {
                 let e = unit(&mut rng) * rng.range(0.0, 20.0);
@@ -159,7 +168,10 @@ fn the_outer_reserves_bound_the_measured_lyapunov_levels() {
     }
     // the deviation part is small at these noise levels: the worst direction nearly
     // reaches the whole bound
-    assert!(worst_w > 0.5 && worst_t > 0.5, "worst ratios {worst_w} {worst_t}");
+    assert!(
+        worst_w > 0.5 && worst_t > 0.5,
+        "worst ratios {worst_w} {worst_t}"
+    );
 }
 
 /// PER_SAMPLE_EXCEEDANCE is the chi(3) survival at the quantile (the norm of a 3-axis

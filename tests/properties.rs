@@ -137,7 +137,7 @@ fn check(
             ..t
         };
     }
-    let design = Design::new(&s.params());
+    let design = designed(&s.params());
     prop_assume!(design.is_ok()); // Theorem 2's non-overlap (checked by the design)
     let d = design.unwrap();
     prop_assume!(Governor::new(&d, &s.initial_state(), None).is_ok()); // eq. 56
@@ -182,6 +182,46 @@ fn check(
         w.as_slice()
     );
     Ok(())
+}
+
+/// `Design::new(p)`, the offline part computed once per (vehicle, gains, limits,
+/// margins) and the case's walls and spheres swapped in (`Design::with_constraints`
+/// redesigns whenever anything but the geometry and the ERG's kappas differ).
+fn designed(p: &uav_erg::params::Params) -> Result<Design, uav_erg::error::ParamError> {
+    use std::sync::{Mutex, OnceLock};
+    static BASE: OnceLock<Mutex<Vec<Design>>> = OnceLock::new();
+    let cache = BASE.get_or_init(Default::default);
+    let mut free = p.clone();
+    free.walls.clear();
+    free.spheres.clear();
+    let same = |d: &Design| {
+        let q = &d.params;
+        (
+            &q.vehicle,
+            &q.gains,
+            &q.limits,
+            q.erg.dsm,
+            q.erg.horizon_s,
+            q.erg.erg_step,
+        ) == (
+            &free.vehicle,
+            &free.gains,
+            &free.limits,
+            free.erg.dsm,
+            free.erg.horizon_s,
+            free.erg.erg_step,
+        )
+    };
+    let hit = cache.lock().unwrap().iter().find(|d| same(d)).cloned();
+    let base = match hit {
+        Some(d) => d,
+        None => {
+            let d = Design::new(&free)?;
+            cache.lock().unwrap().push(d.clone());
+            d
+        }
+    };
+    base.with_constraints(p)
 }
 
 proptest! {

@@ -182,11 +182,16 @@ mod trajectory_margins {
     fn campaign(horizon_s: f64, terminal: bool, seed: u64) -> (usize, usize) {
         let mut rng = SplitMix64::new(seed);
         let (mut n_ok, mut n_crossed) = (0, 0);
-        let base = Design::new(&Params::paper()).unwrap();
-        for i in 0..1200 {
+        let with_horizon = || {
             let mut p = Params::paper();
             p.erg.dsm = Dsm::Trajectory;
             p.erg.horizon_s = horizon_s;
+            p
+        };
+        // designed once (the certificate depends on dsm and horizon, not on the geometry)
+        let base = Design::new(&with_horizon()).unwrap();
+        for i in 0..1200 {
+            let mut p = with_horizon();
             let w = Vector3::new(rng.range(-10.0, 10.0), rng.range(-10.0, 10.0), 0.0);
             let dir = Vector3::from(rng.unit3());
             if i % 2 == 0 {

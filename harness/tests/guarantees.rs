@@ -228,11 +228,22 @@ fn a_declared_wind_no_margin_covers_is_not_covered_and_strict_refuses_it() {
 fn paper_wind_is_covered_and_flies_with_zero_violations() {
     let dir = tmp("paper_wind");
     let out = bin()
-        .args(["fly", "scenarios/paper_wind.toml", "--plant", "quadrotor", "--strict", "--out"])
+        .args([
+            "fly",
+            "scenarios/paper_wind.toml",
+            "--plant",
+            "quadrotor",
+            "--strict",
+            "--out",
+        ])
         .arg(&dir)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(v["margins"], "lyapunov+robust");

@@ -247,8 +247,7 @@ impl Design {
                 "the attitude's sampled overshoot and noise reserve must leave at least half of Delta-alpha to enforce (an inner loop too slow for the outer one: raise hp, or lower kp, kd; or less attitude noise)",
             ));
         }
-        let t_eff =
-            lim.t_max - cert.thrust_tightening - cert.robust_thrust - cert.noise.thrust;
+        let t_eff = lim.t_max - cert.thrust_tightening - cert.robust_thrust - cert.noise.thrust;
         if t_eff <= veh.m * veh.g {
             return Err(ParamError::invalid(
                 "T_max",
