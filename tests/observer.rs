@@ -248,3 +248,34 @@ fn the_estimation_error_is_covered_by_the_robust_bound() {
     assert!(dev <= bound);
     assert!(dev > 0.01, "the transient is visible");
 }
+
+/// One step path (`Governor::step_ff` is `step` with a feed-forward): a trajectory
+/// design keeps its verified predictions under `step_ff` (the dispatch on the margin
+/// kind is not lost), and a Lyapunov design's `step_ff` with zero feed-forward is `step`.
+#[test]
+fn step_ff_keeps_the_design_s_margin_kind() {
+    for s in [
+        uav_erg::scenario::Scenario::paper_trajectory(),
+        uav_erg::scenario::Scenario::paper(),
+    ] {
+        let d = Design::new(&s.params()).unwrap();
+        let x0 = s.initial_state();
+        let r = Reference::new(s.references[0].r, s.references[0].phi_deg.to_radians());
+        let (mut a, mut b) = (
+            Governor::new(&d, &x0, None).unwrap(),
+            Governor::new(&d, &x0, None).unwrap(),
+        );
+        let mut x = x0;
+        for k in 0..200 {
+            let oa = a.step(&d, &x, &r);
+            let ob = b.step_ff(&d, &x, &r, &Vector3::zeros());
+            assert_eq!(
+                (oa.w, oa.delta_w, oa.active),
+                (ob.w, ob.delta_w, ob.active),
+                "{} {k}",
+                s.name
+            );
+            x.p += 0.01 * (oa.w - x.p); // any motion: both see the same states
+        }
+    }
+}

@@ -259,8 +259,37 @@ impl Governor {
     /// model x lies on that reference's verified prediction, whose tail is safe.
     #[inline(always)]
     pub fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
+        self.step_with(design, x, reference, None)
+    }
+
+    /// [`Governor::step`] with the acceleration `a_ff` fed forward in u of eq. 10 (the
+    /// disturbance observer's estimate, [`crate::observer::Observed`]); the margins are
+    /// those of the compensated cascade. Lyapunov margins only: the trajectory margins
+    /// predict the loop without a feed-forward, and `Params::validated` refuses them
+    /// with the observer; a trajectory design given one here flies its verified
+    /// predictions with the feed-forward left out (never the Lyapunov margins instead).
+    #[inline(always)]
+    pub fn step_ff(
+        &mut self,
+        design: &Design,
+        x: &State,
+        reference: &Reference,
+        a_ff: &Vector3<f64>,
+    ) -> StepOutput {
+        self.step_with(design, x, reference, Some(a_ff))
+    }
+
+    /// The one step path: the margins of the design's kind, then eq. 29.
+    #[inline(always)]
+    fn step_with(
+        &mut self,
+        design: &Design,
+        x: &State,
+        reference: &Reference,
+        a_ff: Option<&Vector3<f64>>,
+    ) -> StepOutput {
         let out = match design.params.erg.dsm {
-            Dsm::Lyapunov => self.output(design, x),
+            Dsm::Lyapunov => self.output_with(design, x, a_ff),
             Dsm::Trajectory => self.output_verified(design, x),
         };
         self.integrate(design, &out, reference);
@@ -314,8 +343,18 @@ impl Governor {
     /// without moving them (for monitoring, or for navigators other than the ERG).
     #[inline(always)]
     pub fn output(&self, design: &Design, x: &State) -> StepOutput {
+        self.output_with(design, x, None)
+    }
+
+    /// [`Governor::output`] with an optional feed-forward (Lyapunov margins; see
+    /// [`Governor::step_ff`]).
+    #[inline(always)]
+    fn output_with(&self, design: &Design, x: &State, a_ff: Option<&Vector3<f64>>) -> StepOutput {
         let q_theta = self.q_theta();
-        let (c, lyap) = lyapunov::evaluate(design, x, &self.w, &q_theta);
+        let (c, lyap) = match a_ff {
+            Some(a) => lyapunov::evaluate_ff(design, x, &self.w, &q_theta, a),
+            None => lyapunov::evaluate(design, x, &self.w, &q_theta),
+        };
         let Margins {
             delta_w,
             delta_theta,
@@ -339,39 +378,6 @@ impl Governor {
             lyapunov: lyap,
             cascade: c,
         }
-    }
-
-    /// [`Governor::step`] with the acceleration `a_ff` fed forward in u of eq. 10 (the
-    /// disturbance observer's estimate, [`crate::observer::Observed`]); the margins are
-    /// those of the compensated cascade.
-    #[inline(always)]
-    pub fn step_ff(
-        &mut self,
-        design: &Design,
-        x: &State,
-        reference: &Reference,
-        a_ff: &Vector3<f64>,
-    ) -> StepOutput {
-        let (c, lyap) = lyapunov::evaluate_ff(design, x, &self.w, &self.q_theta(), a_ff);
-        let Margins {
-            delta_w,
-            delta_theta,
-            active,
-        } = lyapunov::margins(design, &self.w, &c, &lyap);
-        let out = StepOutput {
-            thrust: c.thrust,
-            torque: c.torque,
-            w: self.w,
-            theta: self.theta,
-            delta_w,
-            delta_theta,
-            alpha_err: c.alpha_err,
-            active,
-            lyapunov: lyap,
-            cascade: c,
-        };
-        self.integrate(design, &out, reference);
-        out
     }
 
     /// w' = Delta_w rho_w, theta' = Delta_theta rho_theta (eq. 29), one Euler step.
