@@ -23,8 +23,14 @@
 //!   `Params::noise`): its reserves (`uav_erg::design::noise`) cover it, and the design's
 //!   `sensing_noise` row says at which quantile.
 //!
+//! - with `[rotors]` (the motor-level plant), the inner loop's phase margin with the motor
+//!   lag and the zero-order hold (the design report's analysis) must reach its 45 deg
+//!   threshold: the held-reference flights fly the ideal plant, so below it every row
+//!   becomes not covered (row `rotors_inner_loop`).
+//!
 //! An estimate, not a proof: the rows it leaves standing keep their own status.
 
+use crate::quad::analysis::QuadAnalysis;
 use uav_erg::design::certificate::{Guarantee, Status};
 use uav_erg::design::Design;
 use uav_erg::scenario::Scenario;
@@ -208,18 +214,59 @@ pub fn scenario_guarantees(s: &Scenario, d: &Design) -> Vec<Guarantee> {
             }
         }
         for (c, why) in down {
-            for g in rows.iter_mut().filter(|g| {
-                g.margin != "none"
-                    && (g.constraint == c || g.constraint.starts_with(&format!("{c}[")))
-            }) {
-                if g.status != Status::NotCovered {
-                    g.status = Status::NotCovered;
-                    g.basis = format!("{why}; was: {}", g.basis);
-                }
+            take_down(&mut rows, c, &why);
+        }
+    }
+    if let Some(il) = s
+        .rotors
+        .as_ref()
+        .and_then(|_| QuadAnalysis::new(s).ok())
+        .map(|q| q.inner_loop)
+    {
+        // the motor lag the held flights (ideal plant) do not fly: the inner loop's
+        // linear phase margin with it and the zero-order hold (and a sensing delay)
+        let worst = il
+            .axes
+            .iter()
+            .map(|a| a.phase_margin_deg)
+            .fold(f64::INFINITY, f64::min);
+        let ok = worst >= il.threshold_deg;
+        let why = format!(
+            "[rotors] the inner loop with the {} s motor lag has a {worst:.2} deg phase margin ({} {} deg)",
+            il.tau_m_s,
+            if ok { ">=" } else { "<" },
+            il.threshold_deg
+        );
+        rows.push(
+            Guarantee::new(
+                "rotors_inner_loop",
+                "none",
+                if ok { Status::Proved } else { Status::NotCovered },
+                &format!("{why}: the linearized loop L(s) = (hd s + hp/2) e^(-s T_d) / (J s^2 (tau_m s + 1)) per axis (Nyquist); the held-reference flights fly the ideal plant, so a margin below the threshold takes every row down"),
+            )
+            .with("phase_margin_deg", worst)
+            .with("threshold_deg", il.threshold_deg)
+            .with("tau_m_s", il.tau_m_s),
+        );
+        if !ok {
+            for c in ["thrust", "torque", "attitude", "wall", "sphere"] {
+                take_down(&mut rows, c, &why);
             }
         }
     }
     rows
+}
+
+/// Mark constraint `c`'s rows (every margin kind, `c[k]` included) not covered.
+fn take_down(rows: &mut [Guarantee], c: &str, why: &str) {
+    for g in rows.iter_mut().filter(|g| {
+        g.margin != "none" && (g.constraint == c || g.constraint.starts_with(&format!("{c}[")))
+    }) {
+        if g.status != Status::NotCovered {
+            g.status = Status::NotCovered;
+            g.basis = format!("{why}; was: {}", g.basis);
+        }
+    }
 }
 
 /// The not-covered rows of a table, as one line ("" when none).

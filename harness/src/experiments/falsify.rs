@@ -53,11 +53,11 @@
 //! distance over all walls), an obstacle violation against any `sphere[k]` row,
 //! thrust, torque and attitude against their rows. The trial's `verdict` is the table
 //! per constraint (the strongest status of its rows), with the scenario's declared
-//! disturbances counted: a mass mismatch makes every nominal row not_covered, and a
-//! robust row not_covered unless d_max covers the acceleration error it can cause
-//! (`T_max |1/mass - 1| / m`); wind, sensing, faults or an inertia mismatch in the
-//! scenario make every row not_covered (no margin here claims them). Violations of
-//! not_covered rows are reported, not counted as counterexamples.
+//! disturbances counted exactly as the design report and `fly` count them
+//! ([`crate::coverage::scenario_guarantees`]: wind and mass mismatch within d_max, the
+//! declared sensing noise through the design's reserves, faults, inertia mismatch and a
+//! sensing delay never, the motor lag through the inner loop's phase margin).
+//! Violations of not_covered rows are reported, not counted as counterexamples.
 //!
 //! Deterministic for a seed: the CMA-ES samples are seeded, each candidate's flight is
 //! deterministic, and a generation's trials are numbered in the order of their points
@@ -422,33 +422,11 @@ fn centre(base: &Scenario, space: &[ParamRange]) -> Vec<f64> {
         .collect()
 }
 
-/// The guarantee rows with the scenario's declared disturbances counted (module docs).
-pub fn scenario_rows(rows: &[Guarantee], s: &Scenario) -> Vec<Guarantee> {
-    let mm = &s.mismatch;
-    let other = s.wind.is_some()
-        || !s.sensing.is_exact()
-        || !s.faults.is_empty()
-        || mm.inertia != 1.0
-        || mm.arm_length != 1.0
-        || mm.k_f != 1.0;
-    let mass = mm.mass != 1.0;
-    let d_max = s.erg.disturbance_accel_max;
-    let accel_error = s.limits.t_max * (1.0 / mm.mass - 1.0).abs() / s.vehicle.m;
-    rows.iter()
-        .cloned()
-        .map(|mut g| {
-            let covered = !other
-                && (!mass || (g.margin == "robust" && d_max > 0.0 && d_max >= accel_error));
-            if !covered && g.status != Status::NotCovered {
-                g.status = Status::NotCovered;
-                g.basis = format!(
-                    "the scenario declares a disturbance this row's margin does not cover (mass mismatch acceleration error up to {accel_error:.4} m/s^2 against d_max = {d_max}, or wind/sensing/faults/inertia): {}",
-                    g.basis
-                );
-            }
-            g
-        })
-        .collect()
+/// The guarantee rows with the scenario's declared disturbances counted: the table the
+/// design report and `fly` print ([`crate::coverage::scenario_guarantees`]), so that the
+/// search tests exactly what the report claims.
+pub fn scenario_rows(design: &Design, s: &Scenario) -> Vec<Guarantee> {
+    crate::coverage::scenario_guarantees(s, design)
 }
 
 /// The table per constraint: the strongest status of each constraint's rows.
@@ -564,7 +542,7 @@ fn evaluate(
         t.refusal = Some(format!("initial condition: {e}"));
         return t;
     }
-    let rows = scenario_rows(&design.guarantees, s);
+    let rows = scenario_rows(&design, s);
     let v = verdict(&rows);
     let opts = FlyOptions {
         plant,
