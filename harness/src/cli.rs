@@ -32,8 +32,9 @@ pub enum Command {
     /// Monte-Carlo safety campaign: random scenarios meeting Theorem 2, flown in
     /// parallel; writes cases.jsonl and aggregate.json.
     Campaign(CampaignArgs),
-    /// Fly scenarios with the ERG and with the MPC reference governor (ideal plant):
-    /// a markdown table, compare.json and a PNG top view of both paths.
+    /// Fly scenarios with the ERG, the MPC reference governor and/or the CBF-QP safety
+    /// filter (ideal plant): a markdown table, compare.json, a PNG top view of the paths
+    /// and a Pareto figure.
     Compare(CompareArgs),
     /// Adversarial search for a counterexample to the guarantee table: CMA-ES over the
     /// scenario's parameters, maximizing the deepest constraint violation; writes
@@ -370,13 +371,17 @@ pub struct CompareArgs {
     /// Scenario files (TOML), e.g. scenarios/paper.toml scenarios/goal_behind_wall.toml.
     #[arg(required = true)]
     pub scenarios: Vec<PathBuf>,
-    /// Output directory for compare.md, compare.json and erg_vs_mpc.png.
+    /// Output directory for compare.md, compare.json, erg_vs_mpc.png and pareto.png.
     #[arg(long, default_value = "out/compare")]
     pub out: PathBuf,
+    /// Governors to fly, comma separated: erg-lyapunov, erg-trajectory, mpc, cbf.
+    #[arg(long, default_value = "erg-lyapunov,erg-trajectory,mpc")]
+    pub governors: String,
 }
 
 fn compare(a: &CompareArgs) -> Result<(), HarnessError> {
     use crate::mpc::{compare, MpcConfig};
+    let governors = compare::Governors::parse(&a.governors)?;
     let scenarios = a
         .scenarios
         .iter()
@@ -384,7 +389,7 @@ fn compare(a: &CompareArgs) -> Result<(), HarnessError> {
         .collect::<Result<Vec<_>, _>>()?;
     let mut rows = Vec::new();
     for s in &scenarios {
-        rows.extend(compare::compare(s, MpcConfig::default())?);
+        rows.extend(compare::compare(s, &governors, MpcConfig::default())?);
     }
     std::fs::create_dir_all(&a.out).map_err(HarnessError::io(&a.out))?;
     let table = compare::table(&rows);
@@ -395,8 +400,16 @@ fn compare(a: &CompareArgs) -> Result<(), HarnessError> {
         .map_err(HarnessError::io(&json))?;
     let png = a.out.join("erg_vs_mpc.png");
     compare::figure(&png, &scenarios, &rows)?;
+    let pareto = a.out.join("pareto.png");
+    compare::pareto(&pareto, &rows)?;
     print!("{table}");
-    println!("-> {}, {}, {}", md.display(), json.display(), png.display());
+    println!(
+        "-> {}, {}, {}, {}",
+        md.display(),
+        json.display(),
+        png.display(),
+        pareto.display()
+    );
     Ok(())
 }
 

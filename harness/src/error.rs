@@ -23,6 +23,15 @@ pub enum HarnessError {
     /// The MPC reference governor (the baseline of `bench` and `compare`) failed.
     #[error("MPC reference governor: {0}")]
     Mpc(#[source] crate::mpc::MpcError),
+    /// The CBF-QP safety filter (a peer of `compare`) failed.
+    #[error("CBF safety filter: {0}")]
+    Cbf(#[source] crate::cbf::CbfError),
+    /// `compare --governors` named a governor that does not exist.
+    #[error("unknown governor `{value}` in --governors (accepted: {accepted})")]
+    UnknownGovernor {
+        value: String,
+        accepted: &'static str,
+    },
     /// Drawing a figure failed.
     #[error("figure {}: {reason}", path.display())]
     Figure { path: PathBuf, reason: String },

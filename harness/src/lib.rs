@@ -1,6 +1,7 @@
 //! The uav-erg harness: plants behind one trait, the closed loop, recorders and the CLI.
 pub mod bench;
 pub mod campaign;
+pub mod cbf;
 pub mod cli;
 pub mod collision;
 pub mod coverage;

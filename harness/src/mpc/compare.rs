@@ -1,38 +1,166 @@
 //! `uav-erg compare`: the ERG with the Lyapunov margins, the ERG with the trajectory
-//! margins and the MPC reference governor on the same scenarios (ideal plant, analytic
-//! ball geometry): time to goal, path length, constraint peaks, smallest distances,
-//! violations and the closed loop's time per sample, as a markdown table, JSON, and a
-//! PNG top view of the three paths per scenario.
+//! margins, the MPC reference governor and the CBF-QP safety filter (`crate::cbf`) on
+//! the same scenarios (ideal plant, analytic ball geometry, all through the core's
+//! `sim::fly_with`, so every violation kind is counted the same way): time to goal, path
+//! length, constraint peaks, smallest distances, violations, the cost of each
+//! controller step (median and p99, timed in the same flight) and the QP counters, as a
+//! markdown table, JSON, a PNG top view of the paths per scenario and a Pareto figure
+//! (time to goal against the median cost per governor update).
 //!
+//! `--governors` picks the rows ([`Governors::parse`]; default: the two ERG kinds and
+//! the MPC, the table before the CBF existed).
 //! The two ERG kinds fly each scenario with its own geometry, field and limits; the
 //! margins' tuning is the scenario's for its own kind and, for the other kind, that of
 //! `scenarios/paper.toml` (Lyapunov) or `scenarios/paper_trajectory.toml` (trajectory)
-//! ([`with_dsm`]). The MPC flies the scenario as given.
+//! ([`with_dsm`]). The MPC and the CBF fly the scenario as given.
+//!
+//! Cost per step: the wall time of each call of the navigator's step (the governor's
+//! work plus the cascade, one `Instant::now()` pair around it, about 25 ns of the
+//! figure), median and p99 over every sample of the flight; and, for the QP governors,
+//! over the samples that ran a solve (the MPC's knots every 0.2 s; the CBF's every
+//! sample). The Pareto figure's x is the cost of a governor update: the ERG's and the
+//! CBF's median step, the MPC's median solve (the per-step cost of an MPC that re-plans
+//! at every sample, as `uav-erg bench` reports it).
 
-use super::{fly_mpc, MpcConfig, MpcError, MpcStats};
+use super::fly::MpcNav;
+use super::{MpcConfig, MpcError, MpcStats};
+use crate::cbf::fly::CbfNav;
+use crate::cbf::{CbfConfig, CbfError, CbfStats};
 use crate::HarnessError;
 use plotters::prelude::*;
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
 use uav_erg::design::Design;
-use uav_erg::model::IdealPlant;
+use uav_erg::erg::{Governor as Erg, Navigator, Reference, StepOutput};
+use uav_erg::model::{IdealPlant, State};
 use uav_erg::params::{Dsm, ErgTuning};
 use uav_erg::scenario::Scenario;
-use uav_erg::sim::{fly, BallGeometry, Sample, Summary};
+use uav_erg::sim::{fly_with, BallGeometry, Sample, Summary};
+
+/// A governor `compare` can fly.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum GovernorKind {
+    ErgLyapunov,
+    ErgTrajectory,
+    Mpc,
+    Cbf,
+}
+
+impl GovernorKind {
+    pub const ALL: [GovernorKind; 4] = [
+        GovernorKind::ErgLyapunov,
+        GovernorKind::ErgTrajectory,
+        GovernorKind::Mpc,
+        GovernorKind::Cbf,
+    ];
+
+    /// The name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            GovernorKind::ErgLyapunov => "erg-lyapunov",
+            GovernorKind::ErgTrajectory => "erg-trajectory",
+            GovernorKind::Mpc => "mpc",
+            GovernorKind::Cbf => "cbf",
+        }
+    }
+
+    /// The row's label in the table and figures.
+    pub fn label(self) -> &'static str {
+        match self {
+            GovernorKind::ErgLyapunov => erg_name(Dsm::Lyapunov),
+            GovernorKind::ErgTrajectory => erg_name(Dsm::Trajectory),
+            GovernorKind::Mpc => "MPC-RG",
+            GovernorKind::Cbf => "CBF-QP",
+        }
+    }
+
+    fn color(self) -> RGBColor {
+        match self {
+            GovernorKind::ErgLyapunov => ERG_C,
+            GovernorKind::ErgTrajectory => TRAJ_C,
+            GovernorKind::Mpc => MPC_C,
+            GovernorKind::Cbf => CBF_C,
+        }
+    }
+}
+
+/// The accepted `--governors` names, comma separated (for messages).
+pub const ACCEPTED_GOVERNORS: &str = "erg-lyapunov, erg-trajectory, mpc, cbf";
+
+/// An ordered list of governors without repeats.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Governors(pub Vec<GovernorKind>);
+
+impl Default for Governors {
+    /// The rows of `compare` before `--governors` existed.
+    fn default() -> Self {
+        Governors(vec![
+            GovernorKind::ErgLyapunov,
+            GovernorKind::ErgTrajectory,
+            GovernorKind::Mpc,
+        ])
+    }
+}
+
+impl Governors {
+    /// Parse a comma list of names (surrounding spaces ignored, repeats dropped); an
+    /// unknown or empty name is [`HarnessError::UnknownGovernor`].
+    pub fn parse(list: &str) -> Result<Governors, HarnessError> {
+        let mut out = Vec::new();
+        for item in list.split(',') {
+            let name = item.trim();
+            let g = GovernorKind::ALL
+                .into_iter()
+                .find(|g| g.name() == name)
+                .ok_or_else(|| HarnessError::UnknownGovernor {
+                    value: name.to_string(),
+                    accepted: ACCEPTED_GOVERNORS,
+                })?;
+            if !out.contains(&g) {
+                out.push(g);
+            }
+        }
+        Ok(Governors(out))
+    }
+}
+
+/// Wall time of each navigator step, median and p99 \[us\].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StepCost {
+    pub step_us_median: f64,
+    pub step_us_p99: f64,
+    /// Over the steps that ran a QP solve (None for the ERG).
+    pub solve_us_median: Option<f64>,
+    pub solve_us_p99: Option<f64>,
+}
+
+impl StepCost {
+    /// The cost of a governor update (the Pareto figure's x): the median solve where
+    /// there are solves, else the median step.
+    pub fn update_us(&self) -> f64 {
+        self.solve_us_median.unwrap_or(self.step_us_median)
+    }
+}
 
 /// One governor's flight of one scenario.
 #[derive(Debug, Clone, Serialize)]
 pub struct Row {
     pub scenario: String,
     pub governor: &'static str,
+    pub kind: GovernorKind,
     pub summary: Summary,
     /// Length of the path flown by p \[m\].
     pub path_length_m: f64,
-    /// Wall clock of the flight \[s\] (the MPC's includes its QP solves).
+    /// Largest |p_z - p_z(0)| \[m\] (the CBF may climb to gain horizontal acceleration).
+    pub max_altitude_change_m: f64,
+    /// Wall clock of the flight \[s\] (the MPC's and the CBF's include their QP solves).
     pub wall_clock_s: f64,
-    /// The MPC's solver counters (None for the ERG).
+    pub cost: StepCost,
+    /// The MPC's solver counters (None for the others).
     pub mpc: Option<MpcStats>,
+    /// The CBF filter's counters, QP infeasibilities included (None for the others).
+    pub cbf: Option<CbfStats>,
     /// p in the x-y plane, every 50th sample (for the figure).
     #[serde(skip)]
     pub path_xy: Vec<(f64, f64)>,
@@ -47,10 +175,21 @@ impl From<MpcError> for HarnessError {
     }
 }
 
-/// Path length and the thinned x-y path of the samples.
+impl From<CbfError> for HarnessError {
+    fn from(e: CbfError) -> Self {
+        match e {
+            CbfError::Param(p) => HarnessError::Param(p),
+            other => HarnessError::Cbf(other),
+        }
+    }
+}
+
+/// Path length, altitude change and the thinned x-y path of the samples.
 struct PathAcc {
     last: Option<nalgebra::Vector3<f64>>,
+    z0: Option<f64>,
     length: f64,
+    dz: f64,
     xy: Vec<(f64, f64)>,
     k: u64,
 }
@@ -59,7 +198,9 @@ impl PathAcc {
     fn new() -> Self {
         PathAcc {
             last: None,
+            z0: None,
             length: 0.0,
+            dz: 0.0,
             xy: Vec::new(),
             k: 0,
         }
@@ -70,11 +211,66 @@ impl PathAcc {
             self.length += (s.x.p - l).norm();
         }
         self.last = Some(s.x.p);
+        let z0 = *self.z0.get_or_insert(s.x.p.z);
+        self.dz = self.dz.max((s.x.p.z - z0).abs());
         if self.k % 50 == 0 {
             self.xy.push((s.x.p.x, s.x.p.y));
         }
         self.k += 1;
     }
+}
+
+/// Any navigator with each step timed; `solving` tells the steps that ran a QP solve.
+struct Timed<N> {
+    nav: N,
+    solving: fn(&N) -> bool,
+    steps: Vec<f64>,
+    solves: Vec<f64>,
+}
+
+impl<N: Navigator> Timed<N> {
+    fn new(nav: N, solving: fn(&N) -> bool) -> Self {
+        Timed {
+            nav,
+            solving,
+            steps: Vec::new(),
+            solves: Vec::new(),
+        }
+    }
+
+    fn cost(&mut self) -> StepCost {
+        let solves = (!self.solves.is_empty()).then(|| percentiles(&mut self.solves));
+        let (m, p) = percentiles(&mut self.steps);
+        StepCost {
+            step_us_median: m,
+            step_us_p99: p,
+            solve_us_median: solves.map(|s| s.0),
+            solve_us_p99: solves.map(|s| s.1),
+        }
+    }
+}
+
+impl<N: Navigator> Navigator for Timed<N> {
+    fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
+        let t0 = Instant::now();
+        let out = self.nav.step(design, x, reference);
+        let us = t0.elapsed().as_secs_f64() * 1e6;
+        self.steps.push(us);
+        if (self.solving)(&self.nav) {
+            self.solves.push(us);
+        }
+        out
+    }
+}
+
+/// (median, p99) of `v` (sorted in place); (0, 0) if empty.
+fn percentiles(v: &mut [f64]) -> (f64, f64) {
+    if v.is_empty() {
+        return (0.0, 0.0);
+    }
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1];
+    (at(0.5), at(0.99))
 }
 
 /// `s` flown with the margins `dsm`: its own tuning if it is of that kind, else the
@@ -110,72 +306,92 @@ pub fn erg_name(dsm: Dsm) -> &'static str {
     }
 }
 
-/// Fly `s` with the ERG of margins `dsm` on the ideal plant.
-fn erg_row(s: &Scenario, dsm: Dsm) -> Result<Row, HarnessError> {
-    let sd = with_dsm(s, dsm);
+/// Fly `s` with the governor `kind` on the ideal plant (the MPC with `mpc`, the CBF with
+/// [`CbfConfig::for_design`]).
+pub fn row(s: &Scenario, kind: GovernorKind, mpc: MpcConfig) -> Result<Row, HarnessError> {
+    let sd = match kind {
+        GovernorKind::ErgLyapunov => with_dsm(s, Dsm::Lyapunov),
+        GovernorKind::ErgTrajectory => with_dsm(s, Dsm::Trajectory),
+        GovernorKind::Mpc | GovernorKind::Cbf => s.clone(),
+    };
     let design = Design::new(&sd.params())?;
     let mut plant = IdealPlant::new(
         &design.params.vehicle,
         sd.initial_state(),
         sd.sim.plant_step_s,
     );
+    let x0 = uav_erg::model::Plant::state(&plant);
+    let mut geo = BallGeometry::for_scenario(&sd);
     let mut acc = PathAcc::new();
     let t0 = Instant::now();
-    let erg = fly(
-        &sd,
-        &design,
-        &mut plant,
-        &mut BallGeometry::for_scenario(&sd),
-        true,
-        "ideal",
-        |x| acc.push(x),
-    )?;
+    let mut on_sample = |x: &Sample| acc.push(x);
+    let (summary, cost, mpc_stats, cbf_stats) = match kind {
+        GovernorKind::ErgLyapunov | GovernorKind::ErgTrajectory => {
+            let mut nav = Timed::new(Erg::new(&design, &x0, None)?, |_| false);
+            let sum = fly_with(
+                &sd,
+                &design,
+                &mut plant,
+                &mut geo,
+                &mut nav,
+                "ideal",
+                &mut on_sample,
+            )?;
+            (sum, nav.cost(), None, None)
+        }
+        GovernorKind::Mpc => {
+            let mut nav = Timed::new(MpcNav::new(&design, &x0, mpc)?, |n| n.last_planned);
+            let sum = fly_with(
+                &sd,
+                &design,
+                &mut plant,
+                &mut geo,
+                &mut nav,
+                "ideal",
+                &mut on_sample,
+            )?;
+            let cost = nav.cost();
+            (sum, cost, Some(nav.nav.finish()?), None)
+        }
+        GovernorKind::Cbf => {
+            let cfg = CbfConfig::for_design(&design);
+            let mut nav = Timed::new(CbfNav::new(&design, &x0, cfg)?, |_| true);
+            let sum = fly_with(
+                &sd,
+                &design,
+                &mut plant,
+                &mut geo,
+                &mut nav,
+                "ideal",
+                &mut on_sample,
+            )?;
+            let cost = nav.cost();
+            (sum, cost, None, Some(nav.nav.finish()?))
+        }
+    };
+    let wall_clock_s = t0.elapsed().as_secs_f64();
     Ok(Row {
         scenario: s.name.clone(),
-        governor: erg_name(dsm),
-        summary: erg,
+        governor: kind.label(),
+        kind,
+        summary,
         path_length_m: acc.length,
-        wall_clock_s: t0.elapsed().as_secs_f64(),
-        mpc: None,
+        max_altitude_change_m: acc.dz,
+        wall_clock_s,
+        cost,
+        mpc: mpc_stats,
+        cbf: cbf_stats,
         path_xy: acc.xy,
     })
 }
 
-/// Fly `s` with the ERG (Lyapunov and trajectory margins) and with the MPC governor
-/// (`cfg`) on the ideal plant.
-pub fn compare(s: &Scenario, cfg: MpcConfig) -> Result<[Row; 3], HarnessError> {
-    let lyapunov = erg_row(s, Dsm::Lyapunov)?;
-    let trajectory = erg_row(s, Dsm::Trajectory)?;
-    let design = Design::new(&s.params())?;
-    let plant = || {
-        IdealPlant::new(
-            &design.params.vehicle,
-            s.initial_state(),
-            s.sim.plant_step_s,
-        )
-    };
-
-    let mut acc = PathAcc::new();
-    let t0 = Instant::now();
-    let (mpc, stats) = fly_mpc(
-        s,
-        &design,
-        cfg,
-        &mut plant(),
-        &mut BallGeometry::for_scenario(s),
-        "ideal",
-        |x| acc.push(x),
-    )?;
-    let mpc_row = Row {
-        scenario: s.name.clone(),
-        governor: "MPC-RG",
-        summary: mpc,
-        path_length_m: acc.length,
-        wall_clock_s: t0.elapsed().as_secs_f64(),
-        mpc: Some(stats),
-        path_xy: acc.xy,
-    };
-    Ok([lyapunov, trajectory, mpc_row])
+/// Fly `s` with each governor of `governors` (in that order) on the ideal plant.
+pub fn compare(
+    s: &Scenario,
+    governors: &Governors,
+    mpc: MpcConfig,
+) -> Result<Vec<Row>, HarnessError> {
+    governors.0.iter().map(|&g| row(s, g, mpc)).collect()
 }
 
 fn dist(x: f64) -> String {
@@ -186,21 +402,32 @@ fn dist(x: f64) -> String {
     }
 }
 
+fn opt_us(x: Option<f64>) -> String {
+    x.map_or("-".into(), |x| format!("{x:.2}"))
+}
+
 /// The markdown table of the rows.
 pub fn table(rows: &[Row]) -> String {
     let mut t = String::from(
-        "| scenario | governor | time to goal [s] | path [m] | max T [N] | max \\|tau\\| [N m] | max attitude err [deg] | min wall dist [m] | min sphere dist [m] | violations T/tau/wall/sphere/att | wall clock [s] | per sample [us] |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| scenario | governor | time to goal [s] | path [m] | max climb [m] | max T [N] | max \\|tau\\| [N m] | max attitude err [deg] | min wall dist [m] | min sphere dist [m] | violations T/tau/wall/sphere/att | step median / p99 [us] | solve median / p99 [us] | QP infeasible / fallbacks | wall clock [s] |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let s = &r.summary;
         let v = &s.violations;
+        let c = &r.cost;
+        let qp = match (&r.mpc, &r.cbf) {
+            (Some(m), _) => format!("- / {}", m.fallbacks),
+            (_, Some(c)) => format!("{} / {}", c.infeasible, c.fallbacks),
+            _ => "-".into(),
+        };
         t += &format!(
-            "| {} | {} | {} | {:.1} | {:.2} | {:.4} | {:.2} | {} | {} | {}/{}/{}/{}/{} | {:.3} | {:.2} |\n",
+            "| {} | {} | {} | {:.1} | {:.2} | {:.2} | {:.4} | {:.2} | {} | {} | {}/{}/{}/{}/{} | {:.2} / {:.2} | {} / {} | {} | {:.3} |\n",
             r.scenario,
             r.governor,
             s.time_to_goal_s
                 .map_or("not reached".into(), |t| format!("{t:.2}")),
             r.path_length_m,
+            r.max_altitude_change_m,
             s.max_thrust_n,
             s.max_torque_nm,
             s.max_attitude_error_deg,
@@ -211,8 +438,12 @@ pub fn table(rows: &[Row]) -> String {
             v.wall,
             v.obstacle,
             v.attitude,
+            c.step_us_median,
+            c.step_us_p99,
+            opt_us(c.solve_us_median),
+            opt_us(c.solve_us_p99),
+            qp,
             r.wall_clock_s,
-            1e6 * r.wall_clock_s / (s.samples.max(1) as f64)
         );
     }
     t
@@ -221,6 +452,7 @@ pub fn table(rows: &[Row]) -> String {
 const ERG_C: RGBColor = RGBColor(31, 119, 180);
 const TRAJ_C: RGBColor = RGBColor(44, 160, 44);
 const MPC_C: RGBColor = RGBColor(230, 110, 0);
+const CBF_C: RGBColor = RGBColor(148, 60, 190);
 const OBST: RGBColor = RGBColor(200, 200, 200);
 
 /// The line {c_x x + c_y y + k = 0} clipped to the rectangle [x0, x1] x [y0, y1].
@@ -256,26 +488,127 @@ pub fn figure(path: &Path, scenarios: &[Scenario], rows: &[Row]) -> Result<(), H
     draw(path, scenarios, rows).map_err(err)
 }
 
-fn draw(
-    path: &Path,
-    scenarios: &[Scenario],
-    rows: &[Row],
-) -> Result<(), Box<dyn std::error::Error>> {
+/// Register the embedded DejaVu Sans once.
+fn font() -> Result<(), Box<dyn std::error::Error>> {
     static FONT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     let ok = *FONT.get_or_init(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
             .is_ok()
     });
-    if !ok {
-        return Err("the embedded DejaVu Sans font could not be parsed".into());
+    if ok {
+        Ok(())
+    } else {
+        Err("the embedded DejaVu Sans font could not be parsed".into())
     }
+}
+
+/// The Pareto figure: time to goal against the cost of a governor update
+/// ([`StepCost::update_us`], log scale), one marker per (scenario, governor): filled
+/// when the flight has no violation of any kind, hollow with a cross otherwise; the
+/// scenario's name beside it. Rows that did not reach the goal are listed in the
+/// caption instead.
+pub fn pareto(path: &Path, rows: &[Row]) -> Result<(), HarnessError> {
+    let err = |e: Box<dyn std::error::Error>| HarnessError::Figure {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    };
+    draw_pareto(path, rows).map_err(err)
+}
+
+fn draw_pareto(path: &Path, rows: &[Row]) -> Result<(), Box<dyn std::error::Error>> {
+    font()?;
+    let pts: Vec<(&Row, f64, f64)> = rows
+        .iter()
+        .filter_map(|r| {
+            let x = r.cost.update_us();
+            r.summary
+                .time_to_goal_s
+                .filter(|_| x > 0.0 && x.is_finite())
+                .map(|t| (r, x, t))
+        })
+        .collect();
+    let missing: Vec<String> = rows
+        .iter()
+        .filter(|r| r.summary.time_to_goal_s.is_none())
+        .map(|r| format!("{} {}", r.scenario, r.governor))
+        .collect();
+    let (mut x0, mut x1, mut y1) = (f64::MAX, f64::MIN, 1.0f64);
+    for &(_, x, t) in &pts {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y1 = y1.max(t);
+    }
+    if pts.is_empty() {
+        (x0, x1) = (0.1, 1.0);
+    }
+    let root = BitMapBackend::new(path, (900, 620)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let caption = if missing.is_empty() {
+        "time to goal vs cost per governor update (filled: no violation of any kind)".to_string()
+    } else {
+        format!(
+            "time to goal vs cost per update (filled: no violation); not reached: {}",
+            missing.join(", ")
+        )
+    };
+    let mut chart = ChartBuilder::on(&root)
+        .caption(caption, ("sans-serif", 18))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d((x0 / 3.0..x1 * 3.0).log_scale(), 0.0..y1 * 1.15)?;
+    chart
+        .configure_mesh()
+        .x_desc("median cost of a governor update [us] (ERG, CBF: one step; MPC: one solve)")
+        .y_desc("time to goal [s]")
+        .draw()?;
+    for &(r, x, t) in &pts {
+        let c = r.kind.color();
+        let clean = r.summary.violations.safety() + r.summary.violations.torque == 0;
+        if clean {
+            chart.draw_series(std::iter::once(Circle::new((x, t), 7, c.filled())))?;
+        } else {
+            chart.draw_series(std::iter::once(Circle::new((x, t), 7, c.stroke_width(2))))?;
+            chart.draw_series(std::iter::once(Cross::new((x, t), 5, c.stroke_width(2))))?;
+        }
+        chart.draw_series(std::iter::once(Text::new(
+            r.scenario.clone(),
+            (x * 1.12, t),
+            ("sans-serif", 13),
+        )))?;
+    }
+    for kind in GovernorKind::ALL {
+        if rows.iter().any(|r| r.kind == kind) {
+            let c = kind.color();
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+                .label(kind.label())
+                .legend(move |(x, y)| Circle::new((x, y), 5, c.filled()));
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+fn draw(
+    path: &Path,
+    scenarios: &[Scenario],
+    rows: &[Row],
+) -> Result<(), Box<dyn std::error::Error>> {
+    font()?;
     let n = scenarios.len().max(1) as u32;
     let side = 560u32;
     let root = BitMapBackend::new(path, (side * n, side + 30)).into_drawing_area();
     root.fill(&WHITE)?;
     let (legend, body) = root.split_vertically(30);
     legend.draw(&Text::new(
-        "ERG Lyapunov (blue), ERG trajectory (green), MPC-RG (orange): top view of p; walls, spheres (grey), start (o), r* (x)",
+        "ERG Lyapunov (blue), ERG trajectory (green), MPC-RG (orange), CBF-QP (purple): top view of p; walls, spheres (grey), start (o), r* (x)",
         (10, 6),
         ("sans-serif", 18),
     ))?;
@@ -335,11 +668,7 @@ fn draw(
             }
         }
         for row in &mine {
-            let c = match row.governor {
-                "ERG (Lyapunov)" => ERG_C,
-                "ERG (trajectory)" => TRAJ_C,
-                _ => MPC_C,
-            };
+            let c = row.kind.color();
             chart.draw_series(LineSeries::new(row.path_xy.clone(), c.stroke_width(2)))?;
         }
         let start = (s.initial.p[0], s.initial.p[1]);

@@ -11,21 +11,44 @@ use uav_erg::sim::{fly_with, Geometry, Sample, Summary};
 
 /// The MPC governor as a [`Navigator`]. The trait's step cannot fail; a solver error
 /// (clarabel refusing a data update) is kept, the previous plan flown on, and the
-/// error returned by [`fly_mpc`] after the flight.
-struct Nav<'a> {
-    gov: &'a mut MpcGovernor,
+/// error returned by [`MpcNav::finish`] after the flight.
+pub struct MpcNav {
+    pub gov: MpcGovernor,
+    /// Whether the last step ran a QP solve (a knot; failed solves included).
+    pub last_planned: bool,
     error: Option<MpcError>,
 }
 
-impl Navigator for Nav<'_> {
+impl MpcNav {
+    pub fn new(design: &Design, x0: &State, cfg: MpcConfig) -> Result<MpcNav, MpcError> {
+        Ok(MpcNav {
+            gov: MpcGovernor::new(design, x0, cfg)?,
+            last_planned: false,
+            error: None,
+        })
+    }
+
+    /// The flight's counters, or the first solver error.
+    pub fn finish(self) -> Result<MpcStats, MpcError> {
+        match self.error {
+            Some(e) => Err(e),
+            None => Ok(self.gov.stats),
+        }
+    }
+}
+
+impl Navigator for MpcNav {
     fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
-        match self.gov.step(x, reference) {
+        let solves = self.gov.stats.solves;
+        let out = match self.gov.step(x, reference) {
             Ok(s) => s.out,
             Err(e) => {
                 self.error.get_or_insert(e);
                 self.gov.hold(design, x)
             }
-        }
+        };
+        self.last_planned = self.gov.stats.solves != solves;
+        out
     }
 }
 
@@ -39,16 +62,9 @@ pub fn fly_mpc<P: Plant, G: Geometry>(
     plant_name: &str,
     on_sample: impl FnMut(&Sample),
 ) -> Result<(Summary, MpcStats), MpcError> {
-    let mut gov = MpcGovernor::new(design, &plant.state(), cfg)?;
-    let mut nav = Nav {
-        gov: &mut gov,
-        error: None,
-    };
+    let mut nav = MpcNav::new(design, &plant.state(), cfg)?;
     let summary = fly_with(
         scenario, design, plant, geometry, &mut nav, plant_name, on_sample,
     )?;
-    if let Some(e) = nav.error {
-        return Err(e);
-    }
-    Ok((summary, gov.stats))
+    Ok((summary, nav.finish()?))
 }

@@ -293,32 +293,9 @@ impl MpcGovernor {
         }
     }
 
-    /// The cost's target: r, turned about each sphere that blocks the straight path from
-    /// the previous plan's last knot (circulation, the counterpart of eq. 54-55).
+    /// The cost's target: [`circulation_target`] from the previous plan's last knot.
     fn target(&self, r: &Vector3<f64>) -> Vector3<f64> {
-        let p = &self.design.params;
-        let e = &p.erg;
-        let w_end = self.plan_w[self.cfg.horizon];
-        let mut t = *r;
-        for s in &p.spheres {
-            let to_c = s.center - w_end;
-            let dist = to_c.norm();
-            let gain = ((e.zeta - (dist - s.radius)) / (e.zeta - e.delta)).clamp(0.0, 1.0);
-            if gain == 0.0 || dist == 0.0 || !blocks(s, &w_end, r, e.delta) {
-                continue;
-            }
-            let n = to_c / dist;
-            let (k1, k2) = kernel_basis(&n);
-            let a = e.circulation_a;
-            let perp = a * k1 + (1.0 - a * a).sqrt() * k2;
-            let sgn = if (r - w_end).dot(&perp) >= 0.0 {
-                1.0
-            } else {
-                -1.0
-            };
-            t += gain * (r - w_end).norm() * sgn * perp;
-        }
-        t
+        circulation_target(&self.design.params, &self.plan_w[self.cfg.horizon], r)
     }
 
     /// Solve the QP for the state `x` at a knot (w_0 = the current plan's first knot);
@@ -411,6 +388,41 @@ impl MpcGovernor {
             solved,
         })
     }
+}
+
+/// The goal r turned about each sphere that blocks the straight path from `from` to r
+/// (circulation, the counterpart of eq. 54-55): for a sphere within zeta of `from`
+/// (gain (zeta - dist)/(zeta - delta) clamped to [0, 1], as eq. 53) whose grown ball
+/// (R + delta) the segment crosses, r is moved by gain |r - from| along
+/// p_perp = a Ker_1 + sqrt(1 - a^2) Ker_2 ([`kernel_basis`] of the unit vector towards
+/// the centre), with the sign of (r - from) . p_perp (sgn^(0) = +1). Shared by the MPC
+/// (from = the previous plan's last knot) and the CBF filter (from = p).
+pub fn circulation_target(
+    params: &uav_erg::params::Params,
+    from: &Vector3<f64>,
+    r: &Vector3<f64>,
+) -> Vector3<f64> {
+    let e = &params.erg;
+    let mut t = *r;
+    for s in &params.spheres {
+        let to_c = s.center - from;
+        let dist = to_c.norm();
+        let gain = ((e.zeta - (dist - s.radius)) / (e.zeta - e.delta)).clamp(0.0, 1.0);
+        if gain == 0.0 || dist == 0.0 || !blocks(s, from, r, e.delta) {
+            continue;
+        }
+        let n = to_c / dist;
+        let (k1, k2) = kernel_basis(&n);
+        let a = e.circulation_a;
+        let perp = a * k1 + (1.0 - a * a).sqrt() * k2;
+        let sgn = if (r - from).dot(&perp) >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        };
+        t += gain * (r - from).norm() * sgn * perp;
+    }
+    t
 }
 
 /// Whether the segment from `a` to `r` passes through the sphere grown by `margin`

@@ -65,15 +65,18 @@ pub struct QpStats {
     pub status: SolverStatus,
 }
 
+/// A sparse matrix as (row, column, value) triplets, turned into clarabel's CSC form
+/// (shared with the CBF filter's QP, `crate::cbf::qp`).
 #[derive(Debug, Default)]
-struct Triplets {
+pub(crate) struct Triplets {
     r: Vec<usize>,
     c: Vec<usize>,
     v: Vec<f64>,
 }
 
 impl Triplets {
-    fn push(&mut self, r: usize, c: usize, v: f64) -> usize {
+    /// Add an entry (kept even if zero); returns its triplet index.
+    pub(crate) fn push(&mut self, r: usize, c: usize, v: f64) -> usize {
         self.r.push(r);
         self.c.push(c);
         self.v.push(v);
@@ -81,7 +84,7 @@ impl Triplets {
     }
 
     /// CSC matrix and, for each triplet, its index in nzval. Triplets must be unique.
-    fn csc(&self, m: usize, n: usize) -> (CscMatrix<f64>, Vec<usize>) {
+    pub(crate) fn csc(&self, m: usize, n: usize) -> (CscMatrix<f64>, Vec<usize>) {
         let mut order: Vec<usize> = (0..self.v.len()).collect();
         order.sort_by_key(|&t| (self.c[t], self.r[t]));
         let mut colptr = vec![0usize; n + 1];
