@@ -556,7 +556,7 @@ fn draw_pareto(path: &Path, rows: &[Row]) -> Result<(), Box<dyn std::error::Erro
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(55)
-        .build_cartesian_2d((x0 / 3.0..x1 * 3.0).log_scale(), 0.0..y1 * 1.15)?;
+        .build_cartesian_2d((x0 / 3.0..x1 * 12.0).log_scale(), 0.0..y1 * 1.15)?;
     chart
         .configure_mesh()
         .x_desc("median cost of a governor update [us] (ERG, CBF: one step; MPC: one solve)")
