@@ -103,7 +103,7 @@ mod tests {
             Vector3::new(-1.5, 2.0, 0.3),
             Vector3::new(0.4, -0.7, 1.1),
         );
-        let h = |t: f64| (p + v * t + 0.5 * a * t * t - s.center).norm();
+        let h = |t: f64| -> f64 { (p + v * t + a * (0.5 * t * t) - s.center).norm() };
         let dt = 1e-4;
         let fd = (h(dt) - 2.0 * h(0.0) + h(-dt)) / (dt * dt);
         let k = Gains { k1: 0.0, k2: 0.0 };
