@@ -377,11 +377,20 @@ pub struct CompareArgs {
     /// Governors to fly, comma separated: erg-lyapunov, erg-trajectory, mpc, cbf.
     #[arg(long, default_value = "erg-lyapunov,erg-trajectory,mpc")]
     pub governors: String,
+    /// The CBF filter's weight of the vertical deviation from the nominal acceleration
+    /// (1: the plain |a - a_nom|^2; larger keeps the altitude, see the README).
+    #[arg(long, default_value_t = 1.0)]
+    pub cbf_vertical_weight: f64,
 }
 
 fn compare(a: &CompareArgs) -> Result<(), HarnessError> {
-    use crate::mpc::{compare, MpcConfig};
+    use crate::mpc::compare;
     let governors = compare::Governors::parse(&a.governors)?;
+    let cfg = compare::CompareConfig {
+        cbf_vertical_weight: a.cbf_vertical_weight,
+        ..compare::CompareConfig::default()
+    };
+    cfg.validate()?;
     let scenarios = a
         .scenarios
         .iter()
@@ -389,7 +398,7 @@ fn compare(a: &CompareArgs) -> Result<(), HarnessError> {
         .collect::<Result<Vec<_>, _>>()?;
     let mut rows = Vec::new();
     for s in &scenarios {
-        rows.extend(compare::compare(s, &governors, MpcConfig::default())?);
+        rows.extend(compare::compare(s, &governors, &cfg)?);
     }
     std::fs::create_dir_all(&a.out).map_err(HarnessError::io(&a.out))?;
     let table = compare::table(&rows);

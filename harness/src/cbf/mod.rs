@@ -89,6 +89,9 @@ pub struct CbfConfig {
     pub gains: Gains,
     /// Largest commanded tilt of the thrust axis from vertical \[rad\], in (0, pi/2).
     pub tilt_max: f64,
+    /// Weight w_z of the vertical deviation in the cost |a_xy - a_nom,xy|^2 +
+    /// w_z (a_z - a_nom,z)^2 (> 0; 1 = the plain |a - a_nom|^2, module docs).
+    pub vertical_weight: f64,
     /// Turn the nominal's goal about blocking spheres (module docs).
     pub circulation: bool,
     /// clarabel iteration cap.
@@ -102,13 +105,18 @@ impl CbfConfig {
         CbfConfig {
             gains: Gains { k1: k, k2: k },
             tilt_max: design.params.limits.dalpha,
+            vertical_weight: 1.0,
             circulation: true,
             max_iter: 50,
         }
     }
 
     fn validate(&self) -> Result<(), CbfError> {
-        for (field, x) in [("k1", self.gains.k1), ("k2", self.gains.k2)] {
+        for (field, x) in [
+            ("k1", self.gains.k1),
+            ("k2", self.gains.k2),
+            ("vertical_weight", self.vertical_weight),
+        ] {
             if !(x.is_finite() && x > 0.0) {
                 return Err(CbfError::Config {
                     field,
@@ -191,6 +199,7 @@ impl CbfFilter {
             p.limits.t_max / p.vehicle.m,
             p.vehicle.g,
             cfg.tilt_max,
+            cfg.vertical_weight,
             cfg.max_iter,
         )?;
         let yaw = Governor::new(design, x0, None)?;

@@ -1,7 +1,8 @@
 //! The safety filter's quadratic program in clarabel's form
 //! min 1/2 z^T P z + q^T z  s.t.  A z + s = b, s in K, with z = (a_x, a_y, a_z, sigma):
 //!
-//!   minimize |a - a_nom|^2 + SLACK_PENALTY sigma + sigma^2 / 2
+//!   minimize |a_xy - a_nom,xy|^2 + w_z (a_z - a_nom,z)^2 + SLACK_PENALTY sigma + sigma^2 / 2
+//!   (w_z = `vertical_weight`, 1 by default: the plain |a - a_nom|^2)
 //!   s.t. g_i^T a + sigma >= beta_i     (every wall and sphere barrier, [`super::barrier`])
 //!        sigma >= 0
 //!        |g e3 - a| <= T_max / m (1 - THRUST_TIGHTENING)   (thrust, second-order cone)
@@ -53,6 +54,7 @@ pub struct Qp {
     solver: DefaultSolver<f64>,
     b: Vec<f64>,
     q: Vec<f64>,
+    vertical_weight: f64,
     /// nzval indices of the barrier rows' a entries (row-major: 3 per row) and their values.
     barrier_nz: Vec<usize>,
     barrier_val: Vec<f64>,
@@ -60,12 +62,14 @@ pub struct Qp {
 
 impl Qp {
     /// The QP for `n_barriers` barrier rows, thrust bound `t_max / m` and gravity `g`
-    /// [m/s^2], tilt limit `tilt_max` \[rad\] in (0, pi/2).
+    /// [m/s^2], tilt limit `tilt_max` \[rad\] in (0, pi/2), weight `vertical_weight` > 0
+    /// of the vertical deviation.
     pub fn new(
         n_barriers: usize,
         accel_max: f64,
         g: f64,
         tilt_max: f64,
+        vertical_weight: f64,
         max_iter: u32,
     ) -> Result<Qp, CbfError> {
         let nb = n_barriers;
@@ -102,7 +106,7 @@ impl Qp {
 
         let mut tp = Triplets::default();
         for j in 0..3 {
-            tp.push(j, j, 2.0);
+            tp.push(j, j, if j == 2 { 2.0 * vertical_weight } else { 2.0 });
         }
         tp.push(3, 3, 1.0);
         let (p, _) = tp.csc(4, 4);
@@ -132,6 +136,7 @@ impl Qp {
             solver,
             b,
             q,
+            vertical_weight,
             barrier_val: vec![0.0; barrier_nz.len()],
             barrier_nz,
         })
@@ -158,9 +163,10 @@ impl Qp {
             }
             self.b[i] = -r.beta;
         }
-        for j in 0..3 {
+        for j in 0..2 {
             self.q[j] = -2.0 * a_nom[j];
         }
+        self.q[2] = -2.0 * self.vertical_weight * a_nom[2];
         let err = |e| CbfError::Solver(format!("data update: {e:?}"));
         self.solver.update_b(&self.b).map_err(err)?;
         self.solver.update_q(&self.q).map_err(err)?;

@@ -147,7 +147,7 @@ impl StepCost {
 #[derive(Debug, Clone, Serialize)]
 pub struct Row {
     pub scenario: String,
-    pub governor: &'static str,
+    pub governor: String,
     pub kind: GovernorKind,
     pub summary: Summary,
     /// Length of the path flown by p \[m\].
@@ -306,9 +306,43 @@ pub fn erg_name(dsm: Dsm) -> &'static str {
     }
 }
 
-/// Fly `s` with the governor `kind` on the ideal plant (the MPC with `mpc`, the CBF with
-/// [`CbfConfig::for_design`]).
-pub fn row(s: &Scenario, kind: GovernorKind, mpc: MpcConfig) -> Result<Row, HarnessError> {
+/// The peers' settings of a comparison.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CompareConfig {
+    pub mpc: MpcConfig,
+    /// The CBF filter's `vertical_weight` (the rest of its tuning is
+    /// [`CbfConfig::for_design`]); 1 = the plain |a - a_nom|^2.
+    pub cbf_vertical_weight: f64,
+}
+
+impl Default for CompareConfig {
+    fn default() -> Self {
+        CompareConfig {
+            mpc: MpcConfig::default(),
+            cbf_vertical_weight: 1.0,
+        }
+    }
+}
+
+impl CompareConfig {
+    /// Refuse settings no flight could use (before any flight).
+    pub fn validate(&self) -> Result<(), HarnessError> {
+        let w = self.cbf_vertical_weight;
+        if !(w.is_finite() && w > 0.0) {
+            return Err(CbfError::Config {
+                field: "cbf_vertical_weight",
+                value: w.to_string(),
+                rule: "must be finite and > 0",
+            }
+            .into());
+        }
+        Ok(())
+    }
+}
+
+/// Fly `s` with the governor `kind` on the ideal plant (the MPC with `cfg.mpc`, the CBF
+/// with [`CbfConfig::for_design`] and `cfg.cbf_vertical_weight`).
+pub fn row(s: &Scenario, kind: GovernorKind, cfg: &CompareConfig) -> Result<Row, HarnessError> {
     let sd = match kind {
         GovernorKind::ErgLyapunov => with_dsm(s, Dsm::Lyapunov),
         GovernorKind::ErgTrajectory => with_dsm(s, Dsm::Trajectory),
@@ -340,7 +374,7 @@ pub fn row(s: &Scenario, kind: GovernorKind, mpc: MpcConfig) -> Result<Row, Harn
             (sum, nav.cost(), None, None)
         }
         GovernorKind::Mpc => {
-            let mut nav = Timed::new(MpcNav::new(&design, &x0, mpc)?, |n| n.last_planned);
+            let mut nav = Timed::new(MpcNav::new(&design, &x0, cfg.mpc)?, |n| n.last_planned);
             let sum = fly_with(
                 &sd,
                 &design,
@@ -354,8 +388,11 @@ pub fn row(s: &Scenario, kind: GovernorKind, mpc: MpcConfig) -> Result<Row, Harn
             (sum, cost, Some(nav.nav.finish()?), None)
         }
         GovernorKind::Cbf => {
-            let cfg = CbfConfig::for_design(&design);
-            let mut nav = Timed::new(CbfNav::new(&design, &x0, cfg)?, |_| true);
+            let cbf = CbfConfig {
+                vertical_weight: cfg.cbf_vertical_weight,
+                ..CbfConfig::for_design(&design)
+            };
+            let mut nav = Timed::new(CbfNav::new(&design, &x0, cbf)?, |_| true);
             let sum = fly_with(
                 &sd,
                 &design,
@@ -372,7 +409,12 @@ pub fn row(s: &Scenario, kind: GovernorKind, mpc: MpcConfig) -> Result<Row, Harn
     let wall_clock_s = t0.elapsed().as_secs_f64();
     Ok(Row {
         scenario: s.name.clone(),
-        governor: kind.label(),
+        governor: match kind {
+            GovernorKind::Cbf if cfg.cbf_vertical_weight != 1.0 => {
+                format!("CBF-QP (w_z = {})", cfg.cbf_vertical_weight)
+            }
+            _ => kind.label().to_string(),
+        },
         kind,
         summary,
         path_length_m: acc.length,
@@ -389,9 +431,9 @@ pub fn row(s: &Scenario, kind: GovernorKind, mpc: MpcConfig) -> Result<Row, Harn
 pub fn compare(
     s: &Scenario,
     governors: &Governors,
-    mpc: MpcConfig,
+    cfg: &CompareConfig,
 ) -> Result<Vec<Row>, HarnessError> {
-    governors.0.iter().map(|&g| row(s, g, mpc)).collect()
+    governors.0.iter().map(|&g| row(s, g, cfg)).collect()
 }
 
 fn dist(x: f64) -> String {
