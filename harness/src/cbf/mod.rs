@@ -30,6 +30,13 @@
 //!   deceleration than the thrust and tilt cones allow (then the slack is used, counted).
 //! - tilt_max = Delta-alpha (35 deg on the three compared scenarios): a commanded tilt
 //!   jump from hover is at most the attitude-error limit.
+//! - cost weight of the vertical deviation `vertical_weight` = 1: the plain
+//!   |a - a_nom|^2 asked for. Measured consequence: far from the goal a_nom is far
+//!   outside the cones (kp |p - r| = 88 m/s^2 at the paper's start), and the tilt cone
+//!   |a_xy| <= tan(tilt_max) (g - a_z) lets an upward a_z buy horizontal acceleration, so
+//!   the filter climbs (17-23 m on the compared scenarios, and it passes the paper's
+//!   sphere over the top). `uav-erg compare --cbf-vertical-weight 100` keeps the
+//!   altitude (climb < 1 m), the counterpart of PX4's vertical thrust priority.
 //! - the margin delta of the scenario on every wall and sphere (as the ERG's r* and the
 //!   MPC's rows), on the constraint set of `Scenario::params` (inflated by the vehicle's
 //!   bounding radius).
