@@ -181,3 +181,70 @@ fn compare_cli_rejects_an_unknown_governor_with_exit_2() {
     );
     assert!(!out_dir.join("compare.md").exists());
 }
+
+/// A state that cannot stop before the wall (2 m from it at 30 m/s): the hard CBF-QP is
+/// infeasible; the filter counts it, returns the least-violation acceleration (braking
+/// as hard as the cones allow, inside them) and does not panic. A solver that stops
+/// early (an iteration cap of 1) makes it hold the previous acceleration, counted.
+#[test]
+fn infeasible_and_failed_solves_are_counted_with_their_fallbacks() {
+    let s = scenario("goal_behind_wall");
+    let design = Design::new(&s.params()).unwrap();
+    let p = &design.params;
+    let cfg = CbfConfig::for_design(&design);
+    let tan = cfg.tilt_max.tan();
+    let mut f = CbfFilter::new(&design, &s.initial_state(), cfg).unwrap();
+    let wall = p.walls[0];
+    let c = wall.c / wall.c.norm();
+    // on the admissible side, 2 m + delta from the inflated wall, flying into it
+    let mut x = State::at_rest(Vector3::zeros(), 0.0);
+    x.p = -c * (wall.d / wall.c.norm() - p.erg.delta - 2.0);
+    x.v = -30.0 * c;
+    let a_nom = Vector3::new(0.0, 0.0, 0.0);
+    let (a, slack, solved) = f.filter(&x, &a_nom).unwrap();
+    assert!(solved && slack > INFEASIBLE_SLACK, "slack {slack}");
+    assert_eq!((f.stats.infeasible, f.stats.fallbacks), (1, 0));
+    let u = p.vehicle.g * Vector3::z() - a;
+    assert!(p.vehicle.m * u.norm() <= p.limits.t_max * (1.0 + 1e-9));
+    assert!(u.xy().norm() <= tan * u.z + 1e-7);
+    // braking away from the wall at (nearly) the tilt cone's limit
+    assert!(c.dot(&a) > 0.95 * tan * p.vehicle.g, "{a}");
+
+    let mut capped = CbfFilter::new(
+        &design,
+        &s.initial_state(),
+        CbfConfig {
+            max_iter: 1,
+            ..CbfConfig::for_design(&design)
+        },
+    )
+    .unwrap();
+    let (a, _, solved) = capped.filter(&x, &Vector3::new(1.0, 2.0, 0.5)).unwrap();
+    assert!(!solved);
+    assert_eq!(a, Vector3::zeros(), "hover before any solved sample");
+    assert_eq!(capped.stats.fallbacks, 1);
+}
+
+/// The attitude loop is the core's: the cascade's thrust is m |g e3 - a| and its thrust
+/// axis b3_C is (g e3 - a)/|g e3 - a| for the filtered a (through w_eq).
+#[test]
+fn the_core_cascade_flies_the_filtered_acceleration() {
+    let s = scenario("paper");
+    let design = Design::new(&s.params()).unwrap();
+    let p = &design.params;
+    let mut f =
+        CbfFilter::new(&design, &s.initial_state(), CbfConfig::for_design(&design)).unwrap();
+    let mut rng = SplitMix64::new(3);
+    for _ in 0..200 {
+        let mut x = State::at_rest(vec3(&mut rng, -5.0, 12.0), rng.range(-3.0, 3.0));
+        x.v = vec3(&mut rng, -3.0, 3.0);
+        let step = f
+            .step(&x, &uav_erg::erg::Reference::new([0.0, 80.0, 0.0], 1.0))
+            .unwrap();
+        let u = p.vehicle.m * (p.vehicle.g * Vector3::z() - step.a);
+        assert!((step.out.thrust - u.norm()).abs() < 1e-9 * u.norm());
+        let b3 = step.out.cascade.q_c * Vector3::z();
+        assert!((b3 - u / u.norm()).norm() < 1e-9, "{b3} vs {u}");
+        assert_eq!(step.out.w, step.w_eq);
+    }
+}
