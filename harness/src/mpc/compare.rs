@@ -15,10 +15,9 @@
 //! ([`with_dsm`]). The MPC and the CBF fly the scenario as given.
 //!
 //! Cost per step: the wall time of each call of the navigator's step (the governor's
-//! work plus the cascade, one `Instant::now()` pair around it, about 25 ns of the
-//! figure), median and p99 over every sample of the flight; and, for the QP governors,
-//! over the samples that ran a solve (the MPC's knots every 0.2 s; the CBF's every
-//! sample). The Pareto figure's x is the cost of a governor update: the ERG's and the
+//! work plus the cascade; the `Instant::now()` pair around it is included), median and
+//! p99 over every sample of the flight; and, for the QP governors, over the samples
+//! that ran a solve (the MPC's knots every 0.2 s; the CBF's every sample). The Pareto figure's x is the cost of a governor update: the ERG's and the
 //! CBF's median step, the MPC's median solve (the per-step cost of an MPC that re-plans
 //! at every sample, as `uav-erg bench` reports it).
 
