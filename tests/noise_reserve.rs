@@ -193,34 +193,120 @@ fn the_stated_exceedance_is_the_chi3_survival_at_the_quantile() {
     );
 }
 
-/// A design told of no noise reserves nothing, and the reserves grow with the noise.
+/// The commanded attitude's jitter: u + m a_n is turned from u by at most
+/// asin(m |a_n| / |u|) for |u| >= T_min, and the torque of eq. 14 moves by at most
+/// hp 2 sin(delta_C / 4) when q_C turns by delta_C (the bound nearly reached).
+#[test]
+fn the_commanded_attitude_jitter_bounds_the_turn_of_q_c_and_its_torque() {
+    use uav_erg::control::{attitude_pd, thrust_vectoring_yaw};
+    let mut rng = SplitMix64::new(24);
+    let (mut worst_angle, mut worst_tau) = (0.0f64, 0.0f64);
+    for _ in 0..20_000 {
+        let mut p = Params::paper();
+        p.gains.hp = rng.range(0.1, 30.0);
+        p.noise = MeasurementNoise {
+            sigma_p: rng.range(0.0, 0.05),
+            sigma_v: rng.range(0.0, 0.1),
+            ..MeasurementNoise::default()
+        };
+        let t_min = rng.range(2.0, 40.0);
+        let jitter = noise::commanded_attitude_jitter(&p, t_min);
+        let u = unit(&mut rng) * rng.range(t_min, 3.0 * t_min);
+        let a_n = unit(&mut rng) * noise::command_noise(&p);
+        let un = u + p.vehicle.m * a_n;
+        let angle = u.angle(&un);
+        assert!(angle <= jitter * (1.0 + 1e-9) + 1e-12, "{angle} > {jitter}");
+        if jitter > 0.0 && jitter < 1.5 {
+            worst_angle = worst_angle.max(angle / jitter);
+        }
+        let q_theta = UnitQuaternion::from_scaled_axis(Vector3::z() * rng.range(-3.0, 3.0));
+        let (qa, qb) = (
+            thrust_vectoring_yaw(&u, &q_theta).1,
+            thrust_vectoring_yaw(&un, &q_theta).1,
+        );
+        let delta = qa.angle_to(&qb);
+        let q = qa * random_rotation(&mut rng, 60f64.to_radians());
+        let omega = unit(&mut rng);
+        let d_tau = (attitude_pd(&p.gains, &attitude_error(&qb, &q), &omega)
+            - attitude_pd(&p.gains, &attitude_error(&qa, &q), &omega))
+        .norm();
+        let bound = p.gains.hp * 2.0 * (0.25 * delta).sin();
+        assert!(d_tau <= bound * (1.0 + 1e-9) + 1e-12, "{d_tau} > {bound}");
+        if bound > 0.0 {
+            worst_tau = worst_tau.max(d_tau / bound);
+        }
+    }
+    assert!(
+        worst_angle > 0.9 && worst_tau > 0.9,
+        "worst ratios {worst_angle} {worst_tau}"
+    );
+}
+
+/// A design told of no noise reserves nothing; a small noise's reserves are applied and
+/// grow with it; reserves that do not fit leave every constraint row not covered.
 #[test]
 fn the_reserves_are_zero_without_noise_and_grow_with_it() {
-    // the inner loop of scenarios/paper_motors30.toml (the paper's hp = 22.5, hd = 3.78
-    // turn this noise into 0.54 N m of torque: refused, below)
+    // the inner loop of scenarios/paper_motors30.toml
     let mut p = Params::paper();
     p.gains.hp = 0.96;
     p.gains.hd = 0.12;
     let exact = Design::new(&p).unwrap();
-    assert_eq!(exact.certificate.noise, Default::default());
+    let z = exact.certificate.noise;
+    assert_eq!(
+        (
+            z.thrust,
+            z.torque,
+            z.alpha,
+            z.position,
+            z.commanded_attitude
+        ),
+        (0.0, 0.0, 0.0, 0.0, 0.0)
+    );
+    p.noise = MeasurementNoise {
+        sigma_p: 0.002,
+        sigma_v: 0.005,
+        sigma_attitude: 0.05f64.to_radians(),
+        sigma_omega: 0.001,
+    };
+    let a = Design::new(&p).unwrap();
+    p.noise.sigma_v = 0.01;
+    let b = Design::new(&p).unwrap();
+    let (ra, rb) = (a.certificate.noise, b.certificate.noise);
+    assert!(ra.applied && rb.applied, "{ra:?} {rb:?}");
+    assert!(ra.position > 0.0 && ra.thrust > 0.0 && ra.torque > 0.0 && ra.alpha > 0.0);
+    assert!(ra.commanded_attitude > 0.0 && rb.commanded_attitude > ra.commanded_attitude);
+    assert!(rb.position > ra.position && rb.thrust > ra.thrust);
+    // applied: the enforced attitude bound, the walls, Gamma_T and Gamma_tau
+    assert!(a.dalpha_enforced() < exact.dalpha_enforced());
+    assert!(a.params.walls[0].d < exact.params.walls[0].d);
+    assert!(a.gamma_t < exact.gamma_t && a.gamma_tau < exact.gamma_tau);
+    let status = |d: &Design, c: &str| {
+        d.guarantees
+            .iter()
+            .find(|g| g.constraint == c)
+            .map(|g| g.status)
+    };
+    use uav_erg::design::certificate::Status;
+    assert_eq!(status(&a, "sensing_noise"), Some(Status::Proved));
+    // scenarios/paper_wind.toml's noise: its reserves do not fit; flown without them,
+    // every constraint row not covered
     p.noise = MeasurementNoise {
         sigma_p: 0.02,
         sigma_v: 0.05,
         sigma_attitude: 0.3f64.to_radians(),
         sigma_omega: 0.005,
     };
-    let a = Design::new(&p).unwrap();
-    p.noise.sigma_v = 0.1;
-    let b = Design::new(&p).unwrap();
-    let (ra, rb) = (a.certificate.noise, b.certificate.noise);
-    assert!(ra.position > 0.0 && ra.thrust > 0.0 && ra.torque > 0.0 && ra.alpha > 0.0);
-    assert!(rb.position > ra.position && rb.thrust > ra.thrust);
-    // applied: the enforced attitude bound, the walls and Gamma_T
-    assert!(a.dalpha_enforced() < exact.dalpha_enforced());
-    assert!(a.params.walls[0].d < exact.params.walls[0].d);
-    assert!(a.gamma_t < exact.gamma_t && a.gamma_tau < exact.gamma_tau);
-    // noise too large for tau_max: refused, naming the field
-    p.gains = Params::paper().gains;
-    let e = Design::new(&p).unwrap_err().to_string();
-    assert!(e.contains("tau_max") && e.contains("sensing noise"), "{e}");
+    let c = Design::new(&p).unwrap();
+    assert!(!c.certificate.noise.applied);
+    assert_eq!(c.dalpha_enforced(), exact.dalpha_enforced());
+    for k in [
+        "sensing_noise",
+        "thrust",
+        "torque",
+        "attitude",
+        "wall[1]",
+        "sphere[1]",
+    ] {
+        assert_eq!(status(&c, k), Some(Status::NotCovered), "{k}");
+    }
 }

@@ -29,9 +29,9 @@
 /**
  * The length of a design blob in bytes (`uav_erg::design::data::BLOB_LEN`).
  */
-#define UAV_ERG_BLOB_LEN 1456
+#define UAV_ERG_BLOB_LEN 1488
 
-#define NoiseReserve_WORDS 4
+#define NoiseReserve_WORDS 6
 
 /**
  * The result of every call.
@@ -213,9 +213,9 @@ typedef struct UavErgDesignData {
   double robust_bound;
   /**
    * The certificate ([`super::certificate::Certificate::to_array`];
-   * `CERTIFICATE_WORDS` = 30 words, a literal for the C header).
+   * `CERTIFICATE_WORDS` = 34 words, a literal for the C header).
    */
-  double certificate[30];
+  double certificate[34];
 } UavErgDesignData;
 
 /**

@@ -99,6 +99,10 @@ pub struct FalsifyArgs {
     /// No progress bar.
     #[arg(long)]
     pub no_progress: bool,
+    /// Independent searches the budget is split into (run one after the other here;
+    /// `python -m uav_erg.distributed falsify` runs them on Ray, same falsify.json).
+    #[arg(long, default_value_t = 1)]
+    pub shards: usize,
 }
 
 /// Run the search and write its outputs; true if a counterexample was found (the
@@ -113,6 +117,7 @@ fn falsify(a: &FalsifyArgs) -> Result<bool, HarnessError> {
         plant: a.plant,
         space,
         progress: !a.no_progress,
+        shards: a.shards,
     };
     let report = f::falsify(&scenario, &opts, &|_| {})?;
     f::write(&a.out, &report)?;

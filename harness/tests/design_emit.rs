@@ -39,7 +39,7 @@ fn emit_bin_writes_the_golden_blob() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let golden = std::fs::read(format!("{ROOT}/tests/data/paper.design.bin")).unwrap();
     assert_eq!(std::fs::read(&out).unwrap(), golden);
-    assert!(String::from_utf8_lossy(&o.stdout).contains("1456 bytes"));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("1488 bytes"));
 }
 
 #[test]

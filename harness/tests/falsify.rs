@@ -29,6 +29,7 @@ fn options() -> FalsifyOptions {
         plant: PlantKind::Ideal,
         space: None,
         progress: false,
+        shards: 1,
     }
 }
 
@@ -162,4 +163,44 @@ fn a_bad_space_is_a_typed_error_naming_the_field() {
         "{err}"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Sharded: the searches run anywhere (here one by one, as Ray tasks would, through
+/// falsify.json's text) and merged give the same report as `falsify` with `shards`,
+/// but for wall-clock time; each search is the one-shard search of its own seed.
+#[test]
+fn sharded_searches_merge_to_the_same_report() {
+    use uav_erg_harness::experiments::falsify::{falsify_shard, merge, shard_options};
+    let s = Scenario::paper();
+    let opts = FalsifyOptions {
+        budget: 13,
+        shards: 2,
+        ..options()
+    };
+    let whole = falsify(&s, &opts, &|_| {}).unwrap();
+    let parts: Vec<FalsifyReport> = [1, 0]
+        .iter()
+        .map(|&k| {
+            let r = falsify_shard(&s, &opts, k, &|_| {}).unwrap();
+            // as a Ray task returns it: falsify.json's text
+            serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap()
+        })
+        .collect();
+    let mut merged = merge(parts, &opts).unwrap();
+    merged.wall_clock_s = whole.wall_clock_s;
+    assert_eq!(merged, whole);
+    assert_eq!((whole.trials.len(), whole.shards), (13, 2));
+    assert_eq!(
+        whole.trials.iter().filter(|t| t.shard == 0).count(),
+        shard_options(&opts, 0).budget
+    );
+    assert!(whole.trials.iter().enumerate().all(|(i, t)| t.index == i));
+    // a shard missing, or too many shards for the budget: refused with the rule
+    let lone = falsify_shard(&s, &opts, 0, &|_| {}).unwrap();
+    assert!(merge(vec![lone], &opts)
+        .unwrap_err()
+        .to_string()
+        .contains("exactly once"));
+    let e = falsify(&s, &FalsifyOptions { shards: 7, ..opts }, &|_| {}).unwrap_err();
+    assert!(e.to_string().contains("--shards"), "{e}");
 }

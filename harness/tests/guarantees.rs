@@ -60,17 +60,23 @@ fn every_shipped_scenario_prints_its_guarantee_table() {
             assert!(!r["basis"].as_str().unwrap().is_empty());
         }
         let name = v["scenario"].as_str().unwrap();
-        if ["paper", "paper_trajectory", "paper_wind"].contains(&name) {
+        if ["paper", "paper_trajectory"].contains(&name) {
             assert!(
                 rows.iter().all(|r| r["status"] != "not_covered"),
                 "{name}: {rows:?}"
             );
         }
         if name == "paper_wind" {
-            // its wind within d_max, its sensing noise reserved for (design::noise)
-            for c in ["wind", "sensing_noise"] {
-                assert!(rows.iter().any(|r| r["constraint"] == c), "{c}");
-            }
+            // its wind within d_max; its sensing noise's reserves do not fit (the noise
+            // turns q_C by up to 25 deg at 7 sigma): every constraint row not covered
+            let status = |c: &str| {
+                rows.iter()
+                    .find(|r| r["constraint"] == c)
+                    .map(|r| r["status"].clone())
+            };
+            assert_eq!(status("wind").unwrap(), "sampled");
+            assert_eq!(status("sensing_noise").unwrap(), "not_covered");
+            assert_eq!(status("torque").unwrap(), "not_covered");
         }
     }
 }
@@ -222,10 +228,11 @@ fn a_declared_wind_no_margin_covers_is_not_covered_and_strict_refuses_it() {
 }
 
 /// paper_wind on the motor-level plant (8 m/s wind, Dryden turbulence, sensor noise,
-/// 30 ms motors): certified by its table (wind within d_max, noise reserved for) and
-/// flown with zero violations and nothing reported not covered.
+/// 30 ms motors): its table does not cover it (the noise's reserves do not fit), so
+/// `fly` flies it with the WARNING line and the rows listed in summary.json (zero
+/// violations measured), and `--strict` refuses it.
 #[test]
-fn paper_wind_is_covered_and_flies_with_zero_violations() {
+fn paper_wind_is_flown_with_its_warning_and_refused_with_strict() {
     let dir = tmp("paper_wind");
     let out = bin()
         .args([
@@ -233,7 +240,6 @@ fn paper_wind_is_covered_and_flies_with_zero_violations() {
             "scenarios/paper_wind.toml",
             "--plant",
             "quadrotor",
-            "--strict",
             "--out",
         ])
         .arg(&dir)
@@ -244,13 +250,31 @@ fn paper_wind_is_covered_and_flies_with_zero_violations() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("WARNING: not covered"));
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(v["margins"], "lyapunov+robust");
-    assert_eq!(v["not_covered"], "", "{}", v["not_covered"]);
+    assert!(
+        v["not_covered"].as_str().unwrap().contains("sensing_noise"),
+        "{}",
+        v["not_covered"]
+    );
     assert_eq!(v["reached"], true);
     let viol = &v["violations"];
     for k in ["thrust", "torque", "wall", "obstacle", "attitude"] {
         assert_eq!(viol[k], 0, "{k}: {viol}");
     }
+    let strict = bin()
+        .args([
+            "fly",
+            "scenarios/paper_wind.toml",
+            "--plant",
+            "quadrotor",
+            "--strict",
+            "--out",
+        ])
+        .arg(dir.join("strict"))
+        .output()
+        .unwrap();
+    assert_eq!(strict.status.code(), Some(2));
 }

@@ -2,7 +2,7 @@
 //!
 //! A thin layer over the core (`uav-erg`: `Scenario`,
 //! `Design`, `Governor`) and the harness
-//! (`uav-erg-harness`: `fly_scenario`, `campaign::run_range`, `robustness::run_range`): no algorithm here,
+//! (`uav-erg-harness`: `fly_scenario`, `campaign::run_range`, `robustness::run_range`, `experiments::falsify`): no algorithm here,
 //! only conversions. Errors become the Python exceptions of `error` with the CLI's
 //! messages; no panic crosses into Python (PyO3 turns one into `PanicException`, and
 //! nothing here unwraps user input). Flights and campaigns release the GIL.
@@ -11,6 +11,7 @@
 mod campaign;
 mod classes;
 mod error;
+mod falsify;
 mod flight;
 mod robustness;
 
@@ -31,6 +32,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(robustness::robustness_classes, m)?)?;
     m.add_function(wrap_pyfunction!(robustness::robustness_cases, m)?)?;
     m.add_function(wrap_pyfunction!(robustness::robustness_merge, m)?)?;
+    m.add_function(wrap_pyfunction!(falsify::falsify_shard, m)?)?;
+    m.add_function(wrap_pyfunction!(falsify::falsify_merge, m)?)?;
     m.add("UNIT_QUATERNION_TOL", classes::UNIT_TOL)?;
     m.add("HAS_RERUN", flight::HAS_RERUN)?;
     error::register(m)?;

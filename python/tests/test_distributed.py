@@ -112,3 +112,26 @@ def test_ray_robustness_identical_to_cli(tmp_path):
     part = uav_erg.robustness_cases(text, 0, 0, 1, seed=3)
     with pytest.raises(uav_erg.ParamError, match="exactly once"):
         uav_erg.robustness_merge(text, [part], 1, seed=3)
+
+
+def test_ray_falsify_identical_to_cli(tmp_path):
+    """`python -m uav_erg.distributed falsify --shards 2` (two Ray tasks) writes the
+    falsify.json of `uav-erg falsify --shards 2`, but for wall_clock_s."""
+    import json
+
+    args = ["scenarios/paper.toml", "--budget", "12", "--shards", "2", "--seed", "3"]
+    cli = tmp_path / "cli"
+    run_cli("falsify", *args, "--out", cli, "--no-progress")
+    ray = tmp_path / "ray"
+    p = subprocess.run(
+        [sys.executable, "-m", "uav_erg.distributed", "falsify", *args, "--out", str(ray), "--num-cpus", "2"],
+        cwd=REPO, capture_output=True, text=True, timeout=300,
+    )
+    assert p.returncode == 0, p.stderr
+    assert "12 trials in 2 searches" in p.stderr
+    a, b = (json.loads((d / "falsify.json").read_text()) for d in (cli, ray))
+    for r in (a, b):
+        r.pop("wall_clock_s")
+    assert a == b
+    assert (ray / "falsify.png").stat().st_size > 0
+    assert {t["shard"] for t in b["trials"]} == {0, 1}

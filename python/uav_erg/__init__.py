@@ -11,7 +11,9 @@ SI units.
 - :func:`fly` (as ``uav-erg fly``; trajectory columns as numpy arrays, summary dict),
 - :func:`campaign` (as ``uav-erg campaign`` on a case range; -> :class:`Campaign`),
 - :func:`robustness_cases`, :func:`robustness_merge` (``uav-erg campaign --robustness``
-  in shards).
+  in shards),
+- :func:`falsify_shard`, :func:`falsify_merge` (``uav-erg falsify --shards K`` in
+  shards).
 
 Errors are :class:`UavErgError` subclasses carrying the CLI's messages.
 Submodules: :mod:`uav_erg.frames` (RotorPy <-> uav-erg frames),
@@ -36,6 +38,8 @@ from ._native import (
     UavErgError,
     campaign,
     case_seed,
+    falsify_merge,
+    falsify_shard,
     fly,
     plant_names,
     robustness_cases,
@@ -61,6 +65,8 @@ __all__ = [
     "UavErgError",
     "campaign",
     "case_seed",
+    "falsify_merge",
+    "falsify_shard",
     "fly",
     "plant_names",
     "robustness_cases",

@@ -104,6 +104,24 @@ def fly(
     rerun: str | PathLike[str] | None = None,
 ) -> Flight: ...
 def plant_names() -> list[str]: ...
+def falsify_shard(
+    scenario_text: str,
+    budget: int,
+    shard: int = 0,
+    shards: int = 1,
+    seed: int = 1,
+    plant: str = "ideal",
+    space_text: str | None = None,
+) -> bytes: ...
+def falsify_merge(
+    parts: list[bytes],
+    budget: int,
+    shards: int,
+    seed: int = 1,
+    plant: str = "ideal",
+    wall_clock_s: float | None = None,
+    out: str | PathLike[str] | None = None,
+) -> tuple[dict[str, Any], str | None]: ...
 def robustness_classes(file_text: str) -> list[str]: ...
 def robustness_cases(
     file_text: str,

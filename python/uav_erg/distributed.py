@@ -28,6 +28,14 @@ shards (:func:`uav_erg.robustness_merge`: checked complete) and writes
 ``robustness.json``, ``robustness.md`` and ``robustness.png`` as the CLI does: the same
 but ``wall_clock_s``.
 
+``python -m uav_erg.distributed falsify SCENARIO.toml --budget N --shards K --seed S --out DIR
+[--plant P] [--space FILE] ...`` is ``uav-erg falsify --shards K`` on Ray: one task per
+independent CMA-ES search (:func:`uav_erg.falsify_shard`, the scenario and space sent
+as their text); the driver merges them (:func:`uav_erg.falsify_merge`: checked complete)
+and writes ``falsify.json`` and ``falsify.png`` as the CLI does (the same but
+``wall_clock_s``); exit 1 and the first counterexample printed as a scenario TOML when a
+flight violates a row the table calls proved or sampled.
+
 ``python -m uav_erg.distributed tune SCENARIO --trials K`` searches the ERG tuning on
 Ray Tune (see :func:`tune_main`).
 """
@@ -173,6 +181,88 @@ def run_robustness(
     return uav_erg.robustness_merge(text, parts, cases, seed=seed, plant=plant, wall_clock_s=wall, out=out)
 
 
+def _falsify_shard(text: str, budget: int, shard: int, shards: int, seed: int, plant: str, space: str | None) -> bytes:
+    """One Ray task: search ``shard`` of ``shards`` -> its falsify.json text."""
+    return uav_erg.falsify_shard(text, budget, shard=shard, shards=shards, seed=seed, plant=plant, space_text=space)
+
+
+def run_falsify(
+    scenario: Path,
+    budget: int,
+    shards: int,
+    seed: int,
+    out: Path,
+    plant: str = "ideal",
+    space: Path | None = None,
+    max_retries: int = 3,
+    progress: bool = True,
+    address: str | None = None,
+    num_cpus: int | None = None,
+) -> tuple[dict, str | None]:
+    """The falsifier of ``scenario`` in ``shards`` Ray tasks (see the module doc); writes
+    ``out`` and returns (falsify.json as a dict, the first counterexample's TOML or None)."""
+
+    def read(p: Path) -> str:
+        try:
+            return Path(p).read_text()
+        except OSError as e:
+            raise uav_erg.HarnessIoError(f"{p}: {e.strerror}") from e
+
+    text = read(scenario)
+    space_text = read(space) if space is not None else None
+    # checked before Ray starts: the scenario, the space and the shard count
+    uav_erg.Scenario.from_toml(text)
+    if shards < 1 or budget < 2 * shards:
+        raise uav_erg.ParamError(
+            f"`--shards` = {shards}: at least 1, and every search needs at least 2 trials (budget >= 2 shards)"
+        )
+    ray = _init_ray(address, num_cpus)
+    try:
+        task = ray.remote(_falsify_shard).options(num_cpus=1, max_retries=max_retries, retry_exceptions=False)
+        t0 = time.perf_counter()
+        pending = {
+            task.remote(text, budget, k, shards, seed, plant, space_text): (k, budget // shards) for k in range(shards)
+        }
+        parts = list(_gather(ray, pending, budget, "trials", t0, progress).values())
+        wall = time.perf_counter() - t0
+    finally:
+        ray.shutdown()
+    return uav_erg.falsify_merge(parts, budget, shards, seed=seed, plant=plant, wall_clock_s=wall, out=out)
+
+
+def _falsify_cli(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(
+        prog="python -m uav_erg.distributed falsify",
+        description="The falsifier (as `uav-erg falsify --shards K`), one Ray task per independent search.",
+    )
+    p.add_argument("scenario", type=Path, help="scenario file (e.g. scenarios/paper.toml)")
+    p.add_argument("--budget", type=int, required=True, help="trials in all")
+    p.add_argument("--shards", type=int, default=None, help="independent searches [default: the Ray CPUs, <= budget / 2]")
+    p.add_argument("--space", type=Path, default=None, help="space file ([[param]] name, lo, hi)")
+    p.add_argument("--plant", default="ideal", help=f"plant to fly on: {', '.join(uav_erg.plant_names())}")
+    p.add_argument("--seed", type=int, default=1, help="search seed")
+    p.add_argument("--out", type=Path, required=True, help="output directory for falsify.json and falsify.png")
+    p.add_argument("--no-progress", action="store_true", help="no progress lines")
+    p.add_argument("--address", default=None, help="Ray cluster to join (e.g. auto, HEAD:6379); default: a local Ray")
+    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray [default: all cores]")
+    p.add_argument("--max-retries", type=int, default=3, help="Ray retries of a task whose worker died [default: 3]")
+    a = p.parse_args(argv)
+    shards = a.shards or max(1, min(a.num_cpus or os.cpu_count() or 1, a.budget // 2))
+    report, counterexample = run_falsify(
+        a.scenario, a.budget, shards, a.seed, a.out, plant=a.plant, space=a.space,
+        max_retries=a.max_retries, progress=not a.no_progress, address=a.address, num_cpus=a.num_cpus,
+    )
+    print(
+        f"falsify {report['scenario']} ({report['plant']}): {len(report['trials'])} trials in {shards} searches, "
+        f"{report['refused_count']} refused, {report['counterexamples_count']} counterexamples -> {a.out}",
+        file=sys.stderr,
+    )
+    if counterexample is not None:
+        print(counterexample, end="")
+        return 1
+    return 0
+
+
 def _ray_arguments(p: argparse.ArgumentParser, plant: str, outputs: str, max_shard: int) -> None:
     """The options both drivers share (those of `uav-erg campaign` and Ray's)."""
     p.add_argument("--plant", default=plant, help=f"plant to fly on: {', '.join(uav_erg.plant_names())}")
@@ -226,7 +316,7 @@ def _campaign_cli(argv: list[str]) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    cmds = {"campaign": _campaign_cli, "robustness": _robustness_cli}
+    cmds = {"campaign": _campaign_cli, "robustness": _robustness_cli, "falsify": _falsify_cli}
     try:
         from . import tune as _tune  # noqa: F401
 

@@ -137,10 +137,13 @@ pub struct Held {
     /// The smallest normalized Lyapunov margin at a flight's end (> 0: every flight
     /// went inside the safe set: the coupling of Theorem 1, sampled).
     pub final_fraction: f64,
+    /// The smallest commanded thrust of any sample \[N\] (the noise's turn of q_C,
+    /// `design::noise`).
+    pub thrust_min: f64,
 }
 
 impl Held {
-    const WORDS: usize = 7;
+    const WORDS: usize = 8;
     fn to_array(self) -> [f64; Self::WORDS] {
         [
             self.samples,
@@ -150,6 +153,7 @@ impl Held {
             self.torque_ratio,
             self.alpha_ratio,
             self.final_fraction,
+            self.thrust_min,
         ]
     }
     fn from_array(a: &[f64]) -> Held {
@@ -161,6 +165,7 @@ impl Held {
             torque_ratio: a[4],
             alpha_ratio: a[5],
             final_fraction: a[6],
+            thrust_min: a[7],
         }
     }
 }
@@ -500,6 +505,7 @@ pub fn held(design: &Design, d_norm: f64) -> Held {
     let mut out = Held {
         samples: HELD_SAMPLES as f64,
         final_fraction: f64::INFINITY,
+        thrust_min: f64::INFINITY,
         ..Held::default()
     };
     for n in 0..HELD_SAMPLES {
@@ -533,6 +539,7 @@ pub fn held(design: &Design, d_norm: f64) -> Held {
             out.growth_w = out.growth_w.max(sw - sw0);
             out.growth_t = out.growth_t.max(st - st0);
             out.thrust_ratio = out.thrust_ratio.max(c.thrust / lim.t_max);
+            out.thrust_min = out.thrust_min.min(c.thrust);
             out.torque_ratio = out.torque_ratio.max(c.torque.norm() / lim.tau_max);
             out.alpha_ratio = out.alpha_ratio.max(error_angle_of(c.q_err.w) / lim.dalpha);
             last = *x;
@@ -694,18 +701,32 @@ pub fn certify(design: &Design) -> Certificate {
     let robust_thrust = design
         .robust
         .map_or(0.0, |r| m * c_t.dot(&(r.lyap.q * c_t)).sqrt() * r.level);
+    let thrust_min = if d_max > 0.0 {
+        held_nominal.thrust_min.min(disturbed.thrust_min)
+    } else {
+        held_nominal.thrust_min
+    };
     let noise = super::noise::reserve(
         p,
         &design.p_w,
         design.cw_pinv_cw,
         &design.p_t,
         ct_q_ct * ct_q_ct,
+        thrust_min,
     );
+    let thrust_tightening = SAFETY_FACTOR * m * ct_q_ct * held_nominal.growth_t;
+    let noise = NoiseReserve {
+        // the reserves must leave half of tau_max and Delta-alpha and a thrust above m g
+        applied: noise.torque < 0.5 * p.limits.tau_max
+            && alpha_tightening + noise.alpha < 0.5 * p.limits.dalpha
+            && p.limits.t_max - thrust_tightening - robust_thrust - noise.thrust > m * p.vehicle.g,
+        ..noise
+    };
     let (mut tightening, predicted_samples) = match p.erg.dsm {
         Dsm::Trajectory => predicted(design),
         Dsm::Lyapunov => (Tightening::default(), 0.0),
     };
-    if p.erg.dsm == Dsm::Trajectory {
+    if p.erg.dsm == Dsm::Trajectory && noise.applied {
         // the predictions start from the measured state: the same reserves (module docs
         // of design::noise; the outer loop's P-norm error does not grow along (43)); the
         // walls and spheres carry the position reserve already (Design::tightened)
@@ -719,7 +740,7 @@ pub fn certify(design: &Design) -> Certificate {
         held: held_nominal,
         disturbed,
         position_tightening: SAFETY_FACTOR * cw * growth_w,
-        thrust_tightening: SAFETY_FACTOR * m * ct_q_ct * held_nominal.growth_t,
+        thrust_tightening,
         robust_thrust,
         predicted_samples,
         tightening,
@@ -775,7 +796,8 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
         .with("smallest_final_fraction", h.final_fraction),
     );
     // thrust
-    let t_eff = lim.t_max - c.thrust_tightening - c.robust_thrust - c.noise.thrust;
+    let noise = c.noise.in_force();
+    let t_eff = lim.t_max - c.thrust_tightening - c.robust_thrust - noise.thrust;
     let thrust_basis = match p.erg.dsm {
         Dsm::Lyapunov => "eq. 44-45: V_T <= Gamma_T gives T <= T_max exactly (T = m |kp e + kd v + g e3|); the level sets of P_T are invariant for (43) (LMI, E2), the cascade's growth of sqrt(V_T) beyond them (gravity and skew of R~, E11) sampled and subtracted from T_max",
         Dsm::Trajectory => "the predicted thrust's maximum plus this design's sampled tightening (the true sampled-data loop between grid points) below T_max; the terminal set is the Lyapunov margins' (their thrust row)",
@@ -791,7 +813,7 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
         .with("T_max_effective_N", t_eff)
         .with("thrust_tightening_N", c.thrust_tightening)
         .with("trajectory_tightening_N", c.tightening.thrust)
-        .with("noise_reserve_N", c.noise.thrust)
+        .with("noise_reserve_N", noise.thrust)
         .with("samples", h.samples)
         .with("seed", seed)
         .with("worst_ratio", h.thrust_ratio),
@@ -806,7 +828,7 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
         .with("tau_max_Nm", lim.tau_max)
         .with("gamma_tau", design.gamma_tau)
         .with("trajectory_tightening_Nm", c.tightening.torque)
-        .with("noise_reserve_Nm", c.noise.torque)
+        .with("noise_reserve_Nm", noise.torque)
         .with("samples", h.samples)
         .with("seed", seed)
         .with("worst_ratio", h.torque_ratio),
@@ -822,7 +844,7 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
         .with("alpha_tightening_deg", c.alpha_tightening.to_degrees())
         .with("gamma_dalpha_scale", c.gamma_dalpha_scale)
         .with("trajectory_tightening_deg", c.tightening.alpha.to_degrees())
-        .with("noise_reserve_deg", c.noise.alpha.to_degrees())
+        .with("noise_reserve_deg", noise.alpha.to_degrees())
         .with("samples", h.samples)
         .with("seed", seed)
         .with("worst_ratio", h.alpha_ratio),
@@ -856,9 +878,11 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
             Guarantee::new(
                 "sensing_noise",
                 kind,
-                Status::Proved,
-                &format!("the declared Gaussian measurement noise, each 3-axis vector bounded at {k} sigma in norm (probability {:.1e} per sample and vector of exceeding it; the outer loop's noise-driven deviation at {k} sigma of its stationary covariance): the margins see x + n, the constraints bind x; walls and spheres moved, T_max, tau_max and Delta-alpha reduced by the reserves (design::noise: P-norm triangle inequality for the outer loop (43), the Lipschitz bounds of eq. 14 for the inner loop); the thrust, torque, attitude, wall and sphere rows keep their own status", super::noise::PER_SAMPLE_EXCEEDANCE),
+                if c.noise.applied { Status::Proved } else { Status::NotCovered },
+                &format!("{}the declared Gaussian measurement noise, each 3-axis vector bounded at {k} sigma in norm (probability {:.1e} per sample and vector of exceeding it; the outer loop's noise-driven deviation at {k} sigma of its stationary covariance): the margins see x + n, the constraints bind x; walls and spheres moved, T_max, tau_max and Delta-alpha reduced by the reserves (design::noise: P-norm triangle inequality for the outer loop (43), the Lipschitz bounds of eq. 14 for the inner loop, the commanded attitude turned by at most delta_C = asin(m |a_n| / T_min), T_min sampled); the thrust, torque, attitude, wall and sphere rows keep their own status", if c.noise.applied { "" } else { "the reserves do not fit (less than half of tau_max or Delta-alpha, or no thrust above m g, would be left): the design flies without them; " }, super::noise::PER_SAMPLE_EXCEEDANCE),
             )
+            .with("commanded_attitude_jitter_deg", c.noise.commanded_attitude.to_degrees())
+            .with("thrust_min_N", c.held.thrust_min)
             .with("quantile_sigma", k)
             .with("sigma_p_m", n.sigma_p)
             .with("sigma_v_mps", n.sigma_v)
@@ -921,6 +945,19 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
                 .with("worst_ratio", dh.alpha_ratio),
         );
     }
+    if !c.noise.applied && !p.noise.is_zero() {
+        for g in rows.iter_mut().filter(|g| {
+            ["thrust", "torque", "attitude"].contains(&g.constraint.as_str())
+                || g.constraint.starts_with("wall[")
+                || g.constraint.starts_with("sphere[")
+        }) {
+            g.status = Status::NotCovered;
+            g.basis = format!(
+                "the sensing noise's reserves do not fit (row sensing_noise); was: {}",
+                g.basis
+            );
+        }
+    }
     if h.final_fraction <= 0.0 {
         // every sampled row rests on the held flights settling inside the safe set
         for g in rows.iter_mut().filter(|g| g.status == Status::Sampled) {
@@ -938,7 +975,7 @@ fn position_row(name: &str, kind: &str, basis: &str, c: &Certificate, seed: f64)
     Guarantee::new(name, kind, Status::Sampled, basis)
         .with("position_tightening_m", c.position_tightening)
         .with("trajectory_tightening_m", c.tightening.position)
-        .with("noise_reserve_m", c.noise.position)
+        .with("noise_reserve_m", c.noise.in_force().position)
         .with("samples", c.held.samples)
         .with("seed", seed)
         .with("growth_sqrt_v_w", c.held.growth_w)
@@ -1034,6 +1071,7 @@ mod tests {
                 torque_ratio: 0.6,
                 alpha_ratio: 0.7,
                 final_fraction: 0.1,
+                thrust_min: 12.0,
             },
             disturbed: Held::default(),
             alpha_tightening: 0.01,
@@ -1043,6 +1081,8 @@ mod tests {
                 torque: 0.05,
                 alpha: 0.02,
                 position: 0.3,
+                commanded_attitude: 0.05,
+                applied: true,
             },
         };
         assert_eq!(Certificate::from_array(&c.to_array()), c);

@@ -42,7 +42,7 @@
 //! ```
 
 use super::certificate::{Certificate, CERTIFICATE_WORDS};
-const _: () = assert!(CERTIFICATE_WORDS == 30);
+const _: () = assert!(CERTIFICATE_WORDS == 34);
 use super::lmi::LyapunovMatrix;
 use super::robust::RobustMargin;
 use super::Design;
@@ -166,8 +166,8 @@ pub struct DesignData {
     pub robust_level: f64,
     pub robust_bound: f64,
     /// The certificate ([`super::certificate::Certificate::to_array`];
-    /// `CERTIFICATE_WORDS` = 30 words, a literal for the C header).
-    pub certificate: [f64; 30],
+    /// `CERTIFICATE_WORDS` = 34 words, a literal for the C header).
+    pub certificate: [f64; 34],
 }
 
 /// Equal bit for bit (a NaN equals the same NaN, 0 differs from -0).

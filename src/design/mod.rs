@@ -156,23 +156,9 @@ impl Design {
         }
         let phi_in_gain = inner::phi_in_gain(&g, eta, &veh.j);
 
-        // 5. Gamma_tau (eq. 35, E3) and restriction (37), tau_max less the sensing
-        // noise's torque (design::noise)
-        let tau_noise = noise::torque_reserve(&params);
-        if tau_noise >= 0.5 * lim.tau_max {
-            return Err(ParamError::invalid(
-                "tau_max",
-                format!(
-                    "{} N m (the sensing noise's torque at {} sigma, hp {} sigma_att / 2 + hd {} sigma_omega, is {tau_noise:.4} N m)",
-                    lim.tau_max,
-                    noise::NOISE_QUANTILE,
-                    noise::NOISE_QUANTILE,
-                    noise::NOISE_QUANTILE
-                ),
-                "the torque reserved for the sensing noise must leave at least half of tau_max (lower the noise or hp, hd)",
-            ));
-        }
-        let gt = inner::gamma_tau(&g, eta, &veh.j, lim.tau_max - tau_noise);
+        // 5. Gamma_tau (eq. 35, E3) and restriction (37); redone below with tau_max
+        // less the sensing noise's reserve (design::noise) when there is one
+        let gt = inner::gamma_tau(&g, eta, &veh.j, lim.tau_max);
         let phi_in_gamma_tau = inner::phi_in(gt.gamma_tau, phi_in_gain);
 
         // 6. P_W, P_T (eq. 47, 42) and Gamma_T (eq. 44)
@@ -234,20 +220,21 @@ impl Design {
             ));
         }
         let cert = certificate::certify(&d);
-        if cert.alpha_tightening + cert.noise.alpha >= 0.5 * lim.dalpha {
+        let noise = cert.noise.in_force();
+        if cert.alpha_tightening + noise.alpha >= 0.5 * lim.dalpha {
             return Err(ParamError::invalid(
                 "dalpha_deg",
                 format!(
                     "{:.4} (the held-reference flights overshoot it by {:.4} deg and the attitude noise takes {:.4} deg: the margins would enforce {:.4} deg)",
                     lim.dalpha.to_degrees(),
                     (cert.alpha_tightening / certificate::SAFETY_FACTOR).to_degrees(),
-                    cert.noise.alpha.to_degrees(),
-                    (lim.dalpha - cert.alpha_tightening - cert.noise.alpha).to_degrees()
+                    noise.alpha.to_degrees(),
+                    (lim.dalpha - cert.alpha_tightening - noise.alpha).to_degrees()
                 ),
                 "the attitude's sampled overshoot and noise reserve must leave at least half of Delta-alpha to enforce (an inner loop too slow for the outer one: raise hp, or lower kp, kd; or less attitude noise)",
             ));
         }
-        let t_eff = lim.t_max - cert.thrust_tightening - cert.robust_thrust - cert.noise.thrust;
+        let t_eff = lim.t_max - cert.thrust_tightening - cert.robust_thrust - noise.thrust;
         if t_eff <= veh.m * veh.g {
             return Err(ParamError::invalid(
                 "T_max",
@@ -257,14 +244,24 @@ impl Design {
                     cert.thrust_tightening,
                     cert.robust_thrust,
                     d.params.erg.disturbance_accel_max,
-                    cert.noise.thrust,
+                    noise.thrust,
                     t_eff,
                     veh.m * veh.g
                 ),
                 "T_max must exceed m g plus the thrust the certified margins reserve (robust margin: |kp e + kd v| under d_max)",
             ));
         }
+        // Gamma_tau with the noise's torque reserved (a smaller set than the one the
+        // held-reference flights started from: what they measured stays an upper bound)
+        let gt = if noise.torque > 0.0 {
+            inner::gamma_tau(&g, eta, &veh.j, lim.tau_max - noise.torque)
+        } else {
+            gt
+        };
         let d = Design {
+            gamma_tau: gt.gamma_tau,
+            gamma_tau_level: gt.gamma_level,
+            phi_in_gamma_tau: inner::phi_in(gt.gamma_tau, phi_in_gain),
             gamma_t: gamma_t_of(t_eff),
             gamma_dalpha: d.gamma_dalpha * cert.gamma_dalpha_scale,
             certificate: cert,
@@ -305,7 +302,7 @@ impl Design {
     #[cfg(feature = "std")]
     fn tightened(mut self) -> Design {
         let b = self.certificate.position_tightening
-            + self.certificate.noise.position
+            + self.certificate.noise.in_force().position
             + self.robust.map_or(0.0, |r| r.bound);
         if b > 0.0 {
             for w in &mut self.params.walls {
@@ -473,7 +470,9 @@ impl Design {
     /// the attitude noise's reserve ([`noise`]).
     #[inline(always)]
     pub fn dalpha_enforced(&self) -> f64 {
-        self.params.limits.dalpha - self.certificate.alpha_tightening - self.certificate.noise.alpha
+        self.params.limits.dalpha
+            - self.certificate.alpha_tightening
+            - self.certificate.noise.in_force().alpha
     }
 
     /// All theory conditions hold.

@@ -20,8 +20,15 @@
 //! - **Torque and attitude** (inner loop): the command tau = -hp q~_I - hd omega (eq. 14)
 //!   of the measured state differs from the true state's by at most hp |n_q| / 2 + hd
 //!   |n_omega| (|q~_I' - q~_I| <= |q' - q| = 2 sin(|n_q| / 4) <= |n_q| / 2 for a body
-//!   rotation n_q), and the measured attitude error from the true one by at most |n_q|:
-//!   tau_max and Delta-alpha are reduced by these.
+//!   rotation n_q), and the measured attitude error from the true one by at most |n_q|.
+//!   The commanded attitude q_C is the direction of u of eq. 10, computed from the
+//!   measured position and velocity (and d^): the noise's acceleration |a_n| <= k sigma_a
+//!   turns it by at most delta_C = asin(m |a_n| / T_min), T_min the smallest thrust of
+//!   the held-reference flights (sampled), which moves q~_I by 2 sin(delta_C / 4) more
+//!   and the attitude error by delta_C. tau_max and Delta-alpha are reduced by these.
+//! - **Reserves that do not fit** (less than half of tau_max or Delta-alpha left, or
+//!   nothing above m g): the design is flown without them and every constraint row is
+//!   not covered (a noise this large needs filtering or gains that suit it).
 //! - **The deviation delta**: per axis, the outer loop sampled at erg_step with the
 //!   noise's acceleration a_n = kp n_p + (kd + L) n_v held over a sample (exact for the
 //!   double integrator) is x+ = M x + G a_n; its stationary covariance solves
@@ -45,6 +52,11 @@ pub const PER_SAMPLE_EXCEEDANCE: f64 = 1.3e-10;
 /// The reserves of one design (all zero without noise).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct NoiseReserve {
+    /// The commanded attitude's jitter bound delta_C \[rad\] (module docs).
+    pub commanded_attitude: f64,
+    /// Whether the reserves fit the limits and are applied (else every constraint row
+    /// is not covered: `Design::new` flies the design without them, with the warning).
+    pub applied: bool,
     /// Subtracted from T_max in Gamma_T \[N\].
     pub thrust: f64,
     /// Subtracted from tau_max in Gamma_tau \[N m\].
@@ -56,9 +68,16 @@ pub struct NoiseReserve {
 }
 
 impl NoiseReserve {
-    pub const WORDS: usize = 4;
+    pub const WORDS: usize = 6;
     pub fn to_array(self) -> [f64; Self::WORDS] {
-        [self.thrust, self.torque, self.alpha, self.position]
+        [
+            self.thrust,
+            self.torque,
+            self.alpha,
+            self.position,
+            self.commanded_attitude,
+            if self.applied { 1.0 } else { 0.0 },
+        ]
     }
     pub fn from_array(a: &[f64]) -> NoiseReserve {
         NoiseReserve {
@@ -66,6 +85,17 @@ impl NoiseReserve {
             torque: a[1],
             alpha: a[2],
             position: a[3],
+            commanded_attitude: a[4],
+            applied: a[5] != 0.0,
+        }
+    }
+
+    /// The reserves in force (zero when not applied).
+    pub fn in_force(&self) -> NoiseReserve {
+        if self.applied {
+            *self
+        } else {
+            NoiseReserve::default()
         }
     }
 }
@@ -123,20 +153,42 @@ fn p_norm_bound(params: &Params, p: &Matrix2<f64>, cov: &Matrix2<f64>) -> f64 {
     sqrt_lambda_max(p) * measured + deviation
 }
 
-/// The torque reserve hp k sigma_att / 2 + hd k sigma_omega \[N m\] (module docs).
+/// The torque the measurement noise of the attitude and the rate adds directly,
+/// hp k sigma_att / 2 + hd k sigma_omega \[N m\] (module docs).
 pub fn torque_reserve(params: &Params) -> f64 {
     let (n, g, k) = (&params.noise, &params.gains, NOISE_QUANTILE);
     g.hp * k * n.sigma_attitude / 2.0 + g.hd * k * n.sigma_omega
 }
 
+/// The noise's acceleration in u/m of eq. 10 at the quantile, k sigma_a with
+/// sigma_a^2 = (kp sigma_p)^2 + ((kd + L) sigma_v)^2 per axis \[m/s^2\].
+pub fn command_noise(params: &Params) -> f64 {
+    let (n, g) = (&params.noise, &params.gains);
+    let l = params.erg.observer_bandwidth;
+    NOISE_QUANTILE * ((g.kp * n.sigma_p).powi(2) + ((g.kd + l) * n.sigma_v).powi(2)).sqrt()
+}
+
+/// delta_C: the angle by which the noise turns the commanded thrust direction (q_C) at
+/// thrust `thrust_min` or more: asin(m |a_n| / T), pi / 2 when the noise can reverse it.
+pub fn commanded_attitude_jitter(params: &Params, thrust_min: f64) -> f64 {
+    let r = params.vehicle.m * command_noise(params) / thrust_min;
+    if r.is_finite() && r < 1.0 {
+        r.asin()
+    } else {
+        core::f64::consts::FRAC_PI_2
+    }
+}
+
 /// The reserves for `params.noise` of a design with Lyapunov matrices `p_w`, `p_t`
-/// (eq. 47, 42), c_W^T P_W^-1 c_W and c_T^T P_T^-1 c_T.
+/// (eq. 47, 42), c_W^T P_W^-1 c_W and c_T^T P_T^-1 c_T, whose flights command at least
+/// `thrust_min` \[N\] (the held-reference flights' smallest T). Not yet `applied`.
 pub fn reserve(
     params: &Params,
     p_w: &Matrix2<f64>,
     cw_pinv_cw: f64,
     p_t: &Matrix2<f64>,
     ct_pinv_ct: f64,
+    thrust_min: f64,
 ) -> NoiseReserve {
     let n = &params.noise;
     if n.is_zero() {
@@ -153,12 +205,16 @@ pub fn reserve(
     let cov = stationary_covariance(&m, &gv, sigma_a2)
         .unwrap_or_else(|| Matrix2::from_element(f64::INFINITY));
     let mass = params.vehicle.m;
+    let jitter = commanded_attitude_jitter(params, thrust_min);
     NoiseReserve {
         thrust: mass * ct_pinv_ct.sqrt() * p_norm_bound(params, p_t, &cov)
             + mass * l * k * n.sigma_v,
-        torque: torque_reserve(params),
-        alpha: k * n.sigma_attitude,
+        // |q~_I| moves by at most 2 sin(delta_C / 4) when q_C turns by delta_C
+        torque: torque_reserve(params) + g.hp * 2.0 * (0.25 * jitter).sin(),
+        alpha: k * n.sigma_attitude + jitter,
         position: cw_pinv_cw.sqrt() * p_norm_bound(params, p_w, &cov),
+        commanded_attitude: jitter,
+        applied: false,
     }
 }
 

@@ -117,11 +117,15 @@ pub struct FalsifyOptions {
     pub space: Option<Vec<ParamRange>>,
     /// A progress bar on stderr (hidden when stderr is not a terminal).
     pub progress: bool,
+    /// Independent searches the budget is split into ([`shard_options`]; 1: one
+    /// search with `seed` itself). Each runs anywhere (`python -m uav_erg.distributed
+    /// falsify` on Ray); [`merge`] puts them together, the same bytes as here.
+    pub shards: usize,
 }
 
 /// The deepest excess per constraint kind, raw (positive: violated); None when the
 /// scenario has no such constraint.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct Deepest {
     pub wall_m: Option<f64>,
     pub sphere_m: Option<f64>,
@@ -133,9 +137,11 @@ pub struct Deepest {
 }
 
 /// One candidate.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Trial {
     pub index: usize,
+    /// The search it belongs to (0 .. shards) and its generation there.
+    pub shard: usize,
     pub generation: usize,
     pub parameters: BTreeMap<String, f64>,
     pub refused: bool,
@@ -150,17 +156,17 @@ pub struct Trial {
     /// The violated kinds whose rows are proved or sampled.
     pub counterexample_constraints: Vec<String>,
     pub counterexample: bool,
-    /// The candidate scenario (for printing a counterexample).
-    #[serde(skip)]
-    pub scenario: Scenario,
+    /// A counterexample's scenario as TOML (None otherwise).
+    pub counterexample_scenario: Option<String>,
 }
 
 /// `falsify.json`.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FalsifyReport {
     pub scenario: String,
     pub seed: u64,
     pub budget: usize,
+    pub shards: usize,
     pub plant: String,
     pub space: Vec<ParamRange>,
     pub trials: Vec<Trial>,
@@ -515,8 +521,10 @@ fn evaluate(
     weaken: &(dyn Fn(&mut Design) + Sync),
 ) -> Trial {
     let (s, parameters) = candidate(base, space, u);
+    let s = &s;
     let mut t = Trial {
         index: 0,
+        shard: 0,
         generation: 0,
         parameters,
         refused: true,
@@ -527,9 +535,8 @@ fn evaluate(
         violated: Vec::new(),
         counterexample_constraints: Vec::new(),
         counterexample: false,
-        scenario: s,
+        counterexample_scenario: None,
     };
-    let s = &t.scenario;
     let mut design = match Design::new(&s.params()) {
         Ok(d) => d,
         Err(e) => {
@@ -564,6 +571,12 @@ fn evaluate(
     t.deepest_violation = d;
     t.score = sc.is_finite().then_some(sc);
     t.counterexample = !covered.is_empty();
+    if t.counterexample {
+        t.counterexample_scenario = Some(
+            toml::to_string(s)
+                .unwrap_or_else(|e| format!("# the scenario did not serialize: {e}\n")),
+        );
+    }
     t.violated = violated;
     t.counterexample_constraints = covered;
     t.verdict = v
@@ -593,9 +606,133 @@ fn cmp_points(a: &[f64], b: &[f64]) -> std::cmp::Ordering {
         .cmp(b.iter().map(|x| x.to_bits()))
 }
 
-/// Search `scenario`'s space (module docs). `weaken` is applied to every design
+/// The options of search `shard` of `opts.shards`: the budget split as evenly as
+/// possible (the first `budget % shards` searches one trial more), the seed `seed`
+/// itself for one search, else one drawn from (seed, shard).
+pub fn shard_options(opts: &FalsifyOptions, shard: usize) -> FalsifyOptions {
+    let n = opts.shards.max(1);
+    let budget = opts.budget / n + usize::from(shard < opts.budget % n);
+    let seed = if n == 1 {
+        opts.seed
+    } else {
+        SplitMix64::new(opts.seed ^ (shard as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)).next_u64()
+    };
+    FalsifyOptions {
+        budget,
+        seed,
+        shards: 1,
+        ..opts.clone()
+    }
+}
+
+/// Search `scenario`'s space (module docs), in `opts.shards` independent searches run
+/// one after the other here and merged ([`merge`]). `weaken` is applied to every design
 /// before its flight (tests weaken a certificate; the CLI passes a no-op).
 pub fn falsify(
+    scenario: &Scenario,
+    opts: &FalsifyOptions,
+    weaken: &(dyn Fn(&mut Design) + Sync),
+) -> Result<FalsifyReport, HarnessError> {
+    check_shards(opts)?;
+    let start = Instant::now();
+    let parts = (0..opts.shards)
+        .map(|k| falsify_shard(scenario, opts, k, weaken))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut r = merge(parts, opts)?;
+    r.wall_clock_s = start.elapsed().as_secs_f64();
+    Ok(r)
+}
+
+fn check_shards(opts: &FalsifyOptions) -> Result<(), HarnessError> {
+    if opts.shards == 0 || opts.budget < 2 * opts.shards {
+        return Err(invalid(
+            "--shards",
+            opts.shards,
+            "at least 1, and every search needs at least 2 trials (budget >= 2 shards)",
+        ));
+    }
+    Ok(())
+}
+
+/// Search `shard` of `opts.shards` ([`shard_options`]): its trials carry `shard`.
+pub fn falsify_shard(
+    scenario: &Scenario,
+    opts: &FalsifyOptions,
+    shard: usize,
+    weaken: &(dyn Fn(&mut Design) + Sync),
+) -> Result<FalsifyReport, HarnessError> {
+    check_shards(opts)?;
+    if shard >= opts.shards {
+        return Err(invalid(
+            "shard",
+            shard,
+            "must be below the number of shards",
+        ));
+    }
+    let mut r = search(scenario, &shard_options(opts, shard), weaken)?;
+    for t in &mut r.trials {
+        t.shard = shard;
+    }
+    Ok(r)
+}
+
+/// The searches of `opts` (every shard once, in any order) as one report: trials in
+/// shard order, renumbered; counts summed; `seed`, `budget`, `shards` those of `opts`;
+/// `wall_clock_s` the sum of the parts' (the caller may set the elapsed time instead).
+pub fn merge(
+    mut parts: Vec<FalsifyReport>,
+    opts: &FalsifyOptions,
+) -> Result<FalsifyReport, HarnessError> {
+    parts.sort_by_key(|p| p.trials.first().map_or(usize::MAX, |t| t.shard));
+    let shards: Vec<usize> = parts
+        .iter()
+        .map(|p| p.trials.first().map_or(usize::MAX, |t| t.shard))
+        .collect();
+    if shards != (0..opts.shards).collect::<Vec<_>>() {
+        return Err(invalid(
+            "shards",
+            format!("{shards:?}"),
+            "every search 0 .. shards exactly once",
+        ));
+    }
+    let first = parts[0].clone();
+    let mut trials = Vec::with_capacity(opts.budget);
+    let mut wall = 0.0;
+    for p in parts {
+        if p.scenario != first.scenario || p.plant != first.plant || p.space != first.space {
+            return Err(invalid(
+                "shards",
+                p.scenario,
+                "every search must be of the same scenario, plant and space",
+            ));
+        }
+        wall += p.wall_clock_s;
+        trials.extend(p.trials);
+    }
+    for (i, t) in trials.iter_mut().enumerate() {
+        t.index = i;
+    }
+    let best_score = trials
+        .iter()
+        .filter_map(|t| t.score)
+        .fold(None, |m: Option<f64>, s| Some(m.map_or(s, |m| m.max(s))));
+    Ok(FalsifyReport {
+        scenario: first.scenario,
+        seed: opts.seed,
+        budget: opts.budget,
+        shards: opts.shards,
+        plant: first.plant,
+        space: first.space,
+        refused_count: trials.iter().filter(|t| t.refused).count(),
+        counterexamples_count: trials.iter().filter(|t| t.counterexample).count(),
+        trials,
+        best_score,
+        wall_clock_s: wall,
+    })
+}
+
+/// One CMA-ES search with its restarts.
+fn search(
     scenario: &Scenario,
     opts: &FalsifyOptions,
     weaken: &(dyn Fn(&mut Design) + Sync),
@@ -687,6 +824,7 @@ pub fn falsify(
         scenario: scenario.name.clone(),
         seed: opts.seed,
         budget: opts.budget,
+        shards: 1,
         plant: opts.plant.name().into(),
         space,
         refused_count: trials.iter().filter(|t| t.refused).count(),
@@ -715,12 +853,16 @@ fn progress_bar(enabled: bool, len: u64) -> ProgressBar {
 
 /// A counterexample as a complete scenario TOML, after a one-line explanation.
 pub fn counterexample_toml(t: &Trial) -> Result<String, HarnessError> {
-    let toml = toml::to_string(&t.scenario).map_err(|e| {
-        HarnessError::Param(ParamError::Scenario(format!("counterexample TOML: {e}")))
+    let toml = t.counterexample_scenario.clone().ok_or_else(|| {
+        HarnessError::Param(ParamError::Scenario(format!(
+            "trial {} is not a counterexample",
+            t.index
+        )))
     })?;
     Ok(format!(
-        "# counterexample: trial {} (generation {}) violates {} although the guarantee table says proved/sampled (score {})\n{toml}",
+        "# counterexample: trial {} (search {}, generation {}) violates {} although the guarantee table says proved/sampled (score {})\n{toml}",
         t.index,
+        t.shard,
         t.generation,
         t.counterexample_constraints.join(", "),
         t.score.map_or("none".into(), |s| format!("{s:.6}")),
