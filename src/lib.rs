@@ -54,7 +54,22 @@ pub mod sim;
 
 pub use error::ParamError;
 
-/// The README's Rust example compiles and runs (`cargo test --doc`).
+/// The Rust examples of the README and of the manual's chapters (docs/; the core
+/// library's example is in docs/core.md) compile and run (`cargo test --doc`).
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
+#[doc = include_str!("../docs/README.md")]
+#[doc = include_str!("../docs/core.md")]
+#[doc = include_str!("../docs/decisions.md")]
+#[doc = include_str!("../docs/theory.md")]
+#[doc = include_str!("../docs/guarantees.md")]
+#[doc = include_str!("../docs/plants.md")]
+#[doc = include_str!("../docs/robustness.md")]
+#[doc = include_str!("../docs/trajectory.md")]
+#[doc = include_str!("../docs/performance.md")]
+#[doc = include_str!("../docs/fmu.md")]
+#[doc = include_str!("../docs/python.md")]
+#[doc = include_str!("../docs/embedded.md")]
+#[doc = include_str!("../docs/rerun.md")]
+#[doc = include_str!("../docs/tests.md")]
 pub struct ReadmeDoctests;

@@ -258,13 +258,14 @@ fn a_flight_is_bit_identical_when_repeated() {
 }
 
 #[test]
-fn the_readme_prints_the_codes_rotor_table() {
-    let readme =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+fn the_plants_chapter_prints_the_codes_rotor_table() {
+    // the rotor table moved with "Quadrotor plant (motor level)" from the README to docs/
+    let chapter =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/plants.md")).unwrap();
     let table = uav_erg_harness::quad::params::table_markdown(paper_spec().arm_m);
     println!("{table}");
     assert!(
-        readme.contains(&table),
-        "README's rotor table differs from the code's:\n{table}"
+        chapter.contains(&table),
+        "docs/plants.md's rotor table differs from the code's:\n{table}"
     );
 }
