@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerate the README's figures and flight figures: the paper flight on both plants
+# Regenerate the figures (README.md, docs/) and flight figures: the paper flight on both plants
 # (and with the ERG off), every scenario's summary line; PNGs copied to docs/figures/.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -17,7 +17,7 @@ done
 cp out/paper-no-erg/top_view.png docs/figures/paper_no_erg_top_view.png
 "$BIN" fly scenarios/goal_in_sphere.toml --plant rapier --no-erg --out out/goal_in_sphere-rapier-no-erg
 cp out/goal_in_sphere-rapier-no-erg/constraints.png docs/figures/goal_in_sphere_no_erg_constraints.png
-# the motor-level quadrotor (README "Quadrotor plant"): nominal 1 ms motors, 30 ms motors
+# the motor-level quadrotor (docs/plants.md "Quadrotor plant"): nominal 1 ms motors, 30 ms motors
 # with re-chosen gains, and 30 ms motors with the paper's gains (phase margin 10 deg)
 "$BIN" fly scenarios/paper.toml --plant quadrotor --out out/paper-quadrotor
 "$BIN" fly scenarios/paper_motors30.toml --plant quadrotor --out out/paper_motors30-quadrotor

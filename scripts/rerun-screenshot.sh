@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The README's screenshot of a Rerun recording (docs/figures/rerun_paper_trajectory.png):
+# The screenshot of a Rerun recording in docs/rerun.md (docs/figures/rerun_paper_trajectory.png):
 # fly the trajectory-margins paper flight on the quadrotor plant with `--rerun` (the
 # `rerun` cargo feature), then open it in rerun-sdk's native viewer under Xvfb (software
 # Vulkan, mesa's llvmpipe) with the layout of scripts/rerun_blueprint.py and save a

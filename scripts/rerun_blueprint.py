@@ -1,4 +1,4 @@
-"""The viewer layout of the README's Rerun screenshot (scripts/rerun-screenshot.sh):
+"""The viewer layout of docs/rerun.md's Rerun screenshot (scripts/rerun-screenshot.sh):
 the 3-D world from above and behind the start (NED: the eye at negative z is up), the
 margins, thrust, attitude error and rotor speeds beside it. Writes a .rbl blueprint
 for the application id `uav-erg` (the harness's recordings).
