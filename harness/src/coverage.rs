@@ -13,7 +13,8 @@
 //!   the gains and the observer; with the observer
 //!   on, a constant part counts by the deviation its initial jump causes before the
 //!   observer has converged (d0 lambda / (L - lambda) max_t (e^-lambda t - e^-L t)),
-//!   turbulence by the observer's high-pass at the turbulence's corner frequency.
+//!   turbulence by the observer's high-pass at the turbulence's corner frequency. The
+//!   residuals of all declared disturbances add up against the one d_max.
 //!   Residual > d_max, or no robust margin: the rows of thrust, attitude, walls and
 //!   spheres become not covered;
 //! - a disturbance acting on the **inner loop** (rotor faults, inertia or arm mismatch,
@@ -159,14 +160,21 @@ pub fn scenario_guarantees(s: &Scenario, d: &Design) -> Vec<Guarantee> {
     let mut rows = d.guarantees.clone();
     let d_max = d.params.erg.disturbance_accel_max;
     let margin = if d_max > 0.0 { "robust" } else { "none" };
-    for dec in declared(s, d) {
+    let decs = declared(s, d);
+    // the residuals add up: one d_max bounds them together
+    let total: f64 = decs
+        .iter()
+        .filter_map(|x| x.outer)
+        .map(|(v, c)| outer_residual(d, v, c))
+        .sum();
+    for dec in decs {
         let mut down: Vec<(&str, String)> = Vec::new();
         if let Some((varying, constant)) = dec.outer {
             let r = outer_residual(d, varying, constant);
-            let ok = d_max > 0.0 && r <= d_max;
+            let ok = d_max > 0.0 && total <= d_max;
             let why = if d_max > 0.0 {
                 format!(
-                    "[{}] residual estimate {r:.3} m/s^2 {} d_max = {d_max}",
+                    "[{}] residual estimate {r:.3} m/s^2 (all declared disturbances {total:.3}) {} d_max = {d_max}",
                     dec.section,
                     if ok { "<=" } else { ">" }
                 )
@@ -188,6 +196,7 @@ pub fn scenario_guarantees(s: &Scenario, d: &Design) -> Vec<Guarantee> {
                     &format!("{why} (estimate of harness/src/coverage.rs)"),
                 )
                 .with("residual_estimate", r)
+                .with("residual_estimate_total", total)
                 .with("d_max", d_max),
             );
             if !ok {

@@ -278,3 +278,31 @@ fn paper_wind_is_flown_with_its_warning_and_refused_with_strict() {
         .unwrap();
     assert_eq!(strict.status.code(), Some(2));
 }
+
+/// The declared disturbances' residuals add up against the one d_max: paper_wind's wind
+/// (1.87 m/s^2) and a 20 % heavier plant (0.58 m/s^2 through the observer) are each
+/// within d_max = 2, together not.
+#[test]
+fn declared_residuals_add_up_against_d_max() {
+    let s = scenario("paper_wind") + "\n[mismatch]\nmass = 1.2\n";
+    let dir = tmp("sum");
+    let p = write(&dir, "wind_mass.toml", &s);
+    let out = bin().arg("design").arg(&p).arg("--json").output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["guarantees"].as_array().unwrap();
+    let row = |c: &str| rows.iter().find(|r| r["constraint"] == c).unwrap();
+    for c in ["wind", "mismatch"] {
+        let r = row(c);
+        let (own, total) = (
+            r["numbers"]["residual_estimate"].as_f64().unwrap(),
+            r["numbers"]["residual_estimate_total"].as_f64().unwrap(),
+        );
+        assert!(own < 2.0 && total > 2.0, "{c}: {own} {total}");
+        assert_eq!(r["status"], "not_covered", "{c}");
+    }
+}
