@@ -28,6 +28,7 @@ pub trait Float: Sized {
     fn atan(self) -> Self;
     fn atan2(self, x: Self) -> Self;
     fn acos(self) -> Self;
+    fn asin(self) -> Self;
     fn ln(self) -> Self;
     fn exp(self) -> Self;
     fn floor(self) -> Self;
@@ -79,6 +80,10 @@ impl Float for f64 {
     #[inline]
     fn atan2(self, x: f64) -> f64 {
         libm::atan2(self, x)
+    }
+    #[inline]
+    fn asin(self) -> f64 {
+        libm::asin(self)
     }
     #[inline]
     fn acos(self) -> f64 {
