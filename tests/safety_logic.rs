@@ -1,0 +1,355 @@
+//! The two pieces the trajectory margins' safety argument rests on (README "Trajectory
+//! margins", issue 23), each tested by the property it provides, on the paper's vehicle
+//! (`Params::paper()`, `erg.dsm = "trajectory"`) and the nominal model (the ideal
+//! plant, RK4 at 1 ms, the cascade at 1 ms with zero-order hold):
+//!
+//! - the **terminal condition** (`trajectory::slacks`' `terminal`): a finite horizon
+//!   only says "safe until T"; a state whose held reference keeps every constraint over
+//!   the horizon but crosses one later must not be verified;
+//! - the **verified-reference fallback** (`Governor::step` with the trajectory
+//!   margins): a sample whose Euler-moved reference is unverified applies the last
+//!   verified (w, theta) with zero margins, so a governed flight only ever flies
+//!   verified references and keeps every constraint.
+//!
+//! Fast (a few seconds in release): the core's safety test target that
+//! `scripts/mutants.sh` runs against every mutant (docs/mutants.md).
+
+use nalgebra::{UnitQuaternion, Vector3};
+use uav_erg::control::{cascade_yaw, thrust_vector, thrust_vectoring_yaw};
+use uav_erg::design::Design;
+use uav_erg::erg::trajectory::{margins, slacks, Slacks};
+use uav_erg::erg::{Governor, Reference, StepOutput};
+use uav_erg::model::{yaw_quaternion, IdealPlant, Plant, State};
+use uav_erg::params::{Dsm, Params, Sphere, Wall};
+use uav_erg::rng::SplitMix64;
+use uav_erg::sim::saturate;
+
+/// The controller's (and the plant's) sample period \[s\].
+const DT: f64 = 1e-3;
+
+/// The paper's vehicle, gains and limits with the trajectory margins over `horizon_s`.
+fn trajectory_params(horizon_s: f64) -> Params {
+    let mut p = Params::paper();
+    p.erg.dsm = Dsm::Trajectory;
+    p.erg.horizon_s = horizon_s;
+    p
+}
+
+/// Every slack but the terminal one non-negative: what the horizon alone sees.
+fn horizon_clear(s: &Slacks) -> bool {
+    s.thrust >= 0.0 && s.torque >= 0.0 && s.alpha >= 0.0 && s.wall.0 >= 0.0 && s.sphere.0 >= 0.0
+}
+
+/// The first time \[s\] at which the nominal closed loop from x with (w, q_theta) held
+/// breaks a constraint of the design (thrust, torque, attitude error on the
+/// controller's commands; walls and spheres on the position), within `seconds`.
+fn held_loop_violation(
+    d: &Design,
+    x: &State,
+    w: &Vector3<f64>,
+    q_theta: &UnitQuaternion<f64>,
+    seconds: f64,
+) -> Option<f64> {
+    let p = &d.params;
+    let mut plant = IdealPlant::new(&p.vehicle, *x, DT);
+    for k in 0..(seconds / DT).round() as usize {
+        let xs = plant.state();
+        let c = cascade_yaw(&p.vehicle, &p.gains, &xs, w, q_theta);
+        if c.thrust > p.limits.t_max
+            || c.torque.norm() > p.limits.tau_max
+            || c.alpha_err > p.limits.dalpha
+            || p.walls.iter().any(|wl| wl.distance(&xs.p) < 0.0)
+            || p.spheres.iter().any(|s| s.distance(&xs.p) < 0.0)
+        {
+            return Some(k as f64 * DT);
+        }
+        let cmd = saturate(c.thrust, c.torque, p.limits.t_max, p.limits.tau_max);
+        plant.advance(&cmd, DT);
+    }
+    None
+}
+
+/// x at p with velocity v, its attitude on the cascade's commanded one (q_C) for (w, q_theta).
+fn moving_state(
+    d: &Design,
+    p: Vector3<f64>,
+    v: Vector3<f64>,
+    w: &Vector3<f64>,
+    q_theta: &UnitQuaternion<f64>,
+) -> State {
+    let pr = &d.params;
+    let mut x = State::at_rest(p, 0.0);
+    x.v = v;
+    x.q = thrust_vectoring_yaw(&thrust_vector(&pr.vehicle, &pr.gains, &x, w), q_theta).1;
+    x
+}
+
+fn slacks_at(d: &Design, x: &State, w: &Vector3<f64>, q_theta: &UnitQuaternion<f64>) -> Slacks {
+    let p = &d.params;
+    let c0 = cascade_yaw(&p.vehicle, &p.gains, x, w, q_theta);
+    slacks(d, x, w, q_theta, &c0)
+}
+
+/// Terminal condition, one constructed state. A 0.5 s horizon, the reference w held at
+/// the vehicle's position 1.5 m from a wall, the vehicle moving towards the wall at
+/// 4 m/s: the held loop keeps every constraint for the whole horizon (the prediction's
+/// thrust, torque, attitude and wall slacks are all non-negative, and so is the true
+/// loop over the horizon), then overshoots through the wall at ~0.7 s. Such a state must
+/// not be verified, and the governor must not move w from it (zero margins) nor start
+/// from it (eq. 56's counterpart names the terminal condition).
+///
+/// Catches break (a), the terminal condition switched off (the terminal slack replaced
+/// by +infinity in `trajectory::slacks`): the state is then verified.
+#[test]
+fn a_state_safe_for_the_horizon_but_crossing_a_wall_later_is_not_verified() {
+    let horizon = 0.5;
+    let mut p = trajectory_params(horizon);
+    p.spheres.clear();
+    p.walls = vec![Wall {
+        c: Vector3::new(0.0, -1.0, 0.0),
+        d: 1.5, // y <= 1.5
+    }];
+    let d = Design::new(&p).unwrap();
+    let w = Vector3::zeros();
+    let q_theta = yaw_quaternion(0.0);
+    let x = moving_state(&d, w, Vector3::new(0.0, 4.0, 0.0), &w, &q_theta);
+
+    // the truth: safe over the horizon, a crossing after it
+    let crossing = held_loop_violation(&d, &x, &w, &q_theta, 12.0)
+        .expect("the held loop must cross the wall (the state is built to)");
+    assert!(
+        crossing > horizon,
+        "the crossing at {crossing} s must come after the {horizon} s horizon"
+    );
+    // the horizon alone sees nothing wrong
+    let s = slacks_at(&d, &x, &w, &q_theta);
+    assert!(horizon_clear(&s), "every slack over the horizon is >= 0: {s:?}");
+    // the terminal condition is what rejects it
+    assert!(
+        s.terminal < 0.0,
+        "the terminal slack must be negative for a state that crosses after the horizon: {s:?}"
+    );
+    let (m, verified) = margins(&d, &s);
+    assert!(
+        !verified,
+        "a state whose held reference crosses the wall at {crossing} s (after the horizon) must not be verified: {s:?}"
+    );
+    assert_eq!((m.delta_w, m.delta_theta), (0.0, 0.0), "{m:?}");
+    let gov = Governor::at(w, 0.0);
+    let out = gov.output(&d, &x);
+    assert_eq!((out.delta_w, out.delta_theta), (0.0, 0.0), "{out:?}");
+    let err = gov
+        .check_initial(&d, &x)
+        .expect_err("a flight must not start from a state that is not verified");
+    assert!(err.to_string().contains("terminal"), "{err}");
+}
+
+/// Terminal condition, sampled: with a 0.5 s horizon, every state (moving towards a wall
+/// or a sphere, deterministic seed) whose prediction `trajectory::margins` verifies
+/// keeps every constraint along the held loop for 12 s (4 times the 3 s the loop needs
+/// to settle), and the sample is not vacuous: some states clear every slack over the
+/// horizon and still cross later (those the terminal condition must reject), and many
+/// states are verified.
+///
+/// Catches break (a) (the terminal slack +infinity): the states that cross after the
+/// horizon are then verified.
+#[test]
+fn every_verified_state_keeps_every_constraint_after_a_short_horizon() {
+    let horizon = 0.5;
+    let base = Design::new(&trajectory_params(horizon)).unwrap();
+    let mut rng = SplitMix64::new(23);
+    let (mut verified, mut blind, mut unsafe_verified) = (0, 0, Vec::new());
+    for i in 0..400 {
+        let mut p = trajectory_params(horizon);
+        let w = Vector3::new(rng.range(-10.0, 10.0), rng.range(-10.0, 10.0), 0.0);
+        let dir = Vector3::from(rng.unit3());
+        let gap = rng.range(0.5, 6.0);
+        if i % 2 == 0 {
+            // a wall `gap` ahead of w along dir
+            p.walls = vec![Wall {
+                c: -dir,
+                d: gap + dir.dot(&w),
+            }];
+            p.spheres = vec![];
+        } else {
+            let radius = rng.range(0.5, 10.0);
+            p.walls = vec![];
+            p.spheres = vec![Sphere {
+                center: w + dir * (radius + gap),
+                radius,
+            }];
+        }
+        let d = base.with_constraints(&p).unwrap();
+        let q_theta = yaw_quaternion(rng.range(-3.0, 3.0));
+        let x = moving_state(
+            &d,
+            w + Vector3::from(rng.unit3()) * rng.range(0.0, 0.5),
+            dir * rng.range(0.0, 10.0) + Vector3::from(rng.unit3()) * rng.range(0.0, 1.0),
+            &w,
+            &q_theta,
+        );
+        let s = slacks_at(&d, &x, &w, &q_theta);
+        let ok = margins(&d, &s).1;
+        if !ok && !horizon_clear(&s) {
+            continue; // rejected by the horizon itself: nothing to fly
+        }
+        let violation = held_loop_violation(&d, &x, &w, &q_theta, 12.0);
+        if ok {
+            verified += 1;
+            if let Some(t) = violation {
+                unsafe_verified.push((i, t, s));
+            }
+        } else if violation.is_some_and(|t| t > horizon) {
+            blind += 1;
+        }
+    }
+    println!("0.5 s horizon: {verified} verified, {blind} clear over the horizon but crossing later");
+    assert!(
+        unsafe_verified.is_empty(),
+        "verified states that break a constraint later (sample, time [s], slacks): {unsafe_verified:?}"
+    );
+    assert!(verified >= 100, "too few verified states: {verified}");
+    assert!(blind >= 5, "too few states that the horizon alone would pass: {blind}");
+}
+
+/// The governor's record of one flight.
+#[derive(Debug)]
+struct Flight {
+    /// Samples whose applied reference (before the step) was verified / unverified and
+    /// not the last verified (the fallback) / unverified and the last verified (held).
+    verified: usize,
+    fallbacks: usize,
+    held: usize,
+    /// Constraint violations on the controller's commands and the position.
+    violations: Vec<(f64, &'static str)>,
+    min_distance: f64,
+    end: State,
+}
+
+/// A governed flight with the trajectory margins from rest at the origin towards r,
+/// checking at every sample, independently of the governor's bookkeeping, that the
+/// reference it applies is the one the fallback rule names: the reference it holds when
+/// that is verified (the prediction from x recomputed here), else the last verified one
+/// with zero margins.
+fn governed(d: &Design, r: &Reference, seconds: f64) -> Flight {
+    let p = &d.params;
+    let x0 = State::at_rest(Vector3::zeros(), 0.0);
+    let mut gov = Governor::new(d, &x0, None).unwrap();
+    let mut plant = IdealPlant::new(&p.vehicle, x0, DT);
+    let mut last = (gov.w, gov.theta);
+    let mut f = Flight {
+        verified: 0,
+        fallbacks: 0,
+        held: 0,
+        violations: Vec::new(),
+        min_distance: f64::INFINITY,
+        end: x0,
+    };
+    for k in 0..(seconds / DT).round() as usize {
+        let t = k as f64 * DT;
+        let x = plant.state();
+        let pre = (gov.w, gov.theta);
+        let ok = margins(d, &slacks_at(d, &x, &pre.0, &yaw_quaternion(pre.1))).1;
+        let out: StepOutput = gov.step(d, &x, r);
+        if ok {
+            f.verified += 1;
+            assert_eq!((out.w, out.theta), pre, "t = {t}: a verified reference is applied as it is");
+            last = pre;
+        } else if pre != last {
+            f.fallbacks += 1;
+            assert_eq!(
+                (out.w, out.theta),
+                last,
+                "t = {t}: the Euler-moved reference {pre:?} is unverified: the last verified one must be applied"
+            );
+            assert_eq!(
+                (out.delta_w, out.delta_theta),
+                (0.0, 0.0),
+                "t = {t}: the fallback sample has zero margins"
+            );
+            assert_eq!((gov.w, gov.theta), last, "t = {t}: the governor stays on the last verified reference");
+        } else {
+            f.held += 1;
+            assert_eq!((out.w, out.theta), pre, "t = {t}");
+            assert_eq!(out.delta_w, 0.0, "t = {t}: an unverified reference is not moved");
+        }
+        let dist = p
+            .walls
+            .iter()
+            .map(|wl| wl.distance(&x.p))
+            .chain(p.spheres.iter().map(|s| s.distance(&x.p)))
+            .fold(f64::INFINITY, f64::min);
+        f.min_distance = f.min_distance.min(dist);
+        for (bad, what) in [
+            (out.thrust > p.limits.t_max, "thrust"),
+            (out.torque.norm() > p.limits.tau_max, "torque"),
+            (out.alpha_err > p.limits.dalpha, "attitude"),
+            (dist < 0.0, "wall or sphere"),
+        ] {
+            if bad {
+                f.violations.push((t, what));
+            }
+        }
+        let cmd = saturate(out.thrust, out.torque, p.limits.t_max, p.limits.tau_max);
+        plant.advance(&cmd, DT);
+    }
+    f.end = plant.state();
+    f
+}
+
+/// paper_trajectory's kappas (README "Trajectory margins") times `scale`.
+fn scaled_kappas(p: &mut Params, scale: f64) {
+    let e = &mut p.erg;
+    e.kappa_w = 30.0 * scale;
+    e.kappa_theta = 2.0 * scale;
+    e.kappa_tau = 100.0 * scale;
+    e.kappa_t = 0.5 * scale;
+    e.kappa_wall = 5.0 * scale;
+    e.kappa_obs = 5.0 * scale;
+    e.kappa_terminal = 10.0 * scale;
+    e.zeta = 5.0;
+    e.delta = 1.0;
+}
+
+/// Verified-reference fallback in a manoeuvre: the paper's flight (wall, sphere,
+/// r = (0, 80, 0), phi = 3 rad) with paper_trajectory's kappas ten times larger, so
+/// that some Euler steps of w move it past what its prediction verifies (here while
+/// passing the sphere). At every such sample the last verified (w, theta) is applied
+/// with zero margins; the flight keeps every constraint and still gets past the sphere.
+///
+/// Catches break (b), every reference treated as verified in `Governor`'s trajectory
+/// path (`output_verified`): the unverified moved reference is then applied.
+#[test]
+fn an_unverified_euler_move_applies_the_last_verified_reference_and_keeps_every_constraint() {
+    let mut p = trajectory_params(3.0);
+    scaled_kappas(&mut p, 10.0);
+    let d = Design::new(&p).unwrap();
+    let f = governed(&d, &Reference::new([0.0, 80.0, 0.0], 3.0), 10.0);
+    println!(
+        "kappas x10: {} verified samples, {} fallbacks, {} held; min distance {:.3} m",
+        f.verified, f.fallbacks, f.held, f.min_distance
+    );
+    assert!(f.fallbacks >= 10, "the flight must hit the fallback: {f:?}");
+    assert!(f.violations.is_empty(), "{:?}", f.violations);
+    assert!(f.end.p.y > 40.0, "past the sphere: {:?}", f.end.p);
+}
+
+/// Verified-reference fallback when every move overshoots: with kappas 100 times
+/// paper_trajectory's, one Euler step from hover moves w so far that its prediction
+/// breaks the thrust limit; the fallback puts w back every time, and the vehicle,
+/// which only ever flies verified references, keeps every constraint.
+///
+/// Catches break (b): the moved reference is applied and the thrust limit is broken.
+#[test]
+fn a_governor_whose_every_move_overshoots_only_flies_verified_references() {
+    let mut p = trajectory_params(3.0);
+    scaled_kappas(&mut p, 100.0);
+    let d = Design::new(&p).unwrap();
+    let f = governed(&d, &Reference::new([0.0, 80.0, 0.0], 3.0), 2.0);
+    println!(
+        "kappas x100: {} verified samples, {} fallbacks, {} held",
+        f.verified, f.fallbacks, f.held
+    );
+    assert!(f.fallbacks >= 100, "{f:?}");
+    assert!(f.violations.is_empty(), "{:?}", f.violations);
+}
