@@ -123,7 +123,10 @@ fn a_state_safe_for_the_horizon_but_crossing_a_wall_later_is_not_verified() {
     );
     // the horizon alone sees nothing wrong
     let s = slacks_at(&d, &x, &w, &q_theta);
-    assert!(horizon_clear(&s), "every slack over the horizon is >= 0: {s:?}");
+    assert!(
+        horizon_clear(&s),
+        "every slack over the horizon is >= 0: {s:?}"
+    );
     // the terminal condition is what rejects it
     assert!(
         s.terminal < 0.0,
@@ -203,13 +206,18 @@ fn every_verified_state_keeps_every_constraint_after_a_short_horizon() {
             blind += 1;
         }
     }
-    println!("0.5 s horizon: {verified} verified, {blind} clear over the horizon but crossing later");
+    println!(
+        "0.5 s horizon: {verified} verified, {blind} clear over the horizon but crossing later"
+    );
     assert!(
         unsafe_verified.is_empty(),
         "verified states that break a constraint later (sample, time [s], slacks): {unsafe_verified:?}"
     );
     assert!(verified >= 100, "too few verified states: {verified}");
-    assert!(blind >= 5, "too few states that the horizon alone would pass: {blind}");
+    assert!(
+        blind >= 5,
+        "too few states that the horizon alone would pass: {blind}"
+    );
 }
 
 /// The governor's record of one flight.
@@ -220,8 +228,13 @@ struct Flight {
     verified: usize,
     fallbacks: usize,
     held: usize,
-    /// Constraint violations on the controller's commands and the position.
+    /// Samples that break a constraint (the controller's commands, the position), and
+    /// the first 5 of them.
+    violation_count: usize,
     violations: Vec<(f64, &'static str)>,
+    /// Samples (the first 5) where the applied reference is not the one the fallback
+    /// rule names.
+    rule_breaks: Vec<String>,
     min_distance: f64,
     end: State,
 }
@@ -241,7 +254,9 @@ fn governed(d: &Design, r: &Reference, seconds: f64) -> Flight {
         verified: 0,
         fallbacks: 0,
         held: 0,
+        violation_count: 0,
         violations: Vec::new(),
+        rule_breaks: Vec::new(),
         min_distance: f64::INFINITY,
         end: x0,
     };
@@ -251,27 +266,53 @@ fn governed(d: &Design, r: &Reference, seconds: f64) -> Flight {
         let pre = (gov.w, gov.theta);
         let ok = margins(d, &slacks_at(d, &x, &pre.0, &yaw_quaternion(pre.1))).1;
         let out: StepOutput = gov.step(d, &x, r);
+        // the fallback rule, recorded (the flight goes on: its constraints are checked too)
+        let mut rule = |broken: bool, what: String| {
+            if broken && f.rule_breaks.len() < 5 {
+                f.rule_breaks.push(format!("t = {t:.3}: {what}"));
+            }
+        };
         if ok {
             f.verified += 1;
-            assert_eq!((out.w, out.theta), pre, "t = {t}: a verified reference is applied as it is");
+            rule(
+                (out.w, out.theta) != pre,
+                format!(
+                    "the verified reference {pre:?} was not applied as it is: {:?}",
+                    (out.w, out.theta)
+                ),
+            );
             last = pre;
         } else if pre != last {
             f.fallbacks += 1;
-            assert_eq!(
-                (out.w, out.theta),
-                last,
-                "t = {t}: the Euler-moved reference {pre:?} is unverified: the last verified one must be applied"
+            rule(
+                (out.w, out.theta) != last,
+                format!(
+                    "the Euler-moved reference {pre:?} is unverified, the last verified {last:?} must be applied, not {:?}",
+                    (out.w, out.theta)
+                ),
             );
-            assert_eq!(
-                (out.delta_w, out.delta_theta),
-                (0.0, 0.0),
-                "t = {t}: the fallback sample has zero margins"
+            rule(
+                (out.delta_w, out.delta_theta) != (0.0, 0.0),
+                format!(
+                    "the fallback sample must have zero margins: {} {}",
+                    out.delta_w, out.delta_theta
+                ),
             );
-            assert_eq!((gov.w, gov.theta), last, "t = {t}: the governor stays on the last verified reference");
+            rule(
+                (gov.w, gov.theta) != last,
+                format!(
+                    "the governor must stay on the last verified reference: {:?}",
+                    (gov.w, gov.theta)
+                ),
+            );
         } else {
             f.held += 1;
-            assert_eq!((out.w, out.theta), pre, "t = {t}");
-            assert_eq!(out.delta_w, 0.0, "t = {t}: an unverified reference is not moved");
+            rule(
+                (out.w, out.theta) != pre || out.delta_w != 0.0,
+                format!(
+                    "an unverified reference with nothing verified to go back to is held: {out:?}"
+                ),
+            );
         }
         let dist = p
             .walls
@@ -287,7 +328,10 @@ fn governed(d: &Design, r: &Reference, seconds: f64) -> Flight {
             (dist < 0.0, "wall or sphere"),
         ] {
             if bad {
-                f.violations.push((t, what));
+                f.violation_count += 1;
+                if f.violations.len() < 5 {
+                    f.violations.push((t, what));
+                }
             }
         }
         let cmd = saturate(out.thrust, out.torque, p.limits.t_max, p.limits.tau_max);
@@ -329,8 +373,14 @@ fn an_unverified_euler_move_applies_the_last_verified_reference_and_keeps_every_
         "kappas x10: {} verified samples, {} fallbacks, {} held; min distance {:.3} m",
         f.verified, f.fallbacks, f.held, f.min_distance
     );
+    assert!(
+        f.violation_count == 0,
+        "{} samples break a constraint, the first (t [s], which): {:?}",
+        f.violation_count,
+        f.violations
+    );
+    assert!(f.rule_breaks.is_empty(), "{:#?}", f.rule_breaks);
     assert!(f.fallbacks >= 10, "the flight must hit the fallback: {f:?}");
-    assert!(f.violations.is_empty(), "{:?}", f.violations);
     assert!(f.end.p.y > 40.0, "past the sphere: {:?}", f.end.p);
 }
 
@@ -350,6 +400,12 @@ fn a_governor_whose_every_move_overshoots_only_flies_verified_references() {
         "kappas x100: {} verified samples, {} fallbacks, {} held",
         f.verified, f.fallbacks, f.held
     );
+    assert!(
+        f.violation_count == 0,
+        "{} samples break a constraint, the first (t [s], which): {:?}",
+        f.violation_count,
+        f.violations
+    );
+    assert!(f.rule_breaks.is_empty(), "{:#?}", f.rule_breaks);
     assert!(f.fallbacks >= 100, "{f:?}");
-    assert!(f.violations.is_empty(), "{:?}", f.violations);
 }
