@@ -409,3 +409,433 @@ fn a_governor_whose_every_move_overshoots_only_flies_verified_references() {
     assert!(f.rule_breaks.is_empty(), "{:#?}", f.rule_breaks);
     assert!(f.fallbacks >= 100, "{f:?}");
 }
+
+// ---------------------------------------------------------------------------------------
+// The rest of what the safety argument uses, each by the property the README and SPEC
+// give it (written for the mutants scripts/mutants.sh found missed, docs/mutants.md).
+
+mod margins_and_slacks {
+    use super::*;
+    use uav_erg::control::error_angle;
+    use uav_erg::erg::trajectory::{predict, steps, terminal_fraction};
+    use uav_erg::erg::{lyapunov, Active};
+
+    /// Trajectory margins (README "Trajectory margins"): Delta_w is the smallest of
+    /// kappa_w alpha, kappa_tau tau, kappa_T T, kappa_wall wall, kappa_obs obs,
+    /// kappa_terminal terminal, clamped at zero, and names that constraint; Delta_theta =
+    /// min(kappa_theta min(alpha, terminal), kappa_tau tau), clamped; verified exactly
+    /// when every slack is >= 0. Each slack in turn is made the smallest scaled one.
+    #[test]
+    fn delta_w_is_the_smallest_scaled_slack_and_names_it() {
+        let mut p = trajectory_params(3.0);
+        // distinct kappas, none 1, so that each scaled slack is told from its slack
+        p.erg.kappa_w = 3.0;
+        p.erg.kappa_theta = 7.0;
+        p.erg.kappa_tau = 11.0;
+        p.erg.kappa_t = 0.25;
+        p.erg.kappa_wall = 5.0;
+        p.erg.kappa_obs = 0.5;
+        p.erg.kappa_terminal = 13.0;
+        let d = Design::new(&p).unwrap();
+        let e = d.params.erg;
+        let base = Slacks {
+            thrust: 40.0,
+            torque: 1.0,
+            alpha: 2.0,
+            wall: (7.0, 0),
+            sphere: (9.0, 0),
+            terminal: 0.9,
+        };
+        let scaled = |s: &Slacks| {
+            [
+                (e.kappa_w * s.alpha, Active::Attitude),
+                (e.kappa_tau * s.torque, Active::Torque),
+                (e.kappa_t * s.thrust, Active::Thrust),
+                (e.kappa_terminal * s.terminal, Active::Terminal),
+                (e.kappa_wall * s.wall.0, Active::Wall(s.wall.1)),
+                (e.kappa_obs * s.sphere.0, Active::Sphere(s.sphere.1)),
+            ]
+        };
+        for which in 0..6 {
+            for sign in [1.0, -1.0] {
+                let mut s = base;
+                let v = 0.01 * sign; // the smallest scaled slack, positive or negative
+                match which {
+                    0 => s.alpha = v / e.kappa_w,
+                    1 => s.torque = v / e.kappa_tau,
+                    2 => s.thrust = v / e.kappa_t,
+                    3 => s.terminal = v / e.kappa_terminal,
+                    4 => s.wall = (v / e.kappa_wall, 0),
+                    _ => s.sphere = (v / e.kappa_obs, 0),
+                }
+                let (m, verified) = margins(&d, &s);
+                let (min, active) =
+                    scaled(&s)
+                        .into_iter()
+                        .fold((f64::INFINITY, Active::Attitude), |a, b| {
+                            if b.0 < a.0 {
+                                b
+                            } else {
+                                a
+                            }
+                        });
+                assert!((min - v).abs() < 1e-12, "{which}: {min} {v}");
+                assert_eq!(m.active, active, "{which} {sign}: {s:?}");
+                assert!(
+                    (m.delta_w - min.max(0.0)).abs() < 1e-12,
+                    "{which} {sign}: {m:?}"
+                );
+                let dt = (e.kappa_theta * s.alpha.min(s.terminal)).min(e.kappa_tau * s.torque);
+                assert!(
+                    (m.delta_theta - dt.max(0.0)).abs() < 1e-12,
+                    "{which} {sign}: {m:?}"
+                );
+                assert_eq!(
+                    verified,
+                    sign > 0.0,
+                    "{which}: verified iff every slack >= 0"
+                );
+            }
+        }
+    }
+
+    /// A state moving fast towards a wall and a sphere (0.5 s horizon: the prediction
+    /// never reaches the Lyapunov set, so it runs to its end).
+    fn fast_state() -> (Design, State, Vector3<f64>, UnitQuaternion<f64>) {
+        let mut p = trajectory_params(0.55);
+        p.walls = vec![Wall {
+            c: Vector3::new(0.0, -1.0, 0.0),
+            d: 3.0,
+        }];
+        p.spheres = vec![Sphere {
+            center: Vector3::new(-12.0, -10.0, 0.0),
+            radius: 2.0,
+        }];
+        let d = Design::new(&p).unwrap();
+        let w = Vector3::new(0.5, 0.0, 0.0);
+        let q_theta = yaw_quaternion(0.3);
+        let mut x = moving_state(
+            &d,
+            Vector3::zeros(),
+            Vector3::new(-2.0, 5.0, 0.5),
+            &w,
+            &q_theta,
+        );
+        x.omega = Vector3::new(0.3, -0.2, 0.4);
+        (d, x, w, q_theta)
+    }
+
+    /// Every slack is the prediction's worst grid value against its limit, tightened by
+    /// the design's certificate (README: "each minus the prediction's error bound"),
+    /// never loosened: T_max - max T, tau_max - max |tau|, Delta-alpha - max alpha~,
+    /// the smallest wall and sphere distance (and which), each minus its tightening.
+    #[test]
+    fn every_slack_is_the_grids_worst_value_tightened_by_the_certificate() {
+        let (d, x, w, q_theta) = fast_state();
+        let p = &d.params;
+        let tg = d.certificate.tightening;
+        assert!(tg.thrust > 0.0 && tg.torque > 0.0 && tg.alpha > 0.0 && tg.position > 0.0);
+        let c0 = cascade_yaw(&p.vehicle, &p.gains, &x, &w, &q_theta);
+        let (mut t, mut tau, mut alpha) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut wall, mut sphere) = (f64::INFINITY, f64::INFINITY);
+        let mut best_terminal = f64::NEG_INFINITY;
+        predict(&d, &x, &w, &q_theta, &c0, |_, xk, c| {
+            t = t.max(c.thrust);
+            tau = tau.max(c.torque.norm());
+            alpha = alpha.max(error_angle(&c.q_err));
+            wall = wall.min(p.walls[0].distance(&xk.p));
+            sphere = sphere.min(p.spheres[0].distance(&xk.p));
+            let (c, l) = lyapunov::evaluate(&d, xk, &w, &q_theta);
+            best_terminal = best_terminal.max(terminal_fraction(&d, &w, &c, &l));
+            false
+        });
+        assert!(
+            best_terminal < 0.9,
+            "the prediction must not stop early: {best_terminal}"
+        );
+        let s = slacks(&d, &x, &w, &q_theta, &c0);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        assert!(close(s.thrust, p.limits.t_max - t - tg.thrust), "{s:?}");
+        assert!(close(s.torque, p.limits.tau_max - tau - tg.torque), "{s:?}");
+        assert!(close(s.alpha, p.limits.dalpha - alpha - tg.alpha), "{s:?}");
+        assert!(
+            close(s.wall.0, wall - tg.position) && s.wall.1 == 0,
+            "{s:?}"
+        );
+        assert!(
+            close(s.sphere.0, sphere - tg.position) && s.sphere.1 == 0,
+            "{s:?}"
+        );
+        // and the terminal slack is at most the best normalized Lyapunov margin, tightened
+        assert!(s.terminal <= best_terminal - tg.terminal + 1e-12, "{s:?}");
+    }
+
+    /// With several walls and spheres, the wall and sphere slacks are the closest one's
+    /// and name it.
+    #[test]
+    fn the_wall_and_sphere_slacks_name_the_closest_one() {
+        let (d0, x, w, q_theta) = fast_state();
+        let mut p = d0.params.clone();
+        p.walls = vec![
+            Wall {
+                c: Vector3::new(0.0, 1.0, 0.0),
+                d: 60.0,
+            },
+            Wall {
+                c: Vector3::new(0.0, -1.0, 0.0),
+                d: 3.0,
+            },
+            Wall {
+                c: Vector3::new(0.0, 1.0, 0.0),
+                d: 80.0,
+            },
+        ];
+        p.spheres = vec![
+            Sphere {
+                center: Vector3::new(30.0, -25.0, 0.0),
+                radius: 2.0,
+            },
+            Sphere {
+                center: Vector3::new(-12.0, -10.0, 0.0),
+                radius: 2.0,
+            },
+            Sphere {
+                center: Vector3::new(0.0, -30.0, 15.0),
+                radius: 1.0,
+            },
+        ];
+        let d = Design::new(&p).unwrap();
+        let s = slacks_at(&d, &x, &w, &q_theta);
+        assert_eq!((s.wall.1, s.sphere.1), (1, 1), "{s:?}");
+        let one = slacks_at(&d0, &x, &w, &q_theta);
+        assert!((s.wall.0 - one.wall.0).abs() < 1e-9 && (s.sphere.0 - one.sphere.0).abs() < 1e-9);
+        let (m, _) = margins(
+            &d,
+            &Slacks {
+                wall: (-1e6, 1),
+                ..s
+            },
+        );
+        assert_eq!(m.active, Active::Wall(1));
+        let (m, _) = margins(
+            &d,
+            &Slacks {
+                sphere: (-1e6, 2),
+                ..s
+            },
+        );
+        assert_eq!(m.active, Active::Sphere(2));
+    }
+
+    /// The terminal condition is the predicted end state's: the terminal slack is at
+    /// least the normalized Lyapunov margin at the horizon's end minus its tightening
+    /// (README: "the predicted end state inside the Lyapunov set"), also when the
+    /// horizon is not a whole number of early-stop checks.
+    #[test]
+    fn the_terminal_slack_covers_the_predicted_end_state() {
+        let (d, x, w, q_theta) = fast_state();
+        let n = steps(&d);
+        assert!(
+            n % 10 != 0,
+            "{n}: the end is not one of the every-10th checks"
+        );
+        let p = &d.params;
+        let c0 = cascade_yaw(&p.vehicle, &p.gains, &x, &w, &q_theta);
+        let (k, x_end) = predict(&d, &x, &w, &q_theta, &c0, |_, _, _| false);
+        assert_eq!(k, n);
+        let (c, l) = lyapunov::evaluate(&d, &x_end, &w, &q_theta);
+        let end = terminal_fraction(&d, &w, &c, &l);
+        let s = slacks(&d, &x, &w, &q_theta, &c0);
+        assert!(
+            s.terminal >= end - d.certificate.tightening.terminal - 1e-12,
+            "terminal slack {} below the end state's margin {end}",
+            s.terminal
+        );
+    }
+}
+
+/// The navigation field and the governor's own state (eq. 29, 31, 50, 53-55 of SPEC
+/// section 5): what moves w, so what the margins' Delta_w scales.
+mod navigation {
+    use super::*;
+    use uav_erg::erg::{kernel_basis, rho_theta, rho_w};
+
+    fn close(a: &Vector3<f64>, b: &Vector3<f64>) -> bool {
+        (a - b).norm() < 1e-12
+    }
+
+    /// Eq. 55's basis: Ker_1, Ker_2 orthonormal and orthogonal to n; Ker_1 horizontal
+    /// unless n is vertical (then e1).
+    #[test]
+    fn kernel_basis_is_orthonormal_and_orthogonal_to_n() {
+        let mut rng = SplitMix64::new(55);
+        let mut ns: Vec<Vector3<f64>> = (0..200).map(|_| Vector3::from(rng.unit3())).collect();
+        ns.extend([
+            Vector3::z(),
+            -Vector3::z(),
+            Vector3::x(),
+            Vector3::new(0.0, 0.6, 0.8),
+        ]);
+        for n in ns {
+            let (k1, k2) = kernel_basis(&n);
+            for (a, b, v) in [
+                (k1, k1, 1.0),
+                (k2, k2, 1.0),
+                (k1, k2, 0.0),
+                (k1, n, 0.0),
+                (k2, n, 0.0),
+            ] {
+                assert!((a.dot(&b) - v).abs() < 1e-12, "n {n:?}: {k1:?} {k2:?}");
+            }
+            if n.z.abs() < 0.999 {
+                assert!(k1.z.abs() < 1e-12, "Ker_1 horizontal: {k1:?}");
+            }
+        }
+        assert_eq!(kernel_basis(&Vector3::z()).0, Vector3::x());
+    }
+
+    fn field_design(walls: Vec<Wall>, spheres: Vec<Sphere>, a: f64) -> Design {
+        let mut p = Params::paper();
+        p.walls = walls;
+        p.spheres = spheres;
+        p.erg.circulation_a = a;
+        Design::new(&p).unwrap()
+    }
+
+    /// Eq. 31a: (r - w) / max(|r - w|, eta_w): unit towards r from afar, proportional
+    /// within eta_w of it; zero at r.
+    #[test]
+    fn the_attraction_is_unit_far_from_r_and_proportional_near_it() {
+        let d = field_design(vec![], vec![], 1.0);
+        let eta = d.params.erg.eta_w;
+        let w = Vector3::new(1.0, -2.0, 0.5);
+        let dir = Vector3::new(2.0, 3.0, -6.0) / 7.0;
+        for dist in [100.0, 3.0 * eta, eta, 0.5 * eta, 0.1 * eta] {
+            let f = rho_w(&d, &w, &(w + dir * dist));
+            assert!(close(&f, &(dir * dist.min(eta) / eta)), "{dist}: {f:?}");
+        }
+        assert_eq!(rho_w(&d, &w, &w), Vector3::zeros());
+    }
+
+    /// Eq. 50: a wall pushes w along its normal c with max((zeta - dist) / (zeta -
+    /// delta), 0): nothing beyond zeta, 1 at delta, more closer in.
+    #[test]
+    fn the_wall_repulsion_grows_linearly_inside_zeta() {
+        let c = Vector3::new(0.6, 0.0, 0.8);
+        let d = field_design(vec![Wall { c, d: 10.0 }], vec![], 1.0);
+        let (zeta, delta) = (d.params.erg.zeta, d.params.erg.delta);
+        let wall = d.params.walls[0];
+        for dist in [
+            zeta + 2.0,
+            zeta,
+            0.5 * (zeta + delta),
+            delta,
+            0.5 * delta,
+            0.0,
+        ] {
+            let w = Vector3::new(3.0, 1.0, 0.0);
+            let w = w + c * (dist - wall.distance(&w)); // at `dist` from the design's wall
+            let f = rho_w(&d, &w, &w);
+            let s = ((zeta - dist) / (zeta - delta)).max(0.0);
+            assert!(close(&f, &(c * s)), "{dist}: {f:?} expected {}", s);
+        }
+    }
+
+    /// Eq. 53-55 with E6: a sphere pushes w radially away from its centre with the gain
+    /// max((zeta - dist) / (zeta - delta), 0), plus a circulation of the same gain along
+    /// a unit vector orthogonal to the radius, turned the way the attraction points
+    /// (eq. 54's sign); the field is finite at the centre itself.
+    #[test]
+    fn the_sphere_repulsion_points_away_and_circulates_with_a_unit_tangent() {
+        let center = Vector3::new(0.0, 20.0, 0.0);
+        for a in [1.0, 0.6, 0.0] {
+            let d = field_design(
+                vec![],
+                vec![Sphere {
+                    center,
+                    radius: 4.0,
+                }],
+                a,
+            );
+            let (zeta, delta) = (d.params.erg.zeta, d.params.erg.delta);
+            let s = d.params.spheres[0];
+            let mut rng = SplitMix64::new(53);
+            for _ in 0..50 {
+                let n = Vector3::from(rng.unit3()); // centre -> w
+                let dist = rng.range(0.0, zeta + 1.0);
+                let w = center + n * (s.radius + dist);
+                let r = w + Vector3::from(rng.unit3()) * rng.range(0.0, 30.0);
+                let attraction = rho_w(&field_design(vec![], vec![], a), &w, &r);
+                let f = rho_w(&d, &w, &r) - attraction;
+                let gain = ((zeta - dist) / (zeta - delta)).max(0.0);
+                // radial: away from the centre, the gain
+                assert!(
+                    (f.dot(&n) - gain).abs() < 1e-9,
+                    "a {a}: {f:?} n {n:?} gain {gain}"
+                );
+                // tangential: orthogonal, of norm gain, with the attraction
+                let t = f - n * f.dot(&n);
+                assert!(
+                    (t.norm() - gain).abs() < 1e-9,
+                    "a {a}: |t| {} gain {gain}",
+                    t.norm()
+                );
+                assert!(
+                    t.dot(&attraction) >= -1e-12,
+                    "a {a}: circulation against the attraction"
+                );
+            }
+            assert!(rho_w(&d, &center, &Vector3::zeros())
+                .iter()
+                .all(|v| v.is_finite()));
+        }
+    }
+
+    /// Eq. 31b: (phi - theta) wrapped to (-pi, pi], over max(|.|, eta_theta): the short
+    /// way round, unit from afar, proportional near phi.
+    #[test]
+    fn the_yaw_field_turns_the_short_way() {
+        let d = field_design(vec![], vec![], 1.0);
+        let eta = d.params.erg.eta_theta;
+        let cases = [
+            (0.0, 1.0, 1.0),
+            (0.0, -1.0, -1.0),
+            (0.0, 0.5 * eta, 0.5),
+            (1.0, 1.0, 0.0),
+            (3.0, -3.0, 1.0),  // -6 wrapped is +0.28: counter-clockwise
+            (-3.0, 3.0, -1.0), // +6 wrapped is -0.28
+        ];
+        for (theta, phi, want) in cases {
+            let got = rho_theta(&d, theta, phi);
+            assert!((got - want).abs() < 1e-12, "theta {theta} phi {phi}: {got}");
+        }
+    }
+
+    /// Governors are equal exactly when their applied references (w, theta) are.
+    #[test]
+    fn governors_are_equal_when_their_references_are() {
+        let w = Vector3::new(1.0, 2.0, 3.0);
+        assert_eq!(Governor::at(w, 0.25), Governor::at(w, 0.25));
+        assert_ne!(Governor::at(w, 0.25), Governor::at(w, 0.5));
+        assert_ne!(Governor::at(w, 0.25), Governor::at(w + Vector3::x(), 0.25));
+    }
+
+    /// A non-finite guidance reference never moves w or theta (the field is not
+    /// finite there); both kinds of margins.
+    #[test]
+    fn a_non_finite_reference_leaves_the_applied_reference_alone() {
+        for dsm in [Dsm::Lyapunov, Dsm::Trajectory] {
+            let mut p = Params::paper();
+            p.erg.dsm = dsm;
+            let d = Design::new(&p).unwrap();
+            let x = State::at_rest(Vector3::zeros(), 0.0);
+            let mut gov = Governor::new(&d, &x, None).unwrap();
+            let out = gov.step(&d, &x, &Reference::new([f64::NAN, 1.0, 0.0], f64::NAN));
+            assert!(
+                out.delta_w > 0.0,
+                "{dsm:?}: the margins are positive at rest"
+            );
+            assert_eq!((gov.w, gov.theta), (Vector3::zeros(), 0.0), "{dsm:?}");
+        }
+    }
+}
