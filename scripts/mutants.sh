@@ -54,7 +54,7 @@ FILES=(
   src/design/noise.rs
   src/control.rs
 )
-TESTS=(--test safety_logic)
+TESTS=(--test=safety_logic)
 EXCLUDE_RE='with \(?(Vector[23]|UnitQuaternion|Quaternion|Matrix[234])::'
 EQUIVALENT="$ROOT/scripts/mutants-equivalent.txt"
 
@@ -109,6 +109,9 @@ for f in "${files[@]}"; do
   file_args+=(-f "$f")
 done
 common=(-p uav-erg "${file_args[@]}" -E "$EXCLUDE_RE")
+# the selection goes to the build (cargo test --no-run) as well as to the run: -C, not `--`
+test_args=()
+for t in "${TESTS[@]}"; do test_args+=(-C "$t"); done
 
 total="$(cd "$TREE" && cargo mutants --list "${common[@]}" | wc -l)"
 shards=$(( (total + shard_size - 1) / shard_size ))
@@ -155,7 +158,7 @@ if [ "$table_only" = 0 ]; then
     ( cd "$TREE" && cargo mutants "${common[@]}" --in-place --baseline skip \
         --shard "$k/$shards" --sharding round-robin --profile mutants \
         --timeout "$timeout" --build-timeout 1200 --colors never \
-        "${iterate[@]}" --output "$out" -- "${TESTS[@]}" ) > "$out/log" 2>&1
+        "${iterate[@]}" "${test_args[@]}" --output "$out" ) > "$out/log" 2>&1
     rc=$?
     set -e
     # 0 all caught, 2 missed, 3 timeouts: the shard ran to its end

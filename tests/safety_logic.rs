@@ -757,6 +757,7 @@ mod navigation {
                 }],
                 a,
             );
+            let free = field_design(vec![], vec![], a);
             let (zeta, delta) = (d.params.erg.zeta, d.params.erg.delta);
             let s = d.params.spheres[0];
             let mut rng = SplitMix64::new(53);
@@ -765,7 +766,7 @@ mod navigation {
                 let dist = rng.range(0.0, zeta + 1.0);
                 let w = center + n * (s.radius + dist);
                 let r = w + Vector3::from(rng.unit3()) * rng.range(0.0, 30.0);
-                let attraction = rho_w(&field_design(vec![], vec![], a), &w, &r);
+                let attraction = rho_w(&free, &w, &r);
                 let f = rho_w(&d, &w, &r) - attraction;
                 let gain = ((zeta - dist) / (zeta - delta)).max(0.0);
                 // radial: away from the centre, the gain
