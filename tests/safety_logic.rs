@@ -840,3 +840,99 @@ mod navigation {
         }
     }
 }
+
+/// The prediction itself (README "Trajectory margins", "Prediction") and the codes the
+/// margins report.
+mod prediction_step {
+    use super::*;
+    use nalgebra::{Matrix3, Quaternion};
+    use uav_erg::erg::trajectory::{predict, PREDICTION_STEP_S};
+    use uav_erg::erg::Active;
+
+    /// One grid step of the prediction is the README's discretization: the outer loop
+    /// e'' = -kp e - kd e' + d exactly over h with the attitude error's effect
+    /// d = g e3 - T/m R(q) e3 + kp e + kd e' held (checked against a 2000-step RK4 of
+    /// that linear ODE), the inner loop (J + h hd I) omega+ = J omega + h (-hp q~_I -
+    /// omega x J omega) and q+ = q (x) (1, h omega+ / 2) normalized (solved here
+    /// independently), from a state with large body rates (the gyroscopic term matters).
+    #[test]
+    fn one_grid_step_is_the_documented_discretization() {
+        let d = Design::new(&trajectory_params(3.0)).unwrap();
+        let p = &d.params;
+        let (veh, g) = (&p.vehicle, &p.gains);
+        let h = PREDICTION_STEP_S;
+        let w = Vector3::new(1.0, -2.0, 0.5);
+        let q_theta = yaw_quaternion(0.4);
+        let mut x = State::at_rest(Vector3::new(0.0, 1.0, -1.0), 0.3);
+        x.v = Vector3::new(2.0, -1.0, 0.5);
+        x.q = UnitQuaternion::from_scaled_axis(Vector3::new(0.2, -0.1, 0.3)) * x.q;
+        x.omega = Vector3::new(4.0, -1.0, 6.0);
+        let c0 = cascade_yaw(&veh.clone(), g, &x, &w, &q_theta);
+        let mut x1 = None;
+        predict(&d, &x, &w, &q_theta, &c0, |k, xk, _| {
+            if k == 1 {
+                x1 = Some(*xk);
+            }
+            k == 1
+        });
+        let x1 = x1.unwrap();
+
+        // outer loop: RK4 of e'' = -kp e - kd e' + d, d held
+        let e3 = Vector3::z();
+        let r3 = x.q.to_rotation_matrix() * e3;
+        let dist = veh.g * e3 - (c0.thrust / veh.m) * r3 + g.kp * (x.p - w) + g.kd * x.v;
+        let f = |e: &Vector3<f64>, v: &Vector3<f64>| (*v, -g.kp * e - g.kd * v + dist);
+        let (mut e, mut v) = (x.p - w, x.v);
+        let n = 2000;
+        let dt = h / n as f64;
+        for _ in 0..n {
+            let (k1e, k1v) = f(&e, &v);
+            let (k2e, k2v) = f(&(e + k1e * (dt / 2.0)), &(v + k1v * (dt / 2.0)));
+            let (k3e, k3v) = f(&(e + k2e * (dt / 2.0)), &(v + k2v * (dt / 2.0)));
+            let (k4e, k4v) = f(&(e + k3e * dt), &(v + k3v * dt));
+            e += (k1e + 2.0 * k2e + 2.0 * k3e + k4e) * (dt / 6.0);
+            v += (k1v + 2.0 * k2v + 2.0 * k3v + k4v) * (dt / 6.0);
+        }
+        assert!(
+            (x1.p - (w + e)).norm() < 1e-10,
+            "position {:?} vs {:?}",
+            x1.p,
+            w + e
+        );
+        assert!((x1.v - v).norm() < 1e-10, "velocity {:?} vs {v:?}", x1.v);
+
+        // inner loop: the implicit damping step, solved by LU
+        let j = veh.j;
+        let lhs = j + Matrix3::identity() * (h * g.hd);
+        let rhs = j * x.omega + h * (-g.hp * c0.q_err.imag() - x.omega.cross(&(j * x.omega)));
+        let om = lhs.lu().solve(&rhs).unwrap();
+        assert!(
+            (x1.omega - om).norm() < 1e-12,
+            "omega {:?} vs {om:?}",
+            x1.omega
+        );
+        let q = UnitQuaternion::new_normalize(
+            x.q.quaternion() * Quaternion::new(1.0, 0.5 * h * om.x, 0.5 * h * om.y, 0.5 * h * om.z),
+        );
+        assert!(x1.q.angle_to(&q) < 1e-12, "attitude {:?} vs {q:?}", x1.q);
+    }
+
+    /// The active-constraint codes (the FMU's `active_constraint`, README): 1 attitude,
+    /// 2 torque, 3 thrust, 4 terminal condition, 11 + i wall i, 21 + j sphere j.
+    #[test]
+    fn the_active_codes_are_the_documented_ones() {
+        let cases = [
+            (Active::Attitude, 1),
+            (Active::Torque, 2),
+            (Active::Thrust, 3),
+            (Active::Terminal, 4),
+            (Active::Wall(0), 11),
+            (Active::Wall(3), 14),
+            (Active::Sphere(0), 21),
+            (Active::Sphere(2), 23),
+        ];
+        for (a, code) in cases {
+            assert_eq!(a.code(), code, "{a:?}");
+        }
+    }
+}
