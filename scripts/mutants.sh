@@ -94,6 +94,14 @@ if ! cargo mutants --version >/dev/null 2>&1; then
   cargo install --locked cargo-mutants
 fi
 
+# one run at a time: the scratch tree is shared
+mkdir -p "$ROOT/target/mutants"
+exec 9>"$ROOT/target/mutants/lock"
+if ! flock -n 9; then
+  echo "scripts/mutants.sh: another run holds target/mutants/lock; waiting for it" >&2
+  flock 9
+fi
+
 # the scratch tree: this tree's tracked and untracked-but-not-ignored files, mtimes kept
 # (unchanged files are not rebuilt); files gone from here are removed there
 TREE="$ROOT/target/mutants/tree"
