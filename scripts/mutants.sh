@@ -14,8 +14,8 @@
 #   --ci             one seeded shard of ~8 mutants over the default files (the shard size
 #                    is 8); exits 1 if a missed mutant is not listed as equivalent
 #   --max-shards K   stop after K shards in this run (a later run resumes)
-#   --retest         rerun the finished shards' missed and timed-out mutants (after a new
-#                    test: cargo-mutants --iterate skips the caught and unviable ones)
+#   --retest         rerun the finished shards' missed and timed-out mutants by name (after
+#                    a new test), into shard-K/retest-TIME; the latest outcome counts
 #   --timeout S      test timeout per mutant (default 120 s; the selection takes ~2 s)
 #   --table          print the table of what has been run, run nothing
 #   --fresh          forget this configuration's earlier results
@@ -94,23 +94,6 @@ if ! cargo mutants --version >/dev/null 2>&1; then
   cargo install --locked cargo-mutants
 fi
 
-# one run at a time: the scratch tree is shared
-mkdir -p "$ROOT/target/mutants"
-exec 9>"$ROOT/target/mutants/lock"
-if ! flock -n 9; then
-  echo "scripts/mutants.sh: another run holds target/mutants/lock; waiting for it" >&2
-  flock 9
-fi
-
-# the scratch tree: this tree's tracked and untracked-but-not-ignored files, mtimes kept
-# (unchanged files are not rebuilt); files gone from here are removed there
-TREE="$ROOT/target/mutants/tree"
-mkdir -p "$TREE"
-git ls-files -co --exclude-standard -z | tar --null -T - -cf - | tar -xf - -C "$TREE"
-( cd "$TREE" && find src tests -type f ) | sort > "$TREE/.scratch-files"
-( git ls-files -co --exclude-standard -- src tests ) | sort > "$TREE/.tree-files"
-comm -23 "$TREE/.scratch-files" "$TREE/.tree-files" | while read -r f; do rm -f "$TREE/$f"; done
-
 file_args=()
 for f in "${files[@]}"; do
   [ -f "$f" ] || { echo "scripts/mutants.sh: no such file $f" >&2; exit 2; }
@@ -121,7 +104,7 @@ common=(-p uav-erg "${file_args[@]}" -E "$EXCLUDE_RE")
 test_args=()
 for t in "${TESTS[@]}"; do test_args+=(-C "$t"); done
 
-total="$(cd "$TREE" && cargo mutants --list "${common[@]}" | wc -l)"
+total="$(cargo mutants --list "${common[@]}" | wc -l)"
 shards=$(( (total + shard_size - 1) / shard_size ))
 [ "$shards" -ge 1 ] || shards=1
 key="$( { printf '%s\n' "${files[@]}" "$shards" "$EXCLUDE_RE"; cat "${files[@]}" Cargo.toml; } | sha256sum | cut -c1-12)"
@@ -140,6 +123,22 @@ table() {
 }
 
 if [ "$table_only" = 0 ]; then
+# one run at a time: the scratch tree is shared
+  mkdir -p "$ROOT/target/mutants"
+  exec 9>"$ROOT/target/mutants/lock"
+  if ! flock -n 9; then
+    echo "scripts/mutants.sh: another run holds target/mutants/lock; waiting for it" >&2
+    flock 9
+  fi
+  
+  # the scratch tree: this tree's tracked and untracked-but-not-ignored files, mtimes kept
+  # (unchanged files are not rebuilt); files gone from here are removed there
+  TREE="$ROOT/target/mutants/tree"
+  mkdir -p "$TREE"
+  git ls-files -co --exclude-standard -z | tar --null -T - -cf - | tar -xf - -C "$TREE"
+  ( cd "$TREE" && find src tests -type f ) | sort > "$TREE/.scratch-files"
+  ( git ls-files -co --exclude-standard -- src tests ) | sort > "$TREE/.tree-files"
+  comm -23 "$TREE/.scratch-files" "$TREE/.tree-files" | while read -r f; do rm -f "$TREE/$f"; done
   echo "== $total mutants in ${#files[@]} files, $shards shards of ~$shard_size, seed $seed (run $key)"
   echo "== baseline: the test selection on the unmutated scratch tree"
   t0=$(date +%s)
@@ -149,16 +148,29 @@ if [ "$table_only" = 0 ]; then
   ran=0
   for k in $order; do
     out="$RUN/shard-$k"
-    if [ -f "$out/done" ] && [ "$retest" = 0 ]; then
+    if [ -f "$out/done" ]; then
+      [ "$retest" = 1 ] || continue
+      # the shard's survivors so far, retested by name (a test added since may kill them)
+      re="$(python3 "$ROOT/scripts/mutants_table.py" --survivors-re "$out")"
+      [ -n "$re" ] || continue
+      dir="$out/retest-$(date -u +%Y%m%dT%H%M%S)"
+      echo "== shard $k/$shards: retesting its survivors $(date -u +%H:%M:%S)"
+      set +e
+      ( cd "$TREE" && cargo mutants "${common[@]}" --in-place --baseline skip -F "$re" \
+          --profile mutants --timeout "$timeout" --build-timeout 1200 --colors never \
+          "${test_args[@]}" --output "$dir" ) > "$dir.log" 2>&1
+      rc=$?
+      set -e
+      case "$rc" in
+        0|2|3) ;;
+        *) tail -20 "$dir.log"; echo "scripts/mutants.sh: cargo mutants exited $rc retesting shard $k" >&2; exit 1 ;;
+      esac
       continue
     fi
     if [ "$max_shards" -gt 0 ] && [ "$ran" -ge "$max_shards" ]; then
       echo "== stopped after $ran shards (--max-shards); rerun to resume"
       break
     fi
-    iterate=()
-    [ -f "$out/done" ] && iterate=(--iterate)
-    rm -f "$out/done"
     mkdir -p "$out"
     echo "== shard $k/$shards $(date -u +%H:%M:%S)"
     t0=$(date +%s)
@@ -166,7 +178,7 @@ if [ "$table_only" = 0 ]; then
     ( cd "$TREE" && cargo mutants "${common[@]}" --in-place --baseline skip \
         --shard "$k/$shards" --sharding round-robin --profile mutants \
         --timeout "$timeout" --build-timeout 1200 --colors never \
-        "${iterate[@]}" "${test_args[@]}" --output "$out" ) > "$out/log" 2>&1
+        "${test_args[@]}" --output "$out" ) > "$out/log" 2>&1
     rc=$?
     set -e
     # 0 all caught, 2 missed, 3 timeouts: the shard ran to its end

@@ -4,6 +4,7 @@ the missed mutants, each marked equivalent (with its reason from the equivalents
 or not.
 
 Usage: python3 scripts/mutants_table.py RUN_DIR EQUIVALENTS_FILE
+       python3 scripts/mutants_table.py --survivors-re SHARD_DIR   (the retest's --re)
 Exit: 1 if a missed or timed-out mutant is not listed as equivalent, else 0.
 """
 
@@ -51,7 +52,44 @@ def load_equivalents(path):
     return eq
 
 
+def outcomes(out):
+    """{name: (kind, file)} of one mutants.out directory (the baseline left out)."""
+    res = {}
+    path = out / "outcomes.json"
+    if not path.exists():
+        return res
+    for o in json.loads(path.read_text()).get("outcomes", []):
+        sc = o.get("scenario")
+        if not isinstance(sc, dict) or "Mutant" not in sc:
+            continue
+        m = sc["Mutant"]
+        res[mutant_name(m)] = (KINDS.get(o.get("summary"), str(o.get("summary", "other")).lower()), m["file"])
+    return res
+
+
+def shard_outcomes(shard):
+    """A shard's outcomes: its run, then each retest of its survivors (the latest wins)."""
+    merged = outcomes(shard / "mutants.out")
+    for retest in sorted(shard.glob("retest-*")):
+        if retest.is_dir():
+            merged.update(outcomes(retest / "mutants.out"))
+    return merged
+
+
+def survivors_re(shard):
+    """A regex matching exactly the shard's missed and timed-out mutants (empty if none)."""
+    names = [n for n, (kind, _) in shard_outcomes(shard).items() if kind in ("missed", "timeout")]
+    if not names:
+        return ""
+    meta = set("\\.+*?()|[]{}^$")
+    esc = lambda n: "".join("\\" + ch if ch in meta else ch for ch in n)  # Rust regex syntax
+    return "^(" + "|".join(esc(n) for n in sorted(names)) + ")$"
+
+
 def main():
+    if sys.argv[1] == "--survivors-re":
+        print(survivors_re(Path(sys.argv[2])))
+        return 0
     run, eq_path = Path(sys.argv[1]), sys.argv[2]
     eq = load_equivalents(eq_path)
     files = [f for f in (run / "files").read_text().split()] if (run / "files").exists() else []
@@ -64,27 +102,11 @@ def main():
         planned = []
         if (out / "mutants.json").exists():
             planned = [mutant_name(m) for m in json.loads((out / "mutants.json").read_text())]
-        seen = set()
-        if (out / "outcomes.json").exists():
-            for o in json.loads((out / "outcomes.json").read_text()).get("outcomes", []):
-                sc = o.get("scenario")
-                if not isinstance(sc, dict) or "Mutant" not in sc:
-                    continue  # the baseline
-                m = sc["Mutant"]
-                name = mutant_name(m)
-                kind = KINDS.get(o.get("summary"), o.get("summary", "other").lower())
-                counts[m["file"]][kind] += 1
-                seen.add(name)
-                if kind in ("missed", "timeout"):
-                    survivors.append((kind, name))
-        # --iterate: the earlier run's caught and unviable mutants are not retested
-        for txt, kind in (("caught", "caught"), ("unviable", "unviable")):
-            old = shard / "mutants.out.old" / f"{txt}.txt"
-            if old.exists():
-                for name in old.read_text().splitlines():
-                    if name and name not in seen:
-                        counts[name.split(":")[0]][kind] += 1
-                        seen.add(name)
+        seen = shard_outcomes(shard)
+        for name, (kind, file) in seen.items():
+            counts[file][kind] += 1
+            if kind in ("missed", "timeout"):
+                survivors.append((kind, name))
         for name in planned:
             if name not in seen:
                 counts[name.split(":")[0]]["untested"] += 1
