@@ -385,29 +385,62 @@ fn an_unverified_euler_move_applies_the_last_verified_reference_and_keeps_every_
 }
 
 /// Verified-reference fallback when every move overshoots: with kappas 100 times
-/// paper_trajectory's, one Euler step from hover moves w so far that its prediction
-/// breaks the thrust limit; the fallback puts w back every time, and the vehicle,
-/// which only ever flies verified references, keeps every constraint.
+/// paper_trajectory's, one Euler step from hover moves the reference so far that its
+/// prediction breaks the torque limit; the fallback puts it back every time, and the
+/// vehicle, which only ever flies verified references, keeps every constraint. Three
+/// references: w and theta moving, w alone (phi = the start yaw), theta alone (r = the
+/// start position): the fallback is taken whichever of the two moved.
 ///
-/// Catches break (b): the moved reference is applied and the thrust limit is broken.
+/// Catches break (b): the moved reference is applied and the torque limit is broken.
 #[test]
 fn a_governor_whose_every_move_overshoots_only_flies_verified_references() {
     let mut p = trajectory_params(3.0);
     scaled_kappas(&mut p, 100.0);
     let d = Design::new(&p).unwrap();
-    let f = governed(&d, &Reference::new([0.0, 80.0, 0.0], 3.0), 2.0);
-    println!(
-        "kappas x100: {} verified samples, {} fallbacks, {} held",
-        f.verified, f.fallbacks, f.held
-    );
-    assert!(
-        f.violation_count == 0,
-        "{} samples break a constraint, the first (t [s], which): {:?}",
-        f.violation_count,
-        f.violations
-    );
-    assert!(f.rule_breaks.is_empty(), "{:#?}", f.rule_breaks);
-    assert!(f.fallbacks >= 100, "{f:?}");
+    for (r, phi) in [
+        ([0.0, 80.0, 0.0], 3.0),
+        ([0.0, 80.0, 0.0], 0.0),
+        ([0.0; 3], 3.0),
+    ] {
+        let f = governed(&d, &Reference::new(r, phi), 1.0);
+        println!(
+            "kappas x100, r {r:?}, phi {phi}: {} verified samples, {} fallbacks, {} held",
+            f.verified, f.fallbacks, f.held
+        );
+        assert!(
+            f.violation_count == 0,
+            "r {r:?} phi {phi}: {} samples break a constraint, the first (t [s], which): {:?}",
+            f.violation_count,
+            f.violations
+        );
+        assert!(
+            f.rule_breaks.is_empty(),
+            "r {r:?} phi {phi}: {:#?}",
+            f.rule_breaks
+        );
+        assert!(f.fallbacks >= 100, "r {r:?} phi {phi}: {f:?}");
+    }
+}
+
+/// The yaw quaternion the governor uses follows theta also when theta is written
+/// directly (the cache is keyed on theta's bits: README, `Governor`'s docs).
+#[test]
+fn writing_theta_directly_changes_the_yaw_the_governor_uses() {
+    for dsm in [Dsm::Lyapunov, Dsm::Trajectory] {
+        let mut p = Params::paper();
+        p.erg.dsm = dsm;
+        let d = Design::new(&p).unwrap();
+        let x = State::at_rest(Vector3::zeros(), 0.0);
+        let mut gov = Governor::at(Vector3::zeros(), 0.0);
+        gov.theta = 1.0;
+        let want = Governor::at(Vector3::zeros(), 1.0).output(&d, &x);
+        assert_eq!(gov.output(&d, &x), want, "{dsm:?}");
+        assert_eq!(
+            gov.step(&d, &x, &Reference::new([0.0; 3], 1.0)),
+            want,
+            "{dsm:?}"
+        );
+    }
 }
 
 // ---------------------------------------------------------------------------------------
