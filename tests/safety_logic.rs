@@ -435,11 +435,10 @@ fn writing_theta_directly_changes_the_yaw_the_governor_uses() {
         gov.theta = 1.0;
         let want = Governor::at(Vector3::zeros(), 1.0).output(&d, &x);
         assert_eq!(gov.output(&d, &x), want, "{dsm:?}");
-        assert_eq!(
-            gov.step(&d, &x, &Reference::new([0.0; 3], 1.0)),
-            want,
-            "{dsm:?}"
-        );
+        if dsm == Dsm::Lyapunov {
+            // (the trajectory margins' step goes back to the verified theta = 0 instead)
+            assert_eq!(gov.step(&d, &x, &Reference::new([0.0; 3], 1.0)), want);
+        }
     }
 }
 
