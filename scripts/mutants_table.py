@@ -23,8 +23,10 @@ KINDS = {
 
 
 def key(name):
-    """A mutant's name without its line and column (they move when the file is edited)."""
-    return re.sub(r"^([^:]+):\d+:\d+:", r"\1:", name).strip()
+    """A mutant's name as cargo-mutants prints it, line and column included: the same
+    operator often occurs several times in one function, and only the position tells
+    them apart (the equivalents list is refreshed when its files change)."""
+    return name.strip()
 
 
 def mutant_name(m):

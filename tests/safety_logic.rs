@@ -560,46 +560,71 @@ mod margins_and_slacks {
     /// Every slack is the prediction's worst grid value against its limit, tightened by
     /// the design's certificate (README: "each minus the prediction's error bound"),
     /// never loosened: T_max - max T, tau_max - max |tau|, Delta-alpha - max alpha~,
-    /// the smallest wall and sphere distance (and which), each minus its tightening.
+    /// the smallest wall and sphere distance (and which), each minus its tightening; the
+    /// terminal slack is the best normalized Lyapunov margin over the checked grid points
+    /// (every 10th and the last: "inside the invariant set at any checked point is
+    /// enough") minus its tightening.
     #[test]
     fn every_slack_is_the_grids_worst_value_tightened_by_the_certificate() {
-        let (d, x, w, q_theta) = fast_state();
-        let p = &d.params;
-        let tg = d.certificate.tightening;
-        assert!(tg.thrust > 0.0 && tg.torque > 0.0 && tg.alpha > 0.0 && tg.position > 0.0);
-        let c0 = cascade_yaw(&p.vehicle, &p.gains, &x, &w, &q_theta);
-        let (mut t, mut tau, mut alpha) = (0.0f64, 0.0f64, 0.0f64);
-        let (mut wall, mut sphere) = (f64::INFINITY, f64::INFINITY);
-        let mut best_terminal = f64::NEG_INFINITY;
-        predict(&d, &x, &w, &q_theta, &c0, |_, xk, c| {
-            t = t.max(c.thrust);
-            tau = tau.max(c.torque.norm());
-            alpha = alpha.max(error_angle(&c.q_err));
-            wall = wall.min(p.walls[0].distance(&xk.p));
-            sphere = sphere.min(p.spheres[0].distance(&xk.p));
-            let (c, l) = lyapunov::evaluate(&d, xk, &w, &q_theta);
-            best_terminal = best_terminal.max(terminal_fraction(&d, &w, &c, &l));
-            false
-        });
-        assert!(
-            best_terminal < 0.9,
-            "the prediction must not stop early: {best_terminal}"
-        );
-        let s = slacks(&d, &x, &w, &q_theta, &c0);
-        let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
-        assert!(close(s.thrust, p.limits.t_max - t - tg.thrust), "{s:?}");
-        assert!(close(s.torque, p.limits.tau_max - tau - tg.torque), "{s:?}");
-        assert!(close(s.alpha, p.limits.dalpha - alpha - tg.alpha), "{s:?}");
-        assert!(
-            close(s.wall.0, wall - tg.position) && s.wall.1 == 0,
-            "{s:?}"
-        );
-        assert!(
-            close(s.sphere.0, sphere - tg.position) && s.sphere.1 == 0,
-            "{s:?}"
-        );
-        // and the terminal slack is at most the best normalized Lyapunov margin, tightened
-        assert!(s.terminal <= best_terminal - tg.terminal + 1e-12, "{s:?}");
+        let (d, x0, w, q_theta) = fast_state();
+        // one state closing on the wall (its margin grows towards the end), one leaving
+        // w (its margin shrinks)
+        let mut away = State::at_rest(w, 0.0);
+        away.v = Vector3::new(0.0, -2.0, 0.0);
+        away.q = moving_state(&d, w, away.v, &w, &q_theta).q;
+        for (x, leaving) in [(x0, false), (away, true)] {
+            let p = &d.params;
+            let tg = d.certificate.tightening;
+            assert!(tg.thrust > 0.0 && tg.torque > 0.0 && tg.alpha > 0.0 && tg.position > 0.0);
+            let c0 = cascade_yaw(&p.vehicle, &p.gains, &x, &w, &q_theta);
+            let (mut t, mut tau, mut alpha) = (0.0f64, 0.0f64, 0.0f64);
+            let (mut wall, mut sphere) = (f64::INFINITY, f64::INFINITY);
+            let mut best_terminal = f64::NEG_INFINITY;
+            let (n, mut checked, mut end) = (steps(&d), f64::NEG_INFINITY, f64::NAN);
+            predict(&d, &x, &w, &q_theta, &c0, |k, xk, c| {
+                t = t.max(c.thrust);
+                tau = tau.max(c.torque.norm());
+                alpha = alpha.max(error_angle(&c.q_err));
+                wall = wall.min(p.walls[0].distance(&xk.p));
+                sphere = sphere.min(p.spheres[0].distance(&xk.p));
+                let (c, l) = lyapunov::evaluate(&d, xk, &w, &q_theta);
+                let frac = terminal_fraction(&d, &w, &c, &l);
+                best_terminal = best_terminal.max(frac);
+                if k % 10 == 0 || k == n {
+                    checked = checked.max(frac);
+                }
+                if k == n {
+                    end = frac;
+                }
+                false
+            });
+            if leaving {
+                // its best checked point is not its end (the end alone is not enough)
+                assert!(checked > end + 0.01, "checked {checked}, end {end}");
+            }
+            assert!(
+                best_terminal < 0.9,
+                "the prediction must not stop early: {best_terminal}"
+            );
+            let s = slacks(&d, &x, &w, &q_theta, &c0);
+            let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+            assert!(close(s.thrust, p.limits.t_max - t - tg.thrust), "{s:?}");
+            assert!(close(s.torque, p.limits.tau_max - tau - tg.torque), "{s:?}");
+            assert!(close(s.alpha, p.limits.dalpha - alpha - tg.alpha), "{s:?}");
+            assert!(
+                close(s.wall.0, wall - tg.position) && s.wall.1 == 0,
+                "{s:?}"
+            );
+            assert!(
+                close(s.sphere.0, sphere - tg.position) && s.sphere.1 == 0,
+                "{s:?}"
+            );
+            assert!(
+                close(s.terminal, checked - tg.terminal),
+                "{s:?} checked {checked}"
+            );
+            assert!(s.terminal <= best_terminal - tg.terminal + 1e-12, "{s:?}");
+        }
     }
 
     /// With several walls and spheres, the wall and sphere slacks are the closest one's
