@@ -131,14 +131,33 @@ if [ "$table_only" = 0 ]; then
     flock 9
   fi
   
-  # the scratch tree: this tree's tracked and untracked-but-not-ignored files, mtimes kept
-  # (unchanged files are not rebuilt); files gone from here are removed there
+  # the scratch tree: this tree's tracked and untracked-but-not-ignored files; files gone
+  # from here are removed there
   TREE="$ROOT/target/mutants/tree"
   mkdir -p "$TREE"
-  git ls-files -co --exclude-standard -z | tar --null -T - -cf - | tar -xf - -C "$TREE"
+  # copied only where it differs, with a new mtime: cargo rebuilds what changed (a kept
+  # mtime can be older than the scratch tree's last build, and cargo would not rebuild)
+  STAGE="$ROOT/target/mutants/stage"
+  rm -rf "$STAGE" && mkdir -p "$STAGE"
+  git ls-files -co --exclude-standard -z | tar --null -T - -cf - | tar -xf - -C "$STAGE"
+  ( cd "$STAGE" && find . -type f ) | while read -r f; do
+    if ! cmp -s "$STAGE/$f" "$TREE/$f"; then
+      mkdir -p "$(dirname "$TREE/$f")"
+      cp "$STAGE/$f" "$TREE/$f"
+    fi
+  done
   ( cd "$TREE" && find src tests -type f ) | sort > "$TREE/.scratch-files"
   ( git ls-files -co --exclude-standard -- src tests ) | sort > "$TREE/.tree-files"
   comm -23 "$TREE/.scratch-files" "$TREE/.tree-files" | while read -r f; do rm -f "$TREE/$f"; done
+  # a run stopped mid-mutant can leave the mutant's code behind in the incremental
+  # caches (seen: a test binary still running a restored mutant); after such a stop
+  # the workspace's incremental caches are dropped and its sources rebuilt
+  if [ -f "$TREE/.running" ]; then
+    echo "== the last run did not finish: rebuilding the scratch tree's workspace crates"
+    rm -rf "$TREE/target/mutants/incremental"
+    find "$TREE/src" "$TREE/tests" -type f -exec touch {} +
+  fi
+  touch "$TREE/.running"
   echo "== $total mutants in ${#files[@]} files, $shards shards of ~$shard_size, seed $seed (run $key)"
   echo "== baseline: the test selection on the unmutated scratch tree"
   t0=$(date +%s)
@@ -188,6 +207,7 @@ if [ "$table_only" = 0 ]; then
     esac
     ran=$(( ran + 1 ))
   done
+  rm -f "$TREE/.running"
   # the scratch tree must be back to the source (cargo-mutants restores each file)
   if grep -rl "changed by cargo-mutants" "$TREE/src" >/dev/null 2>&1; then
     echo "scripts/mutants.sh: a mutation was left in $TREE/src; removing the scratch sources" >&2
