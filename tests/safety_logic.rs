@@ -993,3 +993,86 @@ mod prediction_step {
         }
     }
 }
+
+/// The trajectory margins' start check and the terminal condition's edge cases.
+mod start_and_boundary {
+    use super::*;
+    use uav_erg::erg::lyapunov;
+    use uav_erg::erg::trajectory::terminal_fraction;
+
+    /// A flight starts only from a verified state (eq. 56's counterpart): a start whose
+    /// prediction breaks the thrust limit, the torque limit, a wall or a sphere within
+    /// the horizon is refused, naming that constraint; a start at rest on w far from
+    /// every constraint is accepted.
+    #[test]
+    fn a_start_whose_prediction_breaks_a_constraint_is_refused_naming_it() {
+        let mut p = trajectory_params(0.5);
+        p.walls = vec![Wall {
+            c: Vector3::new(0.0, -1.0, 0.0),
+            d: 0.5, // y <= 0.5
+        }];
+        p.spheres = vec![Sphere {
+            center: Vector3::new(-20.0, -20.0, 0.0),
+            radius: 3.0,
+        }];
+        let d = Design::new(&p).unwrap();
+        let q0 = yaw_quaternion(0.0);
+        let o = Vector3::zeros();
+        let at = |w: Vector3<f64>, x: State| Governor::at(w, 0.0).check_initial(&d, &x);
+        // accepted: at rest on w
+        at(o, moving_state(&d, o, o, &o, &q0)).expect("at rest on w, far from everything");
+        // thrust: w 30 m below (z down), the vehicle at rest
+        let far = Vector3::new(0.0, 0.0, 30.0);
+        let e = at(far, moving_state(&d, o, o, &far, &q0)).unwrap_err();
+        assert!(e.to_string().contains("thrust"), "{e}");
+        // torque: at rest on w, tilted 0.3 rad off the commanded attitude
+        let mut x = moving_state(&d, o, o, &o, &q0);
+        x.q = UnitQuaternion::from_scaled_axis(Vector3::new(0.3, 0.0, 0.0)) * x.q;
+        let e = at(o, x).unwrap_err();
+        assert!(e.to_string().contains("torque"), "{e}");
+        // wall: moving towards it at 3 m/s from 0.5 m (crossing within the horizon)
+        let e = at(o, moving_state(&d, o, Vector3::new(0.0, 3.0, 0.0), &o, &q0)).unwrap_err();
+        assert!(e.to_string().contains("wall1"), "{e}");
+        // sphere: 0.5 m from its surface, moving into it at 3 m/s
+        let n = Vector3::new(1.0, 1.0, 0.0).normalize();
+        let ws = Vector3::new(-20.0, -20.0, 0.0) + n * (d.params.spheres[0].radius + 0.5);
+        let e = at(ws, moving_state(&d, ws, -n * 3.0, &ws, &q0)).unwrap_err();
+        assert!(e.to_string().contains("sphere1"), "{e}");
+    }
+
+    /// E9: a reference on or beyond a wall or a sphere's surface leaves no Lyapunov set
+    /// (its threshold is 0): any state other than at rest on w has a negative
+    /// normalized margin, so it cannot satisfy the terminal condition.
+    #[test]
+    fn a_reference_on_a_constraint_leaves_no_terminal_set() {
+        let mut p = trajectory_params(3.0);
+        p.walls = vec![Wall {
+            c: Vector3::new(0.0, -1.0, 0.0),
+            d: 10.0,
+        }];
+        p.spheres = vec![Sphere {
+            center: Vector3::new(-30.0, 0.0, 0.0),
+            radius: 3.0,
+        }];
+        let d = Design::new(&p).unwrap();
+        let q0 = yaw_quaternion(0.0);
+        let wall_w = Vector3::new(0.0, d.params.walls[0].d, 0.0); // on the design's wall
+        let sphere_w = d.params.spheres[0].center + Vector3::x() * d.params.spheres[0].radius;
+        for (w, what) in [
+            (wall_w, "wall"),
+            (wall_w + Vector3::y(), "beyond the wall"),
+            (sphere_w, "sphere"),
+        ] {
+            let x = moving_state(
+                &d,
+                w - Vector3::x() * 0.1,
+                Vector3::new(0.0, 0.0, 0.1),
+                &w,
+                &q0,
+            );
+            let (c, l) = lyapunov::evaluate(&d, &x, &w, &q0);
+            let f = terminal_fraction(&d, &w, &c, &l);
+            assert!(f < -0.5, "{what}: normalized margin {f}");
+        }
+    }
+}
