@@ -1076,3 +1076,45 @@ mod start_and_boundary {
         }
     }
 }
+
+/// Eq. 29's Euler step moves w towards r and theta towards phi (the short way), at the
+/// rates h Delta_w |rho_w| and h Delta_theta |rho_theta|, for both kinds of margins.
+#[test]
+fn one_step_moves_w_towards_r_and_theta_towards_phi() {
+    for dsm in [Dsm::Lyapunov, Dsm::Trajectory] {
+        for phi in [0.5, -0.5] {
+            let mut p = Params::paper();
+            p.erg.dsm = dsm;
+            let d = Design::new(&p).unwrap();
+            let h = d.params.erg.erg_step;
+            let x = State::at_rest(Vector3::zeros(), 0.0);
+            let mut gov = Governor::new(&d, &x, None).unwrap();
+            let r = Reference::new([3.0, 4.0, 0.0], phi);
+            let out = gov.step(&d, &x, &r);
+            assert!(
+                out.delta_w > 0.0 && out.delta_theta > 0.0,
+                "{dsm:?}: {out:?}"
+            );
+            let moved = gov.w - out.w;
+            let rate = uav_erg::erg::rho_w(&d, &out.w, &r.r);
+            assert!(
+                (moved - h * out.delta_w * rate).norm() < 1e-15,
+                "{dsm:?}: {moved:?}"
+            );
+            assert!(
+                moved.dot(&(r.r - out.w)) > 0.0,
+                "{dsm:?}: w moves towards r"
+            );
+            let turn = gov.theta - out.theta;
+            let want = h * out.delta_theta * uav_erg::erg::rho_theta(&d, out.theta, phi);
+            assert!(
+                (turn - want).abs() < 1e-15,
+                "{dsm:?} phi {phi}: {turn} {want}"
+            );
+            assert!(
+                turn * phi > 0.0,
+                "{dsm:?} phi {phi}: theta turns towards phi"
+            );
+        }
+    }
+}
