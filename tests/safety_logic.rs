@@ -609,7 +609,9 @@ mod margins_and_slacks {
             let s = slacks(&d, &x, &w, &q_theta, &c0);
             let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
             assert!(close(s.thrust, p.limits.t_max - t - tg.thrust), "{s:?}");
-            assert!(close(s.torque, p.limits.tau_max - tau - tg.torque), "{s:?}");
+            // (the torque tightening is ~1e-13 N m: compared to rounding)
+            let torque = p.limits.tau_max - tau - tg.torque;
+            assert!((s.torque - torque).abs() < 1e-15, "{s:?}");
             assert!(close(s.alpha, p.limits.dalpha - alpha - tg.alpha), "{s:?}");
             assert!(
                 close(s.wall.0, wall - tg.position) && s.wall.1 == 0,
@@ -837,6 +839,13 @@ mod navigation {
                     (t.norm() - gain).abs() < 1e-9,
                     "a {a}: |t| {} gain {gain}",
                     t.norm()
+                );
+                // eq. 55: along a Ker_1 + sqrt(1 - a^2) Ker_2 of the radius to the centre
+                let (k1, k2) = kernel_basis(&-n);
+                let perp = a * k1 + (1.0 - a * a).sqrt() * k2;
+                assert!(
+                    (t - perp * gain).norm().min((t + perp * gain).norm()) < 1e-9,
+                    "a {a}: tangent {t:?}, eq. 55's {perp:?}"
                 );
                 assert!(
                     t.dot(&attraction) >= -1e-12,
