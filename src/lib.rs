@@ -72,4 +72,5 @@ pub use error::ParamError;
 #[doc = include_str!("../docs/embedded.md")]
 #[doc = include_str!("../docs/rerun.md")]
 #[doc = include_str!("../docs/tests.md")]
+#[doc = include_str!("../docs/mutants.md")]
 pub struct ReadmeDoctests;

@@ -1,0 +1,1129 @@
+//! The two pieces the trajectory margins' safety argument rests on (README "Trajectory
+//! margins", issue 23), each tested by the property it provides, on the paper's vehicle
+//! (`Params::paper()`, `erg.dsm = "trajectory"`) and the nominal model (the ideal
+//! plant, RK4 at 1 ms, the cascade at 1 ms with zero-order hold):
+//!
+//! - the **terminal condition** (`trajectory::slacks`' `terminal`): a finite horizon
+//!   only says "safe until T"; a state whose held reference keeps every constraint over
+//!   the horizon but crosses one later must not be verified;
+//! - the **verified-reference fallback** (`Governor::step` with the trajectory
+//!   margins): a sample whose Euler-moved reference is unverified applies the last
+//!   verified (w, theta) with zero margins, so a governed flight only ever flies
+//!   verified references and keeps every constraint.
+//!
+//! Fast (a few seconds in release): the core's safety test target that
+//! `scripts/mutants.sh` runs against every mutant (docs/mutants.md).
+
+use nalgebra::{UnitQuaternion, Vector3};
+use uav_erg::control::{cascade_yaw, thrust_vector, thrust_vectoring_yaw};
+use uav_erg::design::Design;
+use uav_erg::erg::trajectory::{margins, slacks, Slacks};
+use uav_erg::erg::{Governor, Reference, StepOutput};
+use uav_erg::model::{yaw_quaternion, IdealPlant, Plant, State};
+use uav_erg::params::{Dsm, Params, Sphere, Wall};
+use uav_erg::rng::SplitMix64;
+use uav_erg::sim::saturate;
+
+/// The controller's (and the plant's) sample period \[s\].
+const DT: f64 = 1e-3;
+
+/// The paper's vehicle, gains and limits with the trajectory margins over `horizon_s`.
+fn trajectory_params(horizon_s: f64) -> Params {
+    let mut p = Params::paper();
+    p.erg.dsm = Dsm::Trajectory;
+    p.erg.horizon_s = horizon_s;
+    p
+}
+
+/// Every slack but the terminal one non-negative: what the horizon alone sees.
+fn horizon_clear(s: &Slacks) -> bool {
+    s.thrust >= 0.0 && s.torque >= 0.0 && s.alpha >= 0.0 && s.wall.0 >= 0.0 && s.sphere.0 >= 0.0
+}
+
+/// The first time \[s\] at which the nominal closed loop from x with (w, q_theta) held
+/// breaks a constraint of the design (thrust, torque, attitude error on the
+/// controller's commands; walls and spheres on the position), within `seconds`.
+fn held_loop_violation(
+    d: &Design,
+    x: &State,
+    w: &Vector3<f64>,
+    q_theta: &UnitQuaternion<f64>,
+    seconds: f64,
+) -> Option<f64> {
+    let p = &d.params;
+    let mut plant = IdealPlant::new(&p.vehicle, *x, DT);
+    for k in 0..(seconds / DT).round() as usize {
+        let xs = plant.state();
+        let c = cascade_yaw(&p.vehicle, &p.gains, &xs, w, q_theta);
+        if c.thrust > p.limits.t_max
+            || c.torque.norm() > p.limits.tau_max
+            || c.alpha_err > p.limits.dalpha
+            || p.walls.iter().any(|wl| wl.distance(&xs.p) < 0.0)
+            || p.spheres.iter().any(|s| s.distance(&xs.p) < 0.0)
+        {
+            return Some(k as f64 * DT);
+        }
+        let cmd = saturate(c.thrust, c.torque, p.limits.t_max, p.limits.tau_max);
+        plant.advance(&cmd, DT);
+    }
+    None
+}
+
+/// x at p with velocity v, its attitude on the cascade's commanded one (q_C) for (w, q_theta).
+fn moving_state(
+    d: &Design,
+    p: Vector3<f64>,
+    v: Vector3<f64>,
+    w: &Vector3<f64>,
+    q_theta: &UnitQuaternion<f64>,
+) -> State {
+    let pr = &d.params;
+    let mut x = State::at_rest(p, 0.0);
+    x.v = v;
+    x.q = thrust_vectoring_yaw(&thrust_vector(&pr.vehicle, &pr.gains, &x, w), q_theta).1;
+    x
+}
+
+fn slacks_at(d: &Design, x: &State, w: &Vector3<f64>, q_theta: &UnitQuaternion<f64>) -> Slacks {
+    let p = &d.params;
+    let c0 = cascade_yaw(&p.vehicle, &p.gains, x, w, q_theta);
+    slacks(d, x, w, q_theta, &c0)
+}
+
+/// Terminal condition, one constructed state. A 0.5 s horizon, the reference w held at
+/// the vehicle's position 1.5 m from a wall, the vehicle moving towards the wall at
+/// 4 m/s: the held loop keeps every constraint for the whole horizon (the prediction's
+/// thrust, torque, attitude and wall slacks are all non-negative, and so is the true
+/// loop over the horizon), then overshoots through the wall at ~0.7 s. Such a state must
+/// not be verified, and the governor must not move w from it (zero margins) nor start
+/// from it (eq. 56's counterpart names the terminal condition).
+///
+/// Catches break (a), the terminal condition switched off (the terminal slack replaced
+/// by +infinity in `trajectory::slacks`): the state is then verified.
+#[test]
+fn a_state_safe_for_the_horizon_but_crossing_a_wall_later_is_not_verified() {
+    let horizon = 0.5;
+    let mut p = trajectory_params(horizon);
+    p.spheres.clear();
+    p.walls = vec![Wall {
+        c: Vector3::new(0.0, -1.0, 0.0),
+        d: 1.5, // y <= 1.5
+    }];
+    let d = Design::new(&p).unwrap();
+    let w = Vector3::zeros();
+    let q_theta = yaw_quaternion(0.0);
+    let x = moving_state(&d, w, Vector3::new(0.0, 4.0, 0.0), &w, &q_theta);
+
+    // the truth: safe over the horizon, a crossing after it
+    let crossing = held_loop_violation(&d, &x, &w, &q_theta, 12.0)
+        .expect("the held loop must cross the wall (the state is built to)");
+    assert!(
+        crossing > horizon,
+        "the crossing at {crossing} s must come after the {horizon} s horizon"
+    );
+    // the horizon alone sees nothing wrong
+    let s = slacks_at(&d, &x, &w, &q_theta);
+    assert!(
+        horizon_clear(&s),
+        "every slack over the horizon is >= 0: {s:?}"
+    );
+    // the terminal condition is what rejects it
+    assert!(
+        s.terminal < 0.0,
+        "the terminal slack must be negative for a state that crosses after the horizon: {s:?}"
+    );
+    let (m, verified) = margins(&d, &s);
+    assert!(
+        !verified,
+        "a state whose held reference crosses the wall at {crossing} s (after the horizon) must not be verified: {s:?}"
+    );
+    assert_eq!((m.delta_w, m.delta_theta), (0.0, 0.0), "{m:?}");
+    let gov = Governor::at(w, 0.0);
+    let out = gov.output(&d, &x);
+    assert_eq!((out.delta_w, out.delta_theta), (0.0, 0.0), "{out:?}");
+    let err = gov
+        .check_initial(&d, &x)
+        .expect_err("a flight must not start from a state that is not verified");
+    assert!(err.to_string().contains("terminal"), "{err}");
+}
+
+/// Terminal condition, sampled: with a 0.5 s horizon, every state (moving towards a wall
+/// or a sphere, deterministic seed) whose prediction `trajectory::margins` verifies
+/// keeps every constraint along the held loop for 12 s (4 times the 3 s the loop needs
+/// to settle), and the sample is not vacuous: some states clear every slack over the
+/// horizon and still cross later (those the terminal condition must reject), and many
+/// states are verified.
+///
+/// Catches break (a) (the terminal slack +infinity): the states that cross after the
+/// horizon are then verified.
+#[test]
+fn every_verified_state_keeps_every_constraint_after_a_short_horizon() {
+    let horizon = 0.5;
+    let base = Design::new(&trajectory_params(horizon)).unwrap();
+    let mut rng = SplitMix64::new(23);
+    let (mut verified, mut blind, mut unsafe_verified) = (0, 0, Vec::new());
+    for i in 0..400 {
+        let mut p = trajectory_params(horizon);
+        let w = Vector3::new(rng.range(-10.0, 10.0), rng.range(-10.0, 10.0), 0.0);
+        let dir = Vector3::from(rng.unit3());
+        let gap = rng.range(0.5, 6.0);
+        if i % 2 == 0 {
+            // a wall `gap` ahead of w along dir
+            p.walls = vec![Wall {
+                c: -dir,
+                d: gap + dir.dot(&w),
+            }];
+            p.spheres = vec![];
+        } else {
+            let radius = rng.range(0.5, 10.0);
+            p.walls = vec![];
+            p.spheres = vec![Sphere {
+                center: w + dir * (radius + gap),
+                radius,
+            }];
+        }
+        let d = base.with_constraints(&p).unwrap();
+        let q_theta = yaw_quaternion(rng.range(-3.0, 3.0));
+        let x = moving_state(
+            &d,
+            w + Vector3::from(rng.unit3()) * rng.range(0.0, 0.5),
+            dir * rng.range(0.0, 10.0) + Vector3::from(rng.unit3()) * rng.range(0.0, 1.0),
+            &w,
+            &q_theta,
+        );
+        let s = slacks_at(&d, &x, &w, &q_theta);
+        let ok = margins(&d, &s).1;
+        if !ok && !horizon_clear(&s) {
+            continue; // rejected by the horizon itself: nothing to fly
+        }
+        let violation = held_loop_violation(&d, &x, &w, &q_theta, 12.0);
+        if ok {
+            verified += 1;
+            if let Some(t) = violation {
+                unsafe_verified.push((i, t, s));
+            }
+        } else if violation.is_some_and(|t| t > horizon) {
+            blind += 1;
+        }
+    }
+    println!(
+        "0.5 s horizon: {verified} verified, {blind} clear over the horizon but crossing later"
+    );
+    assert!(
+        unsafe_verified.is_empty(),
+        "verified states that break a constraint later (sample, time [s], slacks): {unsafe_verified:?}"
+    );
+    assert!(verified >= 100, "too few verified states: {verified}");
+    assert!(
+        blind >= 5,
+        "too few states that the horizon alone would pass: {blind}"
+    );
+}
+
+/// The governor's record of one flight.
+#[derive(Debug)]
+struct Flight {
+    /// Samples whose applied reference (before the step) was verified / unverified and
+    /// not the last verified (the fallback) / unverified and the last verified (held).
+    verified: usize,
+    fallbacks: usize,
+    held: usize,
+    /// Samples that break a constraint (the controller's commands, the position), and
+    /// the first 5 of them.
+    violation_count: usize,
+    violations: Vec<(f64, &'static str)>,
+    /// Samples (the first 5) where the applied reference is not the one the fallback
+    /// rule names.
+    rule_breaks: Vec<String>,
+    min_distance: f64,
+    end: State,
+}
+
+/// A governed flight with the trajectory margins from rest at the origin towards r,
+/// checking at every sample, independently of the governor's bookkeeping, that the
+/// reference it applies is the one the fallback rule names: the reference it holds when
+/// that is verified (the prediction from x recomputed here), else the last verified one
+/// with zero margins.
+fn governed(d: &Design, r: &Reference, seconds: f64) -> Flight {
+    let p = &d.params;
+    let x0 = State::at_rest(Vector3::zeros(), 0.0);
+    let mut gov = Governor::new(d, &x0, None).unwrap();
+    let mut plant = IdealPlant::new(&p.vehicle, x0, DT);
+    let mut last = (gov.w, gov.theta);
+    let mut f = Flight {
+        verified: 0,
+        fallbacks: 0,
+        held: 0,
+        violation_count: 0,
+        violations: Vec::new(),
+        rule_breaks: Vec::new(),
+        min_distance: f64::INFINITY,
+        end: x0,
+    };
+    for k in 0..(seconds / DT).round() as usize {
+        let t = k as f64 * DT;
+        let x = plant.state();
+        let pre = (gov.w, gov.theta);
+        let ok = margins(d, &slacks_at(d, &x, &pre.0, &yaw_quaternion(pre.1))).1;
+        let out: StepOutput = gov.step(d, &x, r);
+        // the fallback rule, recorded (the flight goes on: its constraints are checked too)
+        let mut rule = |broken: bool, what: String| {
+            if broken && f.rule_breaks.len() < 5 {
+                f.rule_breaks.push(format!("t = {t:.3}: {what}"));
+            }
+        };
+        if ok {
+            f.verified += 1;
+            rule(
+                (out.w, out.theta) != pre,
+                format!(
+                    "the verified reference {pre:?} was not applied as it is: {:?}",
+                    (out.w, out.theta)
+                ),
+            );
+            last = pre;
+        } else if pre != last {
+            f.fallbacks += 1;
+            rule(
+                (out.w, out.theta) != last,
+                format!(
+                    "the Euler-moved reference {pre:?} is unverified, the last verified {last:?} must be applied, not {:?}",
+                    (out.w, out.theta)
+                ),
+            );
+            rule(
+                (out.delta_w, out.delta_theta) != (0.0, 0.0),
+                format!(
+                    "the fallback sample must have zero margins: {} {}",
+                    out.delta_w, out.delta_theta
+                ),
+            );
+            rule(
+                (gov.w, gov.theta) != last,
+                format!(
+                    "the governor must stay on the last verified reference: {:?}",
+                    (gov.w, gov.theta)
+                ),
+            );
+        } else {
+            f.held += 1;
+            rule(
+                (out.w, out.theta) != pre || out.delta_w != 0.0,
+                format!(
+                    "an unverified reference with nothing verified to go back to is held: {out:?}"
+                ),
+            );
+        }
+        let dist = p
+            .walls
+            .iter()
+            .map(|wl| wl.distance(&x.p))
+            .chain(p.spheres.iter().map(|s| s.distance(&x.p)))
+            .fold(f64::INFINITY, f64::min);
+        f.min_distance = f.min_distance.min(dist);
+        for (bad, what) in [
+            (out.thrust > p.limits.t_max, "thrust"),
+            (out.torque.norm() > p.limits.tau_max, "torque"),
+            (out.alpha_err > p.limits.dalpha, "attitude"),
+            (dist < 0.0, "wall or sphere"),
+        ] {
+            if bad {
+                f.violation_count += 1;
+                if f.violations.len() < 5 {
+                    f.violations.push((t, what));
+                }
+            }
+        }
+        let cmd = saturate(out.thrust, out.torque, p.limits.t_max, p.limits.tau_max);
+        plant.advance(&cmd, DT);
+    }
+    f.end = plant.state();
+    f
+}
+
+/// paper_trajectory's kappas (README "Trajectory margins") times `scale`.
+fn scaled_kappas(p: &mut Params, scale: f64) {
+    let e = &mut p.erg;
+    e.kappa_w = 30.0 * scale;
+    e.kappa_theta = 2.0 * scale;
+    e.kappa_tau = 100.0 * scale;
+    e.kappa_t = 0.5 * scale;
+    e.kappa_wall = 5.0 * scale;
+    e.kappa_obs = 5.0 * scale;
+    e.kappa_terminal = 10.0 * scale;
+    e.zeta = 5.0;
+    e.delta = 1.0;
+}
+
+/// Verified-reference fallback in a manoeuvre: the paper's flight (wall, sphere,
+/// r = (0, 80, 0), phi = 3 rad) with paper_trajectory's kappas ten times larger, so
+/// that some Euler steps of w move it past what its prediction verifies (here while
+/// passing the sphere). At every such sample the last verified (w, theta) is applied
+/// with zero margins; the flight keeps every constraint and still gets past the sphere.
+///
+/// Catches break (b), every reference treated as verified in `Governor`'s trajectory
+/// path (`output_verified`): the unverified moved reference is then applied.
+#[test]
+fn an_unverified_euler_move_applies_the_last_verified_reference_and_keeps_every_constraint() {
+    let mut p = trajectory_params(3.0);
+    scaled_kappas(&mut p, 10.0);
+    let d = Design::new(&p).unwrap();
+    let f = governed(&d, &Reference::new([0.0, 80.0, 0.0], 3.0), 10.0);
+    println!(
+        "kappas x10: {} verified samples, {} fallbacks, {} held; min distance {:.3} m",
+        f.verified, f.fallbacks, f.held, f.min_distance
+    );
+    assert!(
+        f.violation_count == 0,
+        "{} samples break a constraint, the first (t [s], which): {:?}",
+        f.violation_count,
+        f.violations
+    );
+    assert!(f.rule_breaks.is_empty(), "{:#?}", f.rule_breaks);
+    assert!(f.fallbacks >= 10, "the flight must hit the fallback: {f:?}");
+    assert!(f.end.p.y > 40.0, "past the sphere: {:?}", f.end.p);
+}
+
+/// Verified-reference fallback when every move overshoots: with kappas 100 times
+/// paper_trajectory's, one Euler step from hover moves the reference so far that its
+/// prediction breaks the torque limit; the fallback puts it back every time, and the
+/// vehicle, which only ever flies verified references, keeps every constraint. Three
+/// references: w and theta moving, w alone (phi = the start yaw), theta alone (r = the
+/// start position): the fallback is taken whichever of the two moved.
+///
+/// Catches break (b): the moved reference is applied and the torque limit is broken.
+#[test]
+fn a_governor_whose_every_move_overshoots_only_flies_verified_references() {
+    let mut p = trajectory_params(3.0);
+    scaled_kappas(&mut p, 100.0);
+    let d = Design::new(&p).unwrap();
+    for (r, phi) in [
+        ([0.0, 80.0, 0.0], 3.0),
+        ([0.0, 80.0, 0.0], 0.0),
+        ([0.0; 3], 3.0),
+    ] {
+        let f = governed(&d, &Reference::new(r, phi), 1.0);
+        println!(
+            "kappas x100, r {r:?}, phi {phi}: {} verified samples, {} fallbacks, {} held",
+            f.verified, f.fallbacks, f.held
+        );
+        assert!(
+            f.violation_count == 0,
+            "r {r:?} phi {phi}: {} samples break a constraint, the first (t [s], which): {:?}",
+            f.violation_count,
+            f.violations
+        );
+        assert!(
+            f.rule_breaks.is_empty(),
+            "r {r:?} phi {phi}: {:#?}",
+            f.rule_breaks
+        );
+        assert!(f.fallbacks >= 100, "r {r:?} phi {phi}: {f:?}");
+    }
+}
+
+/// The yaw quaternion the governor uses follows theta also when theta is written
+/// directly (the cache is keyed on theta's bits: README, `Governor`'s docs).
+#[test]
+fn writing_theta_directly_changes_the_yaw_the_governor_uses() {
+    for dsm in [Dsm::Lyapunov, Dsm::Trajectory] {
+        let mut p = Params::paper();
+        p.erg.dsm = dsm;
+        let d = Design::new(&p).unwrap();
+        let x = State::at_rest(Vector3::zeros(), 0.0);
+        let mut gov = Governor::at(Vector3::zeros(), 0.0);
+        gov.theta = 1.0;
+        let want = Governor::at(Vector3::zeros(), 1.0).output(&d, &x);
+        assert_eq!(gov.output(&d, &x), want, "{dsm:?}");
+        if dsm == Dsm::Lyapunov {
+            // (the trajectory margins' step goes back to the verified theta = 0 instead)
+            assert_eq!(gov.step(&d, &x, &Reference::new([0.0; 3], 1.0)), want);
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The rest of what the safety argument uses, each by the property the README and SPEC
+// give it (written for the mutants scripts/mutants.sh found missed, docs/mutants.md).
+
+mod margins_and_slacks {
+    use super::*;
+    use uav_erg::control::error_angle;
+    use uav_erg::erg::trajectory::{predict, steps, terminal_fraction};
+    use uav_erg::erg::{lyapunov, Active};
+
+    /// Trajectory margins (README "Trajectory margins"): Delta_w is the smallest of
+    /// kappa_w alpha, kappa_tau tau, kappa_T T, kappa_wall wall, kappa_obs obs,
+    /// kappa_terminal terminal, clamped at zero, and names that constraint; Delta_theta =
+    /// min(kappa_theta min(alpha, terminal), kappa_tau tau), clamped; verified exactly
+    /// when every slack is >= 0. Each slack in turn is made the smallest scaled one.
+    #[test]
+    fn delta_w_is_the_smallest_scaled_slack_and_names_it() {
+        let mut p = trajectory_params(3.0);
+        // distinct kappas, none 1, so that each scaled slack is told from its slack
+        p.erg.kappa_w = 3.0;
+        p.erg.kappa_theta = 7.0;
+        p.erg.kappa_tau = 11.0;
+        p.erg.kappa_t = 0.25;
+        p.erg.kappa_wall = 5.0;
+        p.erg.kappa_obs = 0.5;
+        p.erg.kappa_terminal = 13.0;
+        let d = Design::new(&p).unwrap();
+        let e = d.params.erg;
+        let base = Slacks {
+            thrust: 40.0,
+            torque: 1.0,
+            alpha: 2.0,
+            wall: (7.0, 0),
+            sphere: (9.0, 0),
+            terminal: 0.9,
+        };
+        let scaled = |s: &Slacks| {
+            [
+                (e.kappa_w * s.alpha, Active::Attitude),
+                (e.kappa_tau * s.torque, Active::Torque),
+                (e.kappa_t * s.thrust, Active::Thrust),
+                (e.kappa_terminal * s.terminal, Active::Terminal),
+                (e.kappa_wall * s.wall.0, Active::Wall(s.wall.1)),
+                (e.kappa_obs * s.sphere.0, Active::Sphere(s.sphere.1)),
+            ]
+        };
+        for which in 0..6 {
+            for sign in [1.0, -1.0] {
+                let mut s = base;
+                let v = 0.01 * sign; // the smallest scaled slack, positive or negative
+                match which {
+                    0 => s.alpha = v / e.kappa_w,
+                    1 => s.torque = v / e.kappa_tau,
+                    2 => s.thrust = v / e.kappa_t,
+                    3 => s.terminal = v / e.kappa_terminal,
+                    4 => s.wall = (v / e.kappa_wall, 0),
+                    _ => s.sphere = (v / e.kappa_obs, 0),
+                }
+                let (m, verified) = margins(&d, &s);
+                let (min, active) =
+                    scaled(&s)
+                        .into_iter()
+                        .fold((f64::INFINITY, Active::Attitude), |a, b| {
+                            if b.0 < a.0 {
+                                b
+                            } else {
+                                a
+                            }
+                        });
+                assert!((min - v).abs() < 1e-12, "{which}: {min} {v}");
+                assert_eq!(m.active, active, "{which} {sign}: {s:?}");
+                assert!(
+                    (m.delta_w - min.max(0.0)).abs() < 1e-12,
+                    "{which} {sign}: {m:?}"
+                );
+                let dt = (e.kappa_theta * s.alpha.min(s.terminal)).min(e.kappa_tau * s.torque);
+                assert!(
+                    (m.delta_theta - dt.max(0.0)).abs() < 1e-12,
+                    "{which} {sign}: {m:?}"
+                );
+                assert_eq!(
+                    verified,
+                    sign > 0.0,
+                    "{which}: verified iff every slack >= 0"
+                );
+            }
+        }
+    }
+
+    /// A state moving fast towards a wall and a sphere (0.5 s horizon: the prediction
+    /// never reaches the Lyapunov set, so it runs to its end).
+    fn fast_state() -> (Design, State, Vector3<f64>, UnitQuaternion<f64>) {
+        let mut p = trajectory_params(0.55);
+        p.walls = vec![Wall {
+            c: Vector3::new(0.0, -1.0, 0.0),
+            d: 3.0,
+        }];
+        p.spheres = vec![Sphere {
+            center: Vector3::new(-12.0, -10.0, 0.0),
+            radius: 2.0,
+        }];
+        let d = Design::new(&p).unwrap();
+        let w = Vector3::new(0.5, 0.0, 0.0);
+        let q_theta = yaw_quaternion(0.3);
+        let mut x = moving_state(
+            &d,
+            Vector3::zeros(),
+            Vector3::new(-2.0, 5.0, 0.5),
+            &w,
+            &q_theta,
+        );
+        x.omega = Vector3::new(0.3, -0.2, 0.4);
+        (d, x, w, q_theta)
+    }
+
+    /// Every slack is the prediction's worst grid value against its limit, tightened by
+    /// the design's certificate (README: "each minus the prediction's error bound"),
+    /// never loosened: T_max - max T, tau_max - max |tau|, Delta-alpha - max alpha~,
+    /// the smallest wall and sphere distance (and which), each minus its tightening; the
+    /// terminal slack is the best normalized Lyapunov margin over the checked grid points
+    /// (every 10th and the last: "inside the invariant set at any checked point is
+    /// enough") minus its tightening.
+    #[test]
+    fn every_slack_is_the_grids_worst_value_tightened_by_the_certificate() {
+        let (d, x0, w, q_theta) = fast_state();
+        // one state closing on the wall (its margin grows towards the end), one leaving
+        // w (its margin shrinks)
+        let mut away = State::at_rest(w, 0.0);
+        away.v = Vector3::new(0.0, -2.0, 0.0);
+        away.q = moving_state(&d, w, away.v, &w, &q_theta).q;
+        for (x, leaving) in [(x0, false), (away, true)] {
+            let p = &d.params;
+            let tg = d.certificate.tightening;
+            assert!(tg.thrust > 0.0 && tg.torque > 0.0 && tg.alpha > 0.0 && tg.position > 0.0);
+            let c0 = cascade_yaw(&p.vehicle, &p.gains, &x, &w, &q_theta);
+            let (mut t, mut tau, mut alpha) = (0.0f64, 0.0f64, 0.0f64);
+            let (mut wall, mut sphere) = (f64::INFINITY, f64::INFINITY);
+            let mut best_terminal = f64::NEG_INFINITY;
+            let (n, mut checked, mut end) = (steps(&d), f64::NEG_INFINITY, f64::NAN);
+            predict(&d, &x, &w, &q_theta, &c0, |k, xk, c| {
+                t = t.max(c.thrust);
+                tau = tau.max(c.torque.norm());
+                alpha = alpha.max(error_angle(&c.q_err));
+                wall = wall.min(p.walls[0].distance(&xk.p));
+                sphere = sphere.min(p.spheres[0].distance(&xk.p));
+                let (c, l) = lyapunov::evaluate(&d, xk, &w, &q_theta);
+                let frac = terminal_fraction(&d, &w, &c, &l);
+                best_terminal = best_terminal.max(frac);
+                if k % 10 == 0 || k == n {
+                    checked = checked.max(frac);
+                }
+                if k == n {
+                    end = frac;
+                }
+                false
+            });
+            if leaving {
+                // its best checked point is not its end (the end alone is not enough)
+                assert!(checked > end + 0.01, "checked {checked}, end {end}");
+            }
+            assert!(
+                best_terminal < 0.9,
+                "the prediction must not stop early: {best_terminal}"
+            );
+            let s = slacks(&d, &x, &w, &q_theta, &c0);
+            let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+            assert!(close(s.thrust, p.limits.t_max - t - tg.thrust), "{s:?}");
+            // (the torque tightening is ~1e-13 N m: compared to rounding)
+            let torque = p.limits.tau_max - tau - tg.torque;
+            assert!((s.torque - torque).abs() < 1e-15, "{s:?}");
+            assert!(close(s.alpha, p.limits.dalpha - alpha - tg.alpha), "{s:?}");
+            assert!(
+                close(s.wall.0, wall - tg.position) && s.wall.1 == 0,
+                "{s:?}"
+            );
+            assert!(
+                close(s.sphere.0, sphere - tg.position) && s.sphere.1 == 0,
+                "{s:?}"
+            );
+            assert!(
+                close(s.terminal, checked - tg.terminal),
+                "{s:?} checked {checked}"
+            );
+            assert!(s.terminal <= best_terminal - tg.terminal + 1e-12, "{s:?}");
+        }
+    }
+
+    /// With several walls and spheres, the wall and sphere slacks are the closest one's
+    /// and name it.
+    #[test]
+    fn the_wall_and_sphere_slacks_name_the_closest_one() {
+        let (d0, x, w, q_theta) = fast_state();
+        let mut p = d0.params.clone();
+        p.walls = vec![
+            Wall {
+                c: Vector3::new(0.0, 1.0, 0.0),
+                d: 60.0,
+            },
+            Wall {
+                c: Vector3::new(0.0, -1.0, 0.0),
+                d: 3.0,
+            },
+            Wall {
+                c: Vector3::new(0.0, 1.0, 0.0),
+                d: 80.0,
+            },
+        ];
+        p.spheres = vec![
+            Sphere {
+                center: Vector3::new(30.0, -25.0, 0.0),
+                radius: 2.0,
+            },
+            Sphere {
+                center: Vector3::new(-12.0, -10.0, 0.0),
+                radius: 2.0,
+            },
+            Sphere {
+                center: Vector3::new(0.0, -30.0, 15.0),
+                radius: 1.0,
+            },
+        ];
+        let d = Design::new(&p).unwrap();
+        let s = slacks_at(&d, &x, &w, &q_theta);
+        assert_eq!((s.wall.1, s.sphere.1), (1, 1), "{s:?}");
+        let one = slacks_at(&d0, &x, &w, &q_theta);
+        assert!((s.wall.0 - one.wall.0).abs() < 1e-9 && (s.sphere.0 - one.sphere.0).abs() < 1e-9);
+        let (m, _) = margins(
+            &d,
+            &Slacks {
+                wall: (-1e6, 1),
+                ..s
+            },
+        );
+        assert_eq!(m.active, Active::Wall(1));
+        let (m, _) = margins(
+            &d,
+            &Slacks {
+                sphere: (-1e6, 2),
+                ..s
+            },
+        );
+        assert_eq!(m.active, Active::Sphere(2));
+    }
+
+    /// The terminal condition is the predicted end state's: the terminal slack is at
+    /// least the normalized Lyapunov margin at the horizon's end minus its tightening
+    /// (README: "the predicted end state inside the Lyapunov set"), also when the
+    /// horizon is not a whole number of early-stop checks.
+    #[test]
+    fn the_terminal_slack_covers_the_predicted_end_state() {
+        let (d, x, w, q_theta) = fast_state();
+        let n = steps(&d);
+        assert!(
+            n % 10 != 0,
+            "{n}: the end is not one of the every-10th checks"
+        );
+        let p = &d.params;
+        let c0 = cascade_yaw(&p.vehicle, &p.gains, &x, &w, &q_theta);
+        let (k, x_end) = predict(&d, &x, &w, &q_theta, &c0, |_, _, _| false);
+        assert_eq!(k, n);
+        let (c, l) = lyapunov::evaluate(&d, &x_end, &w, &q_theta);
+        let end = terminal_fraction(&d, &w, &c, &l);
+        let s = slacks(&d, &x, &w, &q_theta, &c0);
+        assert!(
+            s.terminal >= end - d.certificate.tightening.terminal - 1e-12,
+            "terminal slack {} below the end state's margin {end}",
+            s.terminal
+        );
+    }
+}
+
+/// The navigation field and the governor's own state (eq. 29, 31, 50, 53-55 of SPEC
+/// section 5): what moves w, so what the margins' Delta_w scales.
+mod navigation {
+    use super::*;
+    use uav_erg::erg::{kernel_basis, rho_theta, rho_w};
+
+    fn close(a: &Vector3<f64>, b: &Vector3<f64>) -> bool {
+        (a - b).norm() < 1e-12
+    }
+
+    /// Eq. 55's basis: Ker_1, Ker_2 orthonormal and orthogonal to n; Ker_1 horizontal
+    /// unless n is vertical (then e1).
+    #[test]
+    fn kernel_basis_is_orthonormal_and_orthogonal_to_n() {
+        let mut rng = SplitMix64::new(55);
+        let mut ns: Vec<Vector3<f64>> = (0..200).map(|_| Vector3::from(rng.unit3())).collect();
+        ns.extend([
+            Vector3::z(),
+            -Vector3::z(),
+            Vector3::x(),
+            Vector3::new(0.0, 0.6, 0.8),
+        ]);
+        for n in ns {
+            let (k1, k2) = kernel_basis(&n);
+            for (a, b, v) in [
+                (k1, k1, 1.0),
+                (k2, k2, 1.0),
+                (k1, k2, 0.0),
+                (k1, n, 0.0),
+                (k2, n, 0.0),
+            ] {
+                assert!((a.dot(&b) - v).abs() < 1e-12, "n {n:?}: {k1:?} {k2:?}");
+            }
+            if n.z.abs() < 0.999 {
+                assert!(k1.z.abs() < 1e-12, "Ker_1 horizontal: {k1:?}");
+            }
+        }
+        assert_eq!(kernel_basis(&Vector3::z()).0, Vector3::x());
+    }
+
+    fn field_design(walls: Vec<Wall>, spheres: Vec<Sphere>, a: f64) -> Design {
+        let mut p = Params::paper();
+        p.walls = walls;
+        p.spheres = spheres;
+        p.erg.circulation_a = a;
+        Design::new(&p).unwrap()
+    }
+
+    /// Eq. 31a: (r - w) / max(|r - w|, eta_w): unit towards r from afar, proportional
+    /// within eta_w of it; zero at r.
+    #[test]
+    fn the_attraction_is_unit_far_from_r_and_proportional_near_it() {
+        let d = field_design(vec![], vec![], 1.0);
+        let eta = d.params.erg.eta_w;
+        let w = Vector3::new(1.0, -2.0, 0.5);
+        let dir = Vector3::new(2.0, 3.0, -6.0) / 7.0;
+        for dist in [100.0, 3.0 * eta, eta, 0.5 * eta, 0.1 * eta] {
+            let f = rho_w(&d, &w, &(w + dir * dist));
+            assert!(close(&f, &(dir * dist.min(eta) / eta)), "{dist}: {f:?}");
+        }
+        assert_eq!(rho_w(&d, &w, &w), Vector3::zeros());
+    }
+
+    /// Eq. 50: a wall pushes w along its normal c with max((zeta - dist) / (zeta -
+    /// delta), 0): nothing beyond zeta, 1 at delta, more closer in.
+    #[test]
+    fn the_wall_repulsion_grows_linearly_inside_zeta() {
+        let c = Vector3::new(0.6, 0.0, 0.8);
+        let d = field_design(vec![Wall { c, d: 10.0 }], vec![], 1.0);
+        let (zeta, delta) = (d.params.erg.zeta, d.params.erg.delta);
+        let wall = d.params.walls[0];
+        for dist in [
+            zeta + 2.0,
+            zeta,
+            0.5 * (zeta + delta),
+            delta,
+            0.5 * delta,
+            0.0,
+        ] {
+            let w = Vector3::new(3.0, 1.0, 0.0);
+            let w = w + c * (dist - wall.distance(&w)); // at `dist` from the design's wall
+            let f = rho_w(&d, &w, &w);
+            let s = ((zeta - dist) / (zeta - delta)).max(0.0);
+            assert!(close(&f, &(c * s)), "{dist}: {f:?} expected {}", s);
+        }
+    }
+
+    /// Eq. 53-55 with E6: a sphere pushes w radially away from its centre with the gain
+    /// max((zeta - dist) / (zeta - delta), 0), plus a circulation of the same gain along
+    /// a unit vector orthogonal to the radius, turned the way the attraction points
+    /// (eq. 54's sign); the field is finite at the centre itself.
+    #[test]
+    fn the_sphere_repulsion_points_away_and_circulates_with_a_unit_tangent() {
+        let center = Vector3::new(0.0, 20.0, 0.0);
+        for a in [1.0, 0.6, 0.0] {
+            let d = field_design(
+                vec![],
+                vec![Sphere {
+                    center,
+                    radius: 4.0,
+                }],
+                a,
+            );
+            let free = field_design(vec![], vec![], a);
+            let (zeta, delta) = (d.params.erg.zeta, d.params.erg.delta);
+            let s = d.params.spheres[0];
+            let mut rng = SplitMix64::new(53);
+            for _ in 0..50 {
+                let n = Vector3::from(rng.unit3()); // centre -> w
+                let dist = rng.range(0.0, zeta + 1.0);
+                let w = center + n * (s.radius + dist);
+                let r = w + Vector3::from(rng.unit3()) * rng.range(0.0, 30.0);
+                let attraction = rho_w(&free, &w, &r);
+                let f = rho_w(&d, &w, &r) - attraction;
+                let gain = ((zeta - dist) / (zeta - delta)).max(0.0);
+                // radial: away from the centre, the gain
+                assert!(
+                    (f.dot(&n) - gain).abs() < 1e-9,
+                    "a {a}: {f:?} n {n:?} gain {gain}"
+                );
+                // tangential: orthogonal, of norm gain, with the attraction
+                let t = f - n * f.dot(&n);
+                assert!(
+                    (t.norm() - gain).abs() < 1e-9,
+                    "a {a}: |t| {} gain {gain}",
+                    t.norm()
+                );
+                // eq. 55: along a Ker_1 + sqrt(1 - a^2) Ker_2 of the radius to the centre
+                let (k1, k2) = kernel_basis(&-n);
+                let perp = a * k1 + (1.0 - a * a).sqrt() * k2;
+                assert!(
+                    (t - perp * gain).norm().min((t + perp * gain).norm()) < 1e-9,
+                    "a {a}: tangent {t:?}, eq. 55's {perp:?}"
+                );
+                assert!(
+                    t.dot(&attraction) >= -1e-12,
+                    "a {a}: circulation against the attraction"
+                );
+            }
+            assert!(rho_w(&d, &center, &Vector3::zeros())
+                .iter()
+                .all(|v| v.is_finite()));
+        }
+    }
+
+    /// Eq. 31b: (phi - theta) wrapped to (-pi, pi], over max(|.|, eta_theta): the short
+    /// way round, unit from afar, proportional near phi.
+    #[test]
+    fn the_yaw_field_turns_the_short_way() {
+        let d = field_design(vec![], vec![], 1.0);
+        let eta = d.params.erg.eta_theta;
+        let cases = [
+            (0.0, 1.0, 1.0),
+            (0.0, -1.0, -1.0),
+            (0.0, 0.5 * eta, 0.5),
+            (1.0, 1.0, 0.0),
+            (3.0, -3.0, 1.0),  // -6 wrapped is +0.28: counter-clockwise
+            (-3.0, 3.0, -1.0), // +6 wrapped is -0.28
+        ];
+        for (theta, phi, want) in cases {
+            let got = rho_theta(&d, theta, phi);
+            assert!((got - want).abs() < 1e-12, "theta {theta} phi {phi}: {got}");
+        }
+    }
+
+    /// Governors are equal exactly when their applied references (w, theta) are.
+    #[test]
+    fn governors_are_equal_when_their_references_are() {
+        let w = Vector3::new(1.0, 2.0, 3.0);
+        assert_eq!(Governor::at(w, 0.25), Governor::at(w, 0.25));
+        assert_ne!(Governor::at(w, 0.25), Governor::at(w, 0.5));
+        assert_ne!(Governor::at(w, 0.25), Governor::at(w + Vector3::x(), 0.25));
+    }
+
+    /// A non-finite guidance reference never moves w or theta (the field is not
+    /// finite there); both kinds of margins.
+    #[test]
+    fn a_non_finite_reference_leaves_the_applied_reference_alone() {
+        for dsm in [Dsm::Lyapunov, Dsm::Trajectory] {
+            let mut p = Params::paper();
+            p.erg.dsm = dsm;
+            let d = Design::new(&p).unwrap();
+            let x = State::at_rest(Vector3::zeros(), 0.0);
+            let mut gov = Governor::new(&d, &x, None).unwrap();
+            let out = gov.step(&d, &x, &Reference::new([f64::NAN, 1.0, 0.0], f64::NAN));
+            assert!(
+                out.delta_w > 0.0,
+                "{dsm:?}: the margins are positive at rest"
+            );
+            assert_eq!((gov.w, gov.theta), (Vector3::zeros(), 0.0), "{dsm:?}");
+        }
+    }
+}
+
+/// The prediction itself (README "Trajectory margins", "Prediction") and the codes the
+/// margins report.
+mod prediction_step {
+    use super::*;
+    use nalgebra::{Matrix3, Quaternion};
+    use uav_erg::erg::trajectory::{predict, PREDICTION_STEP_S};
+    use uav_erg::erg::Active;
+
+    /// One grid step of the prediction is the README's discretization: the outer loop
+    /// e'' = -kp e - kd e' + d exactly over h with the attitude error's effect
+    /// d = g e3 - T/m R(q) e3 + kp e + kd e' held (checked against a 2000-step RK4 of
+    /// that linear ODE), the inner loop (J + h hd I) omega+ = J omega + h (-hp q~_I -
+    /// omega x J omega) and q+ = q (x) (1, h omega+ / 2) normalized (solved here
+    /// independently), from a state with large body rates (the gyroscopic term matters).
+    #[test]
+    fn one_grid_step_is_the_documented_discretization() {
+        let d = Design::new(&trajectory_params(3.0)).unwrap();
+        let p = &d.params;
+        let (veh, g) = (&p.vehicle, &p.gains);
+        let h = PREDICTION_STEP_S;
+        let w = Vector3::new(1.0, -2.0, 0.5);
+        let q_theta = yaw_quaternion(0.4);
+        let mut x = State::at_rest(Vector3::new(0.0, 1.0, -1.0), 0.3);
+        x.v = Vector3::new(2.0, -1.0, 0.5);
+        x.q = UnitQuaternion::from_scaled_axis(Vector3::new(0.2, -0.1, 0.3)) * x.q;
+        x.omega = Vector3::new(4.0, -1.0, 6.0);
+        let c0 = cascade_yaw(&veh.clone(), g, &x, &w, &q_theta);
+        let mut x1 = None;
+        predict(&d, &x, &w, &q_theta, &c0, |k, xk, _| {
+            if k == 1 {
+                x1 = Some(*xk);
+            }
+            k == 1
+        });
+        let x1 = x1.unwrap();
+
+        // outer loop: RK4 of e'' = -kp e - kd e' + d, d held
+        let e3 = Vector3::z();
+        let r3 = x.q.to_rotation_matrix() * e3;
+        let dist = veh.g * e3 - (c0.thrust / veh.m) * r3 + g.kp * (x.p - w) + g.kd * x.v;
+        let f = |e: &Vector3<f64>, v: &Vector3<f64>| (*v, -g.kp * e - g.kd * v + dist);
+        let (mut e, mut v) = (x.p - w, x.v);
+        let n = 2000;
+        let dt = h / n as f64;
+        for _ in 0..n {
+            let (k1e, k1v) = f(&e, &v);
+            let (k2e, k2v) = f(&(e + k1e * (dt / 2.0)), &(v + k1v * (dt / 2.0)));
+            let (k3e, k3v) = f(&(e + k2e * (dt / 2.0)), &(v + k2v * (dt / 2.0)));
+            let (k4e, k4v) = f(&(e + k3e * dt), &(v + k3v * dt));
+            e += (k1e + 2.0 * k2e + 2.0 * k3e + k4e) * (dt / 6.0);
+            v += (k1v + 2.0 * k2v + 2.0 * k3v + k4v) * (dt / 6.0);
+        }
+        assert!(
+            (x1.p - (w + e)).norm() < 1e-10,
+            "position {:?} vs {:?}",
+            x1.p,
+            w + e
+        );
+        assert!((x1.v - v).norm() < 1e-10, "velocity {:?} vs {v:?}", x1.v);
+
+        // inner loop: the implicit damping step, solved by LU
+        let j = veh.j;
+        let lhs = j + Matrix3::identity() * (h * g.hd);
+        let rhs = j * x.omega + h * (-g.hp * c0.q_err.imag() - x.omega.cross(&(j * x.omega)));
+        let om = lhs.lu().solve(&rhs).unwrap();
+        assert!(
+            (x1.omega - om).norm() < 1e-12,
+            "omega {:?} vs {om:?}",
+            x1.omega
+        );
+        let q = UnitQuaternion::new_normalize(
+            x.q.quaternion() * Quaternion::new(1.0, 0.5 * h * om.x, 0.5 * h * om.y, 0.5 * h * om.z),
+        );
+        assert!(x1.q.angle_to(&q) < 1e-12, "attitude {:?} vs {q:?}", x1.q);
+    }
+
+    /// The active-constraint codes (the FMU's `active_constraint`, README): 1 attitude,
+    /// 2 torque, 3 thrust, 4 terminal condition, 11 + i wall i, 21 + j sphere j.
+    #[test]
+    fn the_active_codes_are_the_documented_ones() {
+        let cases = [
+            (Active::Attitude, 1),
+            (Active::Torque, 2),
+            (Active::Thrust, 3),
+            (Active::Terminal, 4),
+            (Active::Wall(0), 11),
+            (Active::Wall(3), 14),
+            (Active::Sphere(0), 21),
+            (Active::Sphere(2), 23),
+        ];
+        for (a, code) in cases {
+            assert_eq!(a.code(), code, "{a:?}");
+        }
+    }
+}
+
+/// The trajectory margins' start check and the terminal condition's edge cases.
+mod start_and_boundary {
+    use super::*;
+    use uav_erg::erg::lyapunov;
+    use uav_erg::erg::trajectory::terminal_fraction;
+
+    /// A flight starts only from a verified state (eq. 56's counterpart): a start whose
+    /// prediction breaks the thrust limit, the torque limit, a wall or a sphere within
+    /// the horizon is refused, naming that constraint; a start at rest on w far from
+    /// every constraint is accepted.
+    #[test]
+    fn a_start_whose_prediction_breaks_a_constraint_is_refused_naming_it() {
+        let mut p = trajectory_params(0.5);
+        p.walls = vec![Wall {
+            c: Vector3::new(0.0, -1.0, 0.0),
+            d: 0.5, // y <= 0.5
+        }];
+        p.spheres = vec![Sphere {
+            center: Vector3::new(-20.0, -20.0, 0.0),
+            radius: 3.0,
+        }];
+        let d = Design::new(&p).unwrap();
+        let q0 = yaw_quaternion(0.0);
+        let o = Vector3::zeros();
+        let at = |w: Vector3<f64>, x: State| Governor::at(w, 0.0).check_initial(&d, &x);
+        // accepted: at rest on w
+        at(o, moving_state(&d, o, o, &o, &q0)).expect("at rest on w, far from everything");
+        // thrust: w 30 m below (z down), the vehicle at rest
+        let far = Vector3::new(0.0, 0.0, 30.0);
+        let e = at(far, moving_state(&d, o, o, &far, &q0)).unwrap_err();
+        assert!(e.to_string().contains("thrust"), "{e}");
+        // torque: at rest on w, tilted 0.3 rad off the commanded attitude
+        let mut x = moving_state(&d, o, o, &o, &q0);
+        x.q = UnitQuaternion::from_scaled_axis(Vector3::new(0.3, 0.0, 0.0)) * x.q;
+        let e = at(o, x).unwrap_err();
+        assert!(e.to_string().contains("torque"), "{e}");
+        // wall: moving towards it at 3 m/s from 0.5 m (crossing within the horizon)
+        let e = at(o, moving_state(&d, o, Vector3::new(0.0, 3.0, 0.0), &o, &q0)).unwrap_err();
+        assert!(e.to_string().contains("wall1"), "{e}");
+        // sphere: 0.5 m from its surface, moving into it at 3 m/s
+        let n = Vector3::new(1.0, 1.0, 0.0).normalize();
+        let ws = Vector3::new(-20.0, -20.0, 0.0) + n * (d.params.spheres[0].radius + 0.5);
+        let e = at(ws, moving_state(&d, ws, -n * 3.0, &ws, &q0)).unwrap_err();
+        assert!(e.to_string().contains("sphere1"), "{e}");
+    }
+
+    /// E9: a reference on or beyond a wall or a sphere's surface leaves no Lyapunov set
+    /// (its threshold is 0): any state other than at rest on w has a negative
+    /// normalized margin, so it cannot satisfy the terminal condition.
+    #[test]
+    fn a_reference_on_a_constraint_leaves_no_terminal_set() {
+        let mut p = trajectory_params(3.0);
+        p.walls = vec![Wall {
+            c: Vector3::new(0.0, -1.0, 0.0),
+            d: 10.0,
+        }];
+        p.spheres = vec![Sphere {
+            center: Vector3::new(-30.0, 0.0, 0.0),
+            radius: 3.0,
+        }];
+        let d = Design::new(&p).unwrap();
+        let q0 = yaw_quaternion(0.0);
+        let wall_w = Vector3::new(0.0, d.params.walls[0].d, 0.0); // on the design's wall
+        let sphere_w = d.params.spheres[0].center + Vector3::x() * d.params.spheres[0].radius;
+        for (w, what) in [
+            (wall_w, "wall"),
+            (wall_w + Vector3::y(), "beyond the wall"),
+            (sphere_w, "sphere"),
+        ] {
+            let x = moving_state(
+                &d,
+                w - Vector3::x() * 0.1,
+                Vector3::new(0.0, 0.0, 0.1),
+                &w,
+                &q0,
+            );
+            let (c, l) = lyapunov::evaluate(&d, &x, &w, &q0);
+            let f = terminal_fraction(&d, &w, &c, &l);
+            assert!(f < -0.5, "{what}: normalized margin {f}");
+        }
+    }
+}
+
+/// Eq. 29's Euler step moves w towards r and theta towards phi (the short way), at the
+/// rates h Delta_w |rho_w| and h Delta_theta |rho_theta|, for both kinds of margins.
+#[test]
+fn one_step_moves_w_towards_r_and_theta_towards_phi() {
+    for dsm in [Dsm::Lyapunov, Dsm::Trajectory] {
+        for phi in [0.5, -0.5] {
+            let mut p = Params::paper();
+            p.erg.dsm = dsm;
+            let d = Design::new(&p).unwrap();
+            let h = d.params.erg.erg_step;
+            let x = State::at_rest(Vector3::zeros(), 0.0);
+            let mut gov = Governor::new(&d, &x, None).unwrap();
+            let r = Reference::new([3.0, 4.0, 0.0], phi);
+            let out = gov.step(&d, &x, &r);
+            assert!(
+                out.delta_w > 0.0 && out.delta_theta > 0.0,
+                "{dsm:?}: {out:?}"
+            );
+            let moved = gov.w - out.w;
+            let rate = uav_erg::erg::rho_w(&d, &out.w, &r.r);
+            assert!(
+                (moved - h * out.delta_w * rate).norm() < 1e-15,
+                "{dsm:?}: {moved:?}"
+            );
+            assert!(
+                moved.dot(&(r.r - out.w)) > 0.0,
+                "{dsm:?}: w moves towards r"
+            );
+            let turn = gov.theta - out.theta;
+            let want = h * out.delta_theta * uav_erg::erg::rho_theta(&d, out.theta, phi);
+            assert!(
+                (turn - want).abs() < 1e-15,
+                "{dsm:?} phi {phi}: {turn} {want}"
+            );
+            assert!(
+                turn * phi > 0.0,
+                "{dsm:?} phi {phi}: theta turns towards phi"
+            );
+        }
+    }
+}
