@@ -23,10 +23,8 @@
 
 use super::barrier::Halfspace;
 use super::CbfError;
-use crate::mpc::qp::Triplets;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use crate::mpc::qp::{update_and_solve, Triplets};
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, SolverStatus, SupportedConeT};
 use nalgebra::Vector3;
 
 /// L1 penalty on the barrier slack [cost per m/s^2]: above the barrier rows'
@@ -167,23 +165,15 @@ impl Qp {
             self.q[j] = -2.0 * a_nom[j];
         }
         self.q[2] = -2.0 * self.vertical_weight * a_nom[2];
-        let err = |e| CbfError::Solver(format!("data update: {e:?}"));
-        self.solver.update_b(&self.b).map_err(err)?;
-        self.solver.update_q(&self.q).map_err(err)?;
-        if !self.barrier_nz.is_empty() {
-            self.solver
-                .update_A(&std::iter::zip(
-                    self.barrier_nz.iter(),
-                    self.barrier_val.iter(),
-                ))
-                .map_err(err)?;
-        }
-        self.solver.solve();
+        let solved = update_and_solve(
+            &mut self.solver,
+            &self.b,
+            &self.q,
+            &self.barrier_nz,
+            &self.barrier_val,
+        )
+        .map_err(CbfError::Solver)?;
         let sol = &self.solver.solution;
-        let solved = matches!(
-            sol.status,
-            SolverStatus::Solved | SolverStatus::AlmostSolved
-        ) && sol.x.iter().all(|x| x.is_finite());
         let a = Vector3::new(sol.x[0], sol.x[1], sol.x[2]);
         Ok((
             a,

@@ -220,6 +220,16 @@ impl PathAcc {
 }
 
 /// Any navigator with each step timed; `solving` tells the steps that ran a QP solve.
+/// A navigator behind `&mut dyn` as one `fly_with` takes (one flight function for
+/// every governor of [`row`]).
+struct DynNav<'a>(&'a mut dyn Navigator);
+
+impl Navigator for DynNav<'_> {
+    fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
+        self.0.step(design, x, reference)
+    }
+}
+
 struct Timed<N> {
     nav: N,
     solving: fn(&N) -> bool,
@@ -357,34 +367,28 @@ pub fn row(s: &Scenario, kind: GovernorKind, cfg: &CompareConfig) -> Result<Row,
     let mut geo = BallGeometry::for_scenario(&sd);
     let mut acc = PathAcc::new();
     let t0 = Instant::now();
-    let mut on_sample = |x: &Sample| acc.push(x);
+    // the same flight for every governor: the ideal plant, the scenario's geometry
+    let mut fly = |nav: &mut dyn Navigator| {
+        fly_with(
+            &sd,
+            &design,
+            &mut plant,
+            &mut geo,
+            &mut DynNav(nav),
+            "ideal",
+            |x: &Sample| acc.push(x),
+        )
+    };
     let (summary, cost, mpc_stats, cbf_stats) = match kind {
         GovernorKind::ErgLyapunov | GovernorKind::ErgTrajectory => {
             let mut nav = Timed::new(Erg::new(&design, &x0, None)?, |_| false);
-            let sum = fly_with(
-                &sd,
-                &design,
-                &mut plant,
-                &mut geo,
-                &mut nav,
-                "ideal",
-                &mut on_sample,
-            )?;
+            let sum = fly(&mut nav)?;
             (sum, nav.cost(), None, None)
         }
         GovernorKind::Mpc => {
             let mut nav = Timed::new(MpcNav::new(&design, &x0, cfg.mpc)?, |n| n.last_planned);
-            let sum = fly_with(
-                &sd,
-                &design,
-                &mut plant,
-                &mut geo,
-                &mut nav,
-                "ideal",
-                &mut on_sample,
-            )?;
-            let cost = nav.cost();
-            (sum, cost, Some(nav.nav.finish()?), None)
+            let sum = fly(&mut nav)?;
+            (sum, nav.cost(), Some(nav.nav.finish()?), None)
         }
         GovernorKind::Cbf => {
             let cbf = CbfConfig {
@@ -392,17 +396,8 @@ pub fn row(s: &Scenario, kind: GovernorKind, cfg: &CompareConfig) -> Result<Row,
                 ..CbfConfig::for_design(&design)
             };
             let mut nav = Timed::new(CbfNav::new(&design, &x0, cbf)?, |_| true);
-            let sum = fly_with(
-                &sd,
-                &design,
-                &mut plant,
-                &mut geo,
-                &mut nav,
-                "ideal",
-                &mut on_sample,
-            )?;
-            let cost = nav.cost();
-            (sum, cost, None, Some(nav.nav.finish()?))
+            let sum = fly(&mut nav)?;
+            (sum, nav.cost(), None, Some(nav.nav.finish()?))
         }
     };
     let wall_clock_s = t0.elapsed().as_secs_f64();

@@ -391,23 +391,15 @@ impl Qp {
                 self.q[iw(k, i)] = g;
             }
         }
-        let err = |e| MpcError::Solver(format!("data update: {e:?}"));
-        self.solver.update_b(&self.b).map_err(err)?;
-        self.solver.update_q(&self.q).map_err(err)?;
-        if !self.sphere_nz.is_empty() {
-            self.solver
-                .update_A(&std::iter::zip(
-                    self.sphere_nz.iter(),
-                    self.sphere_val.iter(),
-                ))
-                .map_err(err)?;
-        }
-        self.solver.solve();
+        let solved = update_and_solve(
+            &mut self.solver,
+            &self.b,
+            &self.q,
+            &self.sphere_nz,
+            &self.sphere_val,
+        )
+        .map_err(MpcError::Solver)?;
         let sol = &self.solver.solution;
-        let solved = matches!(
-            sol.status,
-            SolverStatus::Solved | SolverStatus::AlmostSolved
-        ) && sol.x.iter().all(|x| x.is_finite());
         if solved {
             for k in 1..=n {
                 w[k - 1] = Vector3::new(sol.x[iw(k, 0)], sol.x[iw(k, 1)], sol.x[iw(k, 2)]);
@@ -425,4 +417,31 @@ impl Qp {
             status: sol.status,
         })
     }
+}
+
+/// Update a built clarabel problem in place (b, q and the A entries at `nz`, CSC order)
+/// and solve it: whether it solved to a finite point (`Err`: the update was refused).
+/// Shared by this QP and the CBF filter's (`crate::cbf::qp`).
+#[allow(clippy::ptr_arg)] // clarabel's updates take the Vec
+pub(crate) fn update_and_solve(
+    solver: &mut DefaultSolver<f64>,
+    b: &Vec<f64>,
+    q: &Vec<f64>,
+    nz: &[usize],
+    val: &[f64],
+) -> Result<bool, String> {
+    let err = |e| format!("data update: {e:?}");
+    solver.update_b(b).map_err(err)?;
+    solver.update_q(q).map_err(err)?;
+    if !nz.is_empty() {
+        solver
+            .update_A(&std::iter::zip(nz.iter(), val.iter()))
+            .map_err(err)?;
+    }
+    solver.solve();
+    let sol = &solver.solution;
+    Ok(matches!(
+        sol.status,
+        SolverStatus::Solved | SolverStatus::AlmostSolved
+    ) && sol.x.iter().all(|x| x.is_finite()))
 }
