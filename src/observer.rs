@@ -9,9 +9,21 @@
 //! exactly over a controller sample with (v, a_m) held (zero-order hold); a_m uses the
 //! previous sample's thrust (clamped to [0, T_max] as the plant gets it) and attitude.
 //!
+//! **Output filter.** d^ = z + L v passes the velocity noise through at gain L, white,
+//! into u (every sample's q_C jitters by it: `design::noise`). What is fed forward is
+//! d^_f, d^ through a first-order low-pass of bandwidth L_f =
+//! [`crate::params::OBSERVER_FILTER_RATIO`] L
+//! (exact over a sample): d -> d^_f is L L_f / ((s + L)(s + L_f)), two real poles, so
+//! the step response is monotone and |d - d^_f| never exceeds the jump (the robust
+//! margin's contract below); the estimate lags by 1/L + 1/L_f instead of 1/L (+10 %),
+//! and its noise is about the velocity noise's L n_v times sqrt((1 - b_f) / (1 + b_f)),
+//! b_f = exp(-L_f h) (~sqrt(L_f h / 2): 0.1 at L = 2 rad/s, h = 1 ms); exactly:
+//! `design::noise::estimate_std`.
+//!
 //! Guarantees (README "Disturbance observer"): with d^ = d the outer loop is the
 //! nominal one, so the paper's margins hold again; what is left is the estimation error
-//! d - d^ (transients of the filter, sensor noise L n_v, motor lag), which is what the
+//! d - d^_f (transients of the filters, the sensor noise left by the output filter,
+//! motor lag), which is what the
 //! robust margin must cover (`disturbance_accel_max` bounds |d - d^|).
 //!
 //! # Example
@@ -31,12 +43,32 @@ use crate::model::{third_column, State};
 use crate::nostd::*;
 use nalgebra::Vector3;
 
+use crate::params::OBSERVER_FILTER_RATIO as FILTER_RATIO;
+
+/// A bound on |1 - H(j w)|, H the transfer d -> d^_f (module docs), at the angular
+/// frequency `w` \[rad/s\]: |1 - H_1 H_f| <= |1 - H_1| + |1 - H_f| for the two first-order
+/// stages of bandwidths L and L_f; 1 without the observer (`l` = 0).
+pub fn residual_gain(l: f64, w: f64) -> f64 {
+    if l <= 0.0 {
+        return 1.0;
+    }
+    let stage = |c: f64| w / (w * w + c * c).sqrt();
+    stage(l) + stage(FILTER_RATIO * l)
+}
+
+/// The filtered estimate's error to a unit step of d, (L_f e^(-L t) - L e^(-L_f t)) /
+/// (L_f - L), is at most this times the first-order e^(-L t) (module docs).
+pub const STEP_RESIDUAL_FACTOR: f64 = FILTER_RATIO / (FILTER_RATIO - 1.0);
+
 /// The observer's state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DisturbanceObserver {
     /// L [rad/s].
     pub bandwidth: f64,
     z: Vector3<f64>,
+    /// The first-order estimate z + L v.
+    raw: Vector3<f64>,
+    /// The fed-forward estimate, `raw` through the output filter.
     estimate: Vector3<f64>,
     /// The modelled acceleration of the last command (None before the first).
     a_model: Option<Vector3<f64>>,
@@ -48,39 +80,50 @@ impl DisturbanceObserver {
         DisturbanceObserver {
             bandwidth,
             z: Vector3::zeros(),
+            raw: Vector3::zeros(),
             estimate: Vector3::zeros(),
             a_model: None,
             v_prev: Vector3::zeros(),
         }
     }
 
-    /// The state as numbers (for saving): z, d^, v_prev, a_model (NaN before the first
-    /// command).
-    pub fn to_array(&self) -> [f64; 12] {
+    /// The length of [`Self::to_array`].
+    pub const WORDS: usize = 15;
+
+    /// The state as numbers (for saving): z, d^, d^_f, v_prev, a_model (NaN before the
+    /// first command).
+    pub fn to_array(&self) -> [f64; Self::WORDS] {
         let a = self.a_model.unwrap_or(Vector3::repeat(f64::NAN));
-        let mut o = [0.0; 12];
-        for (k, v) in [self.z, self.estimate, self.v_prev, a].iter().enumerate() {
+        let mut o = [0.0; Self::WORDS];
+        let parts = [self.z, self.raw, self.estimate, self.v_prev, a];
+        for (k, v) in parts.iter().enumerate() {
             o[3 * k..3 * k + 3].copy_from_slice(v.as_slice());
         }
         o
     }
 
     /// The observer of bandwidth L in the state [`Self::to_array`] gave.
-    pub fn from_array(bandwidth: f64, s: &[f64; 12]) -> Self {
+    pub fn from_array(bandwidth: f64, s: &[f64; Self::WORDS]) -> Self {
         let v = |k: usize| Vector3::new(s[3 * k], s[3 * k + 1], s[3 * k + 2]);
-        let a = v(3);
+        let a = v(4);
         DisturbanceObserver {
             bandwidth,
             z: v(0),
-            estimate: v(1),
-            v_prev: v(2),
+            raw: v(1),
+            estimate: v(2),
+            v_prev: v(3),
             a_model: a.x.is_finite().then_some(a),
         }
     }
 
-    /// The current estimate d^ [m/s^2].
+    /// The current estimate d^_f fed forward [m/s^2] (through the output filter).
     pub fn estimate(&self) -> Vector3<f64> {
         self.estimate
+    }
+
+    /// The first-order estimate d^ = z + L v before the output filter [m/s^2].
+    pub fn raw_estimate(&self) -> Vector3<f64> {
+        self.raw
     }
 
     /// Advance over one sample of length dt to the measured velocity v (the modelled
@@ -95,7 +138,14 @@ impl DisturbanceObserver {
             }
         }
         self.v_prev = *v;
-        self.estimate = self.z + l * v;
+        self.raw = self.z + l * v;
+        self.estimate = match self.a_model {
+            None => self.raw,
+            Some(_) => {
+                let beta_f = (-FILTER_RATIO * l * dt).exp();
+                beta_f * self.estimate + (1.0 - beta_f) * self.raw
+            }
+        };
     }
 
     /// Remember the command the plant gets now: thrust T (clamped to [0, T_max]) along

@@ -178,6 +178,11 @@ fn default_kappa_terminal() -> f64 {
 /// Largest accepted `horizon_s` \[s\] (the prediction's cost grows with it).
 pub const HORIZON_MAX_S: f64 = 20.0;
 
+/// The disturbance observer's output filter bandwidth over its own, L_f / L
+/// (`observer`): a decade, so that the estimate's lag grows by a tenth while the
+/// velocity noise it feeds forward drops to ~sqrt(L_f h / 2) of L n_v.
+pub const OBSERVER_FILTER_RATIO: f64 = 10.0;
+
 /// Optional overrides of the offline design's automatic choices.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct DesignChoices {

@@ -129,7 +129,7 @@ fn the_outer_reserves_bound_the_measured_lyapunov_levels() {
         // the reserves' measurement parts, per unit of P-norm
         let (ew, et) = (
             r.position / d.cw_pinv_cw.sqrt(),
-            (r.thrust - p.vehicle.m * p.erg.observer_bandwidth * k * p.noise.sigma_v)
+            (r.thrust - p.vehicle.m * k * noise::estimate_std(&p))
                 / (p.vehicle.m * ct_pinv_ct.sqrt()),
         );
         let np = k * p.noise.sigma_p;
@@ -288,16 +288,17 @@ fn the_reserves_are_zero_without_noise_and_grow_with_it() {
     };
     use uav_erg::design::certificate::Status;
     assert_eq!(status(&a, "sensing_noise"), Some(Status::Proved));
-    // scenarios/paper_wind.toml's noise: its reserves do not fit; flown without them,
-    // every constraint row not covered
+    // four times scenarios/paper_wind.toml's noise: its reserves do not fit (the torque's
+    // exceeds tau_max); flown without them, every constraint row not covered
     p.noise = MeasurementNoise {
-        sigma_p: 0.02,
-        sigma_v: 0.05,
-        sigma_attitude: 0.3f64.to_radians(),
-        sigma_omega: 0.005,
+        sigma_p: 0.08,
+        sigma_v: 0.2,
+        sigma_attitude: 1.2f64.to_radians(),
+        sigma_omega: 0.02,
     };
     let c = Design::new(&p).unwrap();
     assert!(!c.certificate.noise.applied);
+    assert!(c.certificate.noise.torque >= p.limits.tau_max, "{:?}", c.certificate.noise);
     assert_eq!(c.dalpha_enforced(), exact.dalpha_enforced());
     for k in [
         "sensing_noise",
@@ -309,4 +310,100 @@ fn the_reserves_are_zero_without_noise_and_grow_with_it() {
     ] {
         assert_eq!(status(&c, k), Some(Status::NotCovered), "{k}");
     }
+}
+
+/// The observer's fed-forward noise: d^_f of a DisturbanceObserver fed white velocity
+/// noise and a noisy attitude at T_max (the largest turn of its modelled acceleration)
+/// has the per-axis std `estimate_std` computes (exact: a linear recursion in white
+/// noise), over random bandwidths, samples and noise, within the sampling error.
+#[test]
+fn the_estimate_noise_bound_covers_the_observers_fed_forward_noise() {
+    use uav_erg::model::State;
+    use uav_erg::observer::DisturbanceObserver;
+    let mut rng = SplitMix64::new(25);
+    let design = Design::new(&Params::paper()).unwrap();
+    let t_max = design.params.limits.t_max;
+    let (mut worst, mut least) = (0.0f64, f64::INFINITY);
+    for _ in 0..16 {
+        let l = rng.range(0.3, 8.0);
+        let h = rng.range(5e-4, 5e-3);
+        let (sv, sa) = (rng.range(0.01, 0.1), rng.range(0.0, 0.5f64.to_radians()));
+        let mut p = design.params.clone();
+        p.erg.observer_bandwidth = l;
+        p.erg.erg_step = h;
+        p.noise.sigma_v = sv;
+        p.noise.sigma_attitude = sa;
+        let bound = noise::estimate_std(&p);
+        let mut obs = DisturbanceObserver::new(l);
+        let (n, burn) = (80_000, 8_000);
+        let mut sum2 = 0.0;
+        for i in 0..n {
+            let v = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * sv;
+            obs.update(&v, h);
+            let mut x = State::at_rest(Vector3::zeros(), 0.0);
+            x.q = UnitQuaternion::from_scaled_axis(
+                Vector3::new(rng.normal(), rng.normal(), rng.normal()) * sa,
+            );
+            obs.commanded(&design, t_max, &x);
+            // the horizontal axes: zero mean (the vertical one carries the model's
+            // offset at T_max)
+            if i >= burn {
+                let e = obs.estimate();
+                sum2 += 0.5 * (e.x * e.x + e.y * e.y);
+            }
+        }
+        let std = (sum2 / (n - burn) as f64).sqrt();
+        let ratio = std / bound;
+        worst = worst.max(ratio);
+        least = least.min(ratio);
+    }
+    // sampling error of ~70 000 correlated samples: a few per cent
+    println!("simulated / computed std in [{least}, {worst}]");
+    assert!(
+        worst < 1.05 && least > 0.9,
+        "ratios simulated / computed in [{least}, {worst}]"
+    );
+}
+
+/// impulse_l1 bounds the root-mean-square P-norm deviation that a stationary input of
+/// std s drives through the sampled outer loop, whatever its correlation: a constant
+/// input (the most correlated) and AR(1) inputs of the output filter's correlation,
+/// over random gains and samples; the constant input nearly reaches the bound for
+/// well-damped gains (so a bound a factor too large fails).
+#[test]
+fn the_impulse_l1_bounds_a_colored_inputs_deviation() {
+    let mut rng = SplitMix64::new(26);
+    let mut worst_constant: f64 = 0.0;
+    for trial in 0..24 {
+        let kp = rng.range(0.3, 4.0);
+        let kd = rng.range(0.5, 4.0);
+        let h = rng.range(5e-4, 5e-3);
+        let (m, g) = noise::outer_sampled(kp, kd, h);
+        let p = Matrix2::new(rng.range(0.5, 2.0), 0.3, 0.3, rng.range(0.5, 2.0));
+        let l1 = noise::impulse_l1(&m, &g, &p);
+        let p_norm = |x: &Vector2<f64>| x.dot(&(p * x)).sqrt();
+        // the constant input: the steady state (I - M)^-1 G
+        let x_inf = (Matrix2::identity() - m).try_inverse().unwrap() * g;
+        let r = p_norm(&x_inf) / l1;
+        assert!(r <= 1.0 + 1e-9, "kp {kp} kd {kd}: constant input {r}");
+        if kd * kd >= 4.0 * kp {
+            worst_constant = worst_constant.max(r);
+        }
+        // an AR(1) input of unit std, correlation exp(-L_f h)
+        if trial < 6 {
+            let rho = (-rng.range(1.0, 80.0) * h).exp();
+            let (mut x, mut f, mut sum2) = (Vector2::zeros(), 0.0, 0.0);
+            let n = 200_000;
+            for i in 0..n {
+                f = rho * f + (1.0 - rho * rho).sqrt() * rng.normal();
+                x = m * x + g * f;
+                if i >= n / 5 {
+                    sum2 += x.dot(&(p * x));
+                }
+            }
+            let rms = (sum2 / (n - n / 5) as f64).sqrt();
+            assert!(rms <= l1, "kp {kp} kd {kd} rho {rho}: rms {rms} > l1 {l1}");
+        }
+    }
+    assert!(worst_constant > 0.8, "worst constant-input ratio {worst_constant}");
 }

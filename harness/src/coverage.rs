@@ -12,8 +12,9 @@
 //!   (only when the design was not told of it) the noise at 5 sigma per axis through
 //!   the gains and the observer; with the observer
 //!   on, a constant part counts by the deviation its initial jump causes before the
-//!   observer has converged (d0 lambda / (L - lambda) max_t (e^-lambda t - e^-L t)),
-//!   turbulence by the observer's high-pass at the turbulence's corner frequency. The
+//!   observer has converged (d0 lambda / (L - lambda) max_t (e^-lambda t - e^-L t), times
+//!   the output filter's factor), turbulence by the observer's high-pass at the
+//!   turbulence's corner frequency (`uav_erg::observer::residual_gain`). The
 //!   residuals of all declared disturbances add up against the one d_max.
 //!   Residual > d_max, or no robust margin: the rows of thrust, attitude, walls and
 //!   spheres become not covered;
@@ -34,6 +35,7 @@
 use crate::quad::analysis::QuadAnalysis;
 use uav_erg::design::certificate::{Guarantee, Status};
 use uav_erg::design::Design;
+use uav_erg::observer;
 use uav_erg::scenario::Scenario;
 
 /// The outer-loop rows a residual beyond d_max takes down.
@@ -71,12 +73,7 @@ fn declared(s: &Scenario, d: &Design) -> Vec<Declared> {
             let speed = t.airspeed.unwrap_or(v.max(1.0));
             ((rotor + 2.0 * cd * v) * 3.0 * sig, speed / len)
         });
-        let l = p.erg.observer_bandwidth;
-        let turb = if l > 0.0 {
-            turb * corner / (corner * corner + l * l).sqrt()
-        } else {
-            turb
-        };
+        let turb = turb * observer::residual_gain(p.erg.observer_bandwidth, corner);
         out.push(Declared {
             section: "wind",
             outer: Some((turb, mean)),
@@ -105,10 +102,12 @@ fn declared(s: &Scenario, d: &Design) -> Vec<Declared> {
         let declared = d.params.noise == s.params().noise;
         let k = 5.0 * 3f64.sqrt(); // 5 sigma on each of three axes
         let gains = &p.gains;
-        let l = p.erg.observer_bandwidth;
+        let mut told = p.clone();
+        told.noise = s.params().noise;
         let noise = k
             * (gains.kp * sn.sigma_p
-                + (gains.kd + l) * sn.sigma_v
+                + gains.kd * sn.sigma_v
+                + uav_erg::design::noise::estimate_std(&told)
                 + g * sn.sigma_attitude_deg.to_radians());
         let noisy_inner = !declared && (sn.sigma_attitude_deg > 0.0 || sn.sigma_omega > 0.0);
         let inner = (noisy_inner || sn.delay_samples > 0).then(|| {
@@ -151,7 +150,8 @@ pub fn outer_residual(d: &Design, varying: f64, constant: f64) -> f64 {
     }
     let r = lambda / l;
     let peak = r.powf(lambda / (l - lambda)) - r.powf(l / (l - lambda));
-    varying + constant * lambda / (l - lambda) * peak
+    // the output filter's error is at most STEP_RESIDUAL_FACTOR e^(-L t) (observer)
+    varying + constant * observer::STEP_RESIDUAL_FACTOR * lambda / (l - lambda) * peak
 }
 
 /// The scenario's guarantee table: the design's rows, the declared disturbances' rows,

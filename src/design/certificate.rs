@@ -716,9 +716,10 @@ pub fn certify(design: &Design) -> Certificate {
     );
     let thrust_tightening = SAFETY_FACTOR * m * ct_q_ct * held_nominal.growth_t;
     let noise = NoiseReserve {
-        // the reserves must leave half of tau_max and Delta-alpha and a thrust above m g
-        applied: noise.torque < 0.5 * p.limits.tau_max
-            && alpha_tightening + noise.alpha < 0.5 * p.limits.dalpha
+        // the reserves must leave some of tau_max and Delta-alpha and a thrust above m g
+        // (design::noise: a small remainder is a slow flight, not an unsafe one)
+        applied: noise.torque < p.limits.tau_max
+            && alpha_tightening + noise.alpha < p.limits.dalpha
             && p.limits.t_max - thrust_tightening - robust_thrust - noise.thrust > m * p.vehicle.g,
         ..noise
     };
@@ -879,7 +880,7 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
                 "sensing_noise",
                 kind,
                 if c.noise.applied { Status::Proved } else { Status::NotCovered },
-                &format!("{}the declared Gaussian measurement noise, each 3-axis vector bounded at {k} sigma in norm (probability {:.1e} per sample and vector of exceeding it; the outer loop's noise-driven deviation at {k} sigma of its stationary covariance): the margins see x + n, the constraints bind x; walls and spheres moved, T_max, tau_max and Delta-alpha reduced by the reserves (design::noise: P-norm triangle inequality for the outer loop (43), the Lipschitz bounds of eq. 14 for the inner loop, the commanded attitude turned by at most delta_C = asin(m |a_n| / T_min), T_min sampled); the thrust, torque, attitude, wall and sphere rows keep their own status", if c.noise.applied { "" } else { "the reserves do not fit (less than half of tau_max or Delta-alpha, or no thrust above m g, would be left): the design flies without them; " }, super::noise::PER_SAMPLE_EXCEEDANCE),
+                &format!("{}the declared Gaussian measurement noise, each 3-axis vector bounded at {k} sigma in norm (probability {:.1e} per sample and vector of exceeding it; the outer loop's noise-driven deviation at {k} sigma of its stationary covariance): the margins see x + n, the constraints bind x; walls and spheres moved, T_max, tau_max and Delta-alpha reduced by the reserves (design::noise: P-norm triangle inequality for the outer loop (43), the Lipschitz bounds of eq. 14 for the inner loop, the commanded attitude turned by at most delta_C = asin(m |a_n| / T_min), T_min sampled); the thrust, torque, attitude, wall and sphere rows keep their own status", if c.noise.applied { "" } else { "the reserves do not fit (nothing of tau_max or Delta-alpha, or no thrust above m g, would be left): the design flies without them; " }, super::noise::PER_SAMPLE_EXCEEDANCE),
             )
             .with("commanded_attitude_jitter_deg", c.noise.commanded_attitude.to_degrees())
             .with("thrust_min_N", c.held.thrust_min)

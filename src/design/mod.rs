@@ -221,7 +221,11 @@ impl Design {
         }
         let cert = certificate::certify(&d);
         let noise = cert.noise.in_force();
-        if cert.alpha_tightening + noise.alpha >= 0.5 * lim.dalpha {
+        // the sampled overshoot must leave half (else the inner loop is too slow for the
+        // outer one); the noise's reserve only something (a slow flight, not an unsafe one)
+        if cert.alpha_tightening >= 0.5 * lim.dalpha
+            || cert.alpha_tightening + noise.alpha >= lim.dalpha
+        {
             return Err(ParamError::invalid(
                 "dalpha_deg",
                 format!(
@@ -231,7 +235,7 @@ impl Design {
                     noise.alpha.to_degrees(),
                     (lim.dalpha - cert.alpha_tightening - noise.alpha).to_degrees()
                 ),
-                "the attitude's sampled overshoot and noise reserve must leave at least half of Delta-alpha to enforce (an inner loop too slow for the outer one: raise hp, or lower kp, kd; or less attitude noise)",
+                "the attitude's sampled overshoot must leave at least half of Delta-alpha, and with the noise reserve some of it, to enforce (an inner loop too slow for the outer one: raise hp, or lower kp, kd; or less attitude noise)",
             ));
         }
         let t_eff = lim.t_max - cert.thrust_tightening - cert.robust_thrust - noise.thrust;

@@ -16,23 +16,29 @@
 //!   P-norm, |.|_P <= sqrt(lambda_max(P)) |.|). A wall is tightened by
 //!   sqrt(c^T P_W^-1 c) times that (Gamma_W is the squared distance over c^T P_W^-1 c,
 //!   eq. 48); T_max by m sqrt(c_T^T P_T^-1 c_T) times it (eq. 44), plus the observer's
-//!   feed-through m L |n_v| (d^ = z + L v_meas, `observer`).
+//!   fed-forward noise m |n_d| (d^_f, `observer`: the first-order d^ = z + L v_meas
+//!   through the output filter, [`estimate_std`]).
 //! - **Torque and attitude** (inner loop): the command tau = -hp q~_I - hd omega (eq. 14)
 //!   of the measured state differs from the true state's by at most hp |n_q| / 2 + hd
 //!   |n_omega| (|q~_I' - q~_I| <= |q' - q| = 2 sin(|n_q| / 4) <= |n_q| / 2 for a body
 //!   rotation n_q), and the measured attitude error from the true one by at most |n_q|.
 //!   The commanded attitude q_C is the direction of u of eq. 10, computed from the
-//!   measured position and velocity (and d^): the noise's acceleration |a_n| <= k sigma_a
+//!   measured position and velocity (and d^_f): the noise's acceleration |a_n| <= k sigma_a
 //!   turns it by at most delta_C = asin(m |a_n| / T_min), T_min the smallest thrust of
 //!   the held-reference flights (sampled), which moves q~_I by 2 sin(delta_C / 4) more
 //!   and the attitude error by delta_C. tau_max and Delta-alpha are reduced by these.
-//! - **Reserves that do not fit** (less than half of tau_max or Delta-alpha left, or
-//!   nothing above m g): the design is flown without them and every constraint row is
-//!   not covered (a noise this large needs filtering or gains that suit it).
+//! - **Reserves that do not fit** (nothing left of tau_max or Delta-alpha, or no thrust
+//!   above m g, once every tightening is subtracted): the design is flown without them
+//!   and every constraint row is not covered (a noise this large needs filtering or gains
+//!   that suit it). Reserves that leave little make a slow flight, not an unsafe one: the
+//!   margins shrink with the limits.
 //! - **The deviation delta**: per axis, the outer loop sampled at erg_step with the
-//!   noise's acceleration a_n = kp n_p + (kd + L) n_v held over a sample (exact for the
+//!   noise's white acceleration a_n = kp n_p + kd n_v held over a sample (exact for the
 //!   double integrator) is x+ = M x + G a_n; its stationary covariance solves
-//!   S = M S M^T + sigma_a^2 G G^T ([`stationary_covariance`]).
+//!   S = M S M^T + sigma_a^2 G G^T ([`stationary_covariance`]). The observer's d^_f noise
+//!   is colored (low-passed): its deviation is bounded by the l1 norm of the loop's
+//!   impulse response in the P-norm times its std ([`impulse_l1`]), whatever its
+//!   spectrum.
 //!
 //! Not covered here: a sensing delay (`[sensing] delay_samples`), and the inner loop's
 //! own noise-driven deviation (the torque noise is white and the inner loop is fast: a
@@ -40,7 +46,7 @@
 
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
-use crate::params::Params;
+use crate::params::{Params, OBSERVER_FILTER_RATIO};
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 /// Standard deviations per noise vector at which every reserve is computed.
@@ -143,14 +149,21 @@ fn sqrt_lambda_max(p: &Matrix2<f64>) -> f64 {
 }
 
 /// |(n_p, n_v)|_P and |delta|_P at the quantile for P (per axis 2x2, the 6x6 form
-/// P (x) I3): the measurement error's and the deviation's P-norm bounds.
-fn p_norm_bound(params: &Params, p: &Matrix2<f64>, cov: &Matrix2<f64>) -> f64 {
+/// P (x) I3): the measurement error's and the deviation's P-norm bounds; the deviation
+/// has a white part (covariance `cov`) and the part d^_f's colored noise drives (at
+/// most `l1` times its std per axis, [`impulse_l1`]).
+fn p_norm_bound(params: &Params, p: &Matrix2<f64>, cov: &Matrix2<f64>, l1: f64) -> f64 {
     let n = &params.noise;
     let k = NOISE_QUANTILE;
     let measured = k * (n.sigma_p * n.sigma_p + n.sigma_v * n.sigma_v).sqrt();
     // E|delta|_P^2 = 3 tr(P S); chi(6)-type bound: k sqrt(3 tr(P S)) (see module docs)
     let deviation = k * (3.0 * (p * cov).trace()).max(0.0).sqrt();
-    sqrt_lambda_max(p) * measured + deviation
+    let colored = if params.erg.observer_bandwidth > 0.0 {
+        k * 3f64.sqrt() * l1 * estimate_std(params)
+    } else {
+        0.0
+    };
+    sqrt_lambda_max(p) * measured + deviation + colored
 }
 
 /// The torque the measurement noise of the attitude and the rate adds directly,
@@ -160,12 +173,59 @@ pub fn torque_reserve(params: &Params) -> f64 {
     g.hp * k * n.sigma_attitude / 2.0 + g.hd * k * n.sigma_omega
 }
 
-/// The noise's acceleration in u/m of eq. 10 at the quantile, k sigma_a with
-/// sigma_a^2 = (kp sigma_p)^2 + ((kd + L) sigma_v)^2 per axis \[m/s^2\].
+/// The per-axis standard deviation of the disturbance observer's fed-forward estimate
+/// d^_f under the declared noise (0 without the observer) \[m/s^2\], exact for white
+/// velocity noise n_v and a white error n_a of the modelled acceleration (the attitude
+/// noise turns b3: |n_a| <= (T_max / m) |n_q|; a smaller thrust only lowers it). Per
+/// axis, with b = exp(-L h), b_f = exp(-L_f h) (`observer`), the state
+/// X_k = (z_(k+1), d^_f_k) is X_k = A X_(k-1) + B (n_v, n_a)_k:
+/// z_(k+1) = b z_k - (1 - b)(L n_v + n_a), d^_f_k = b_f d^_f_(k-1) + (1 - b_f)(z_k + L n_v),
+/// and its stationary covariance is the sum of the two inputs' ([`stationary_covariance`]).
+pub fn estimate_std(params: &Params) -> f64 {
+    let l = params.erg.observer_bandwidth;
+    if l <= 0.0 {
+        return 0.0;
+    }
+    let n = &params.noise;
+    let h = params.erg.erg_step;
+    let sigma_a = params.limits.t_max / params.vehicle.m * n.sigma_attitude;
+    let (b, b_f) = ((-l * h).exp(), (-OBSERVER_FILTER_RATIO * l * h).exp());
+    let a = Matrix2::new(b, 0.0, 1.0 - b_f, b_f);
+    let from_v = Vector2::new(-(1.0 - b) * l, (1.0 - b_f) * l);
+    let from_a = Vector2::new(-(1.0 - b), 0.0);
+    let s = |g: &Vector2<f64>, q: f64| {
+        stationary_covariance(&a, g, q).map_or(f64::INFINITY, |c| c[(1, 1)])
+    };
+    (s(&from_v, n.sigma_v * n.sigma_v) + s(&from_a, sigma_a * sigma_a))
+        .max(0.0)
+        .sqrt()
+}
+
+/// The noise's acceleration in u/m of eq. 10 at the quantile: k sigma_a, sigma_a^2 =
+/// (kp sigma_p)^2 + (kd sigma_v)^2 per axis, plus k times d^_f's std ([`estimate_std`];
+/// the triangle inequality: d^_f's noise is correlated with n_v) \[m/s^2\].
 pub fn command_noise(params: &Params) -> f64 {
     let (n, g) = (&params.noise, &params.gains);
-    let l = params.erg.observer_bandwidth;
-    NOISE_QUANTILE * ((g.kp * n.sigma_p).powi(2) + ((g.kd + l) * n.sigma_v).powi(2)).sqrt()
+    NOISE_QUANTILE
+        * (((g.kp * n.sigma_p).powi(2) + (g.kd * n.sigma_v).powi(2)).sqrt() + estimate_std(params))
+}
+
+/// The l1 norm of the sampled outer loop's impulse response in the P-norm,
+/// sum_j |M^j G|_P (a stationary input of std s moves the state by at most this times s
+/// in the P-norm's root mean square, whatever its correlation: Minkowski); infinite when
+/// the sum does not settle (a loop that is not Schur stable is refused before).
+pub fn impulse_l1(m: &Matrix2<f64>, g: &Vector2<f64>, p: &Matrix2<f64>) -> f64 {
+    let p_norm = |x: &Vector2<f64>| x.dot(&(p * x)).max(0.0).sqrt();
+    let (mut x, mut sum) = (*g, 0.0);
+    for _ in 0..10_000_000 {
+        let term = p_norm(&x);
+        sum += term;
+        if term <= 1e-13 * sum {
+            return sum;
+        }
+        x = m * x;
+    }
+    f64::INFINITY
 }
 
 /// delta_C: the angle by which the noise turns the commanded thrust direction (q_C) at
@@ -196,9 +256,8 @@ pub fn reserve(
     }
     let k = NOISE_QUANTILE;
     let g = &params.gains;
-    let l = params.erg.observer_bandwidth;
     let h = params.erg.erg_step;
-    let sigma_a2 = (g.kp * n.sigma_p).powi(2) + ((g.kd + l) * n.sigma_v).powi(2);
+    let sigma_a2 = (g.kp * n.sigma_p).powi(2) + (g.kd * n.sigma_v).powi(2);
     let (m, gv) = outer_sampled(g.kp, g.kd, h);
     // a loop that is not Schur stable is refused before (certificate::zoh_radius); an
     // unbounded deviation here is reported as infinite, never as zero
@@ -206,13 +265,20 @@ pub fn reserve(
         .unwrap_or_else(|| Matrix2::from_element(f64::INFINITY));
     let mass = params.vehicle.m;
     let jitter = commanded_attitude_jitter(params, thrust_min);
+    let l1 = |p: &Matrix2<f64>| {
+        if params.erg.observer_bandwidth > 0.0 {
+            impulse_l1(&m, &gv, p)
+        } else {
+            0.0
+        }
+    };
     NoiseReserve {
-        thrust: mass * ct_pinv_ct.sqrt() * p_norm_bound(params, p_t, &cov)
-            + mass * l * k * n.sigma_v,
+        thrust: mass * ct_pinv_ct.sqrt() * p_norm_bound(params, p_t, &cov, l1(p_t))
+            + mass * k * estimate_std(params),
         // |q~_I| moves by at most 2 sin(delta_C / 4) when q_C turns by delta_C
         torque: torque_reserve(params) + g.hp * 2.0 * (0.25 * jitter).sin(),
         alpha: k * n.sigma_attitude + jitter,
-        position: cw_pinv_cw.sqrt() * p_norm_bound(params, p_w, &cov),
+        position: cw_pinv_cw.sqrt() * p_norm_bound(params, p_w, &cov, l1(p_w)),
         commanded_attitude: jitter,
         applied: false,
     }

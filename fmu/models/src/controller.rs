@@ -596,7 +596,7 @@ impl Model for Controller {
         let measured = r.u64()? != 0;
         let bw = values_bandwidth(values);
         let obs = if bw > 0.0 {
-            let mut a = [0.0; 12];
+            let mut a = [0.0; DisturbanceObserver::WORDS];
             for x in &mut a {
                 *x = r.f64()?;
             }
