@@ -28,6 +28,14 @@ sed 's/tau_m = 0.001/tau_m = 0.03/; s/name = "paper"/name = "paper_motors30_pape
 cp out/paper-quadrotor/rotors.png docs/figures/quad_paper_rotors.png
 cp out/paper_motors30-quadrotor/rotors.png docs/figures/quad_paper_motors30_rotors.png
 cp out/paper_motors30-quadrotor/constraints.png docs/figures/quad_paper_motors30_constraints.png
+# the paper flight in 8 m/s wind (docs/robustness.md): shipped, and without the robust margin
+"$BIN" fly scenarios/paper_wind.toml --plant quadrotor --out out/paper_wind-quadrotor
+sed 's/^disturbance_accel_max = .*/disturbance_accel_max = 0.0/; s/name = "paper_wind"/name = "paper_wind_no_margin"/' \
+  scenarios/paper_wind.toml > out/tmp/paper_wind_no_margin.toml
+"$BIN" fly out/tmp/paper_wind_no_margin.toml --plant quadrotor --out out/paper_wind_no_margin-quadrotor
+cp out/paper_wind-quadrotor/top_view.png docs/figures/paper_wind_top_view.png
+cp out/paper_wind-quadrotor/constraints.png docs/figures/paper_wind_constraints.png
+cp out/paper_wind_no_margin-quadrotor/top_view.png docs/figures/paper_wind_no_margin_top_view.png
 for s in scenarios/*.toml; do
   for p in ideal rapier quadrotor; do
     "$BIN" fly "$s" --plant "$p" --no-figures --out "out/$(basename "$s" .toml)-$p"

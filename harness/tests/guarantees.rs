@@ -60,23 +60,21 @@ fn every_shipped_scenario_prints_its_guarantee_table() {
             assert!(!r["basis"].as_str().unwrap().is_empty());
         }
         let name = v["scenario"].as_str().unwrap();
-        if ["paper", "paper_trajectory"].contains(&name) {
+        if ["paper", "paper_trajectory", "paper_wind"].contains(&name) {
             assert!(
                 rows.iter().all(|r| r["status"] != "not_covered"),
                 "{name}: {rows:?}"
             );
         }
         if name == "paper_wind" {
-            // its wind within d_max; its sensing noise's reserves do not fit (the noise
-            // turns q_C by up to 25 deg at 7 sigma): every constraint row not covered
+            // its wind within d_max, its sensing noise reserved for by the design
             let status = |c: &str| {
                 rows.iter()
                     .find(|r| r["constraint"] == c)
                     .map(|r| r["status"].clone())
             };
             assert_eq!(status("wind").unwrap(), "sampled");
-            assert_eq!(status("sensing_noise").unwrap(), "not_covered");
-            assert_eq!(status("torque").unwrap(), "not_covered");
+            assert_eq!(status("sensing_noise").unwrap(), "proved");
         }
     }
 }
@@ -228,60 +226,65 @@ fn a_declared_wind_no_margin_covers_is_not_covered_and_strict_refuses_it() {
 }
 
 /// paper_wind on the motor-level plant (8 m/s wind, Dryden turbulence, sensor noise,
-/// 30 ms motors): its table does not cover it (the noise's reserves do not fit), so
-/// `fly` flies it with the WARNING line and the rows listed in summary.json (zero
-/// violations measured), and `--strict` refuses it.
+/// 30 ms motors): its table covers it (the noise's reserves applied, the wind's residual
+/// within d_max), so `fly` flies it without a warning, with zero violations, and
+/// `--strict` accepts it. With four times its noise the reserves do not fit: flown with
+/// the WARNING line and the rows listed in summary.json, refused by `--strict`.
 #[test]
-fn paper_wind_is_flown_with_its_warning_and_refused_with_strict() {
+fn paper_wind_is_covered_and_four_times_its_noise_is_flown_with_a_warning() {
     let dir = tmp("paper_wind");
-    let out = bin()
-        .args([
-            "fly",
-            "scenarios/paper_wind.toml",
-            "--plant",
-            "quadrotor",
-            "--out",
-        ])
-        .arg(&dir)
-        .output()
-        .unwrap();
+    let fly = |scenario: &std::path::Path, out: std::path::PathBuf, strict: bool| {
+        let mut c = bin();
+        c.arg("fly").arg(scenario).args(["--plant", "quadrotor"]);
+        if strict {
+            c.arg("--strict");
+        }
+        c.arg("--out").arg(out).output().unwrap()
+    };
+    let summary = |d: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap()
+    };
+    let shipped = std::path::Path::new("scenarios/paper_wind.toml");
+    let out = fly(shipped, dir.join("shipped"), true);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!String::from_utf8_lossy(&out.stdout).contains("WARNING"));
+    let v = summary(&dir.join("shipped"));
+    assert_eq!(v["margins"], "lyapunov+robust");
+    assert_eq!(v["reached"], true);
+    let viol = &v["violations"];
+    for k in ["thrust", "torque", "wall", "obstacle", "attitude"] {
+        assert_eq!(viol[k], 0, "{k}: {viol}");
+    }
+    let noisy = scenario("paper_wind")
+        .replace("sigma_p = 0.02", "sigma_p = 0.08")
+        .replace("sigma_v = 0.05", "sigma_v = 0.2")
+        .replace("sigma_attitude_deg = 0.3", "sigma_attitude_deg = 1.2")
+        .replace("sigma_omega = 0.005", "sigma_omega = 0.02");
+    let p = write(&dir, "noisy.toml", &noisy);
+    let out = fly(&p, dir.join("noisy"), false);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("WARNING: not covered"));
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(v["margins"], "lyapunov+robust");
+    let v = summary(&dir.join("noisy"));
     assert!(
         v["not_covered"].as_str().unwrap().contains("sensing_noise"),
         "{}",
         v["not_covered"]
     );
-    assert_eq!(v["reached"], true);
-    let viol = &v["violations"];
-    for k in ["thrust", "torque", "wall", "obstacle", "attitude"] {
-        assert_eq!(viol[k], 0, "{k}: {viol}");
-    }
-    let strict = bin()
-        .args([
-            "fly",
-            "scenarios/paper_wind.toml",
-            "--plant",
-            "quadrotor",
-            "--strict",
-            "--out",
-        ])
-        .arg(dir.join("strict"))
-        .output()
-        .unwrap();
+    let strict = fly(&p, dir.join("noisy_strict"), true);
     assert_eq!(strict.status.code(), Some(2));
 }
 
 /// The declared disturbances' residuals add up against the one d_max: paper_wind's wind
-/// (1.87 m/s^2) and a 20 % heavier plant (0.58 m/s^2 through the observer) are each
-/// within d_max = 2, together not.
+/// (2.08 m/s^2) and a 20 % heavier plant (0.65 m/s^2 through the observer) are each
+/// within d_max = 2.25, together not.
 #[test]
 fn declared_residuals_add_up_against_d_max() {
     let s = scenario("paper_wind") + "\n[mismatch]\nmass = 1.2\n";
@@ -302,7 +305,8 @@ fn declared_residuals_add_up_against_d_max() {
             r["numbers"]["residual_estimate"].as_f64().unwrap(),
             r["numbers"]["residual_estimate_total"].as_f64().unwrap(),
         );
-        assert!(own < 2.0 && total > 2.0, "{c}: {own} {total}");
+        let d_max = r["numbers"]["d_max"].as_f64().unwrap();
+        assert!(own < d_max && total > d_max, "{c}: {own} {total} (d_max {d_max})");
         assert_eq!(r["status"], "not_covered", "{c}");
     }
 }
