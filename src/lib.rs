@@ -6,6 +6,7 @@
 //! checked forms and errata (E1..E9) are those of `SPEC.md`.
 //!
 //! Layers, as the paper's GNC scheme:
+//! - [`allocation`]: the rotor forces for (T, tau) at the rotors' health;
 //! - [`control`]: the cascade controller of Problem 1 (eq. 10-15, App. A);
 //! - [`design`]: the offline design (epsilon, Delta-alpha, chi_Out, eta, phi_In,
 //!   Gamma_tau, P_W, P_T, Gamma_T) and the theory report;
@@ -37,6 +38,7 @@ extern crate core as std;
 #[cfg(not(feature = "std"))]
 mod nostd;
 
+pub mod allocation;
 pub mod control;
 pub mod design;
 pub mod disturbance;

@@ -8,7 +8,7 @@
 //!
 //! Numerics: `sqrt` is correctly rounded in both builds (IEEE 754), `powi` is the same
 //! binary powering as the compiler's `__powidf2`, `floor`/`ceil` are exact;
-//! `sin`, `cos`, `atan`, `atan2`, `acos`, `ln`, `exp` are within one ulp of the platform's and
+//! `sin`, `cos`, `atan`, `atan2`, `acos`, `ln`, `exp`, `exp_m1` are within one ulp of the platform's and
 //! may differ from it in the last bit. The per-sample path uses only `sqrt` and the
 //! crate's own kernels ([`crate::control::acos`], [`crate::model::sin_cos`] for half a
 //! wrapped yaw), so a no_std flight is the std flight bit for bit (with the disturbance observer
@@ -31,6 +31,7 @@ pub trait Float: Sized {
     fn asin(self) -> Self;
     fn ln(self) -> Self;
     fn exp(self) -> Self;
+    fn exp_m1(self) -> Self;
     fn floor(self) -> Self;
     fn ceil(self) -> Self;
     fn rem_euclid(self, rhs: Self) -> Self;
@@ -96,6 +97,10 @@ impl Float for f64 {
     #[inline]
     fn exp(self) -> f64 {
         libm::exp(self)
+    }
+    #[inline]
+    fn exp_m1(self) -> f64 {
+        libm::expm1(self)
     }
     #[inline]
     fn floor(self) -> f64 {
