@@ -156,7 +156,7 @@ impl Allocator {
             }
         };
         let u = [thrust, torque.x, torque.y, torque.z].map(clean);
-        let out = eta.map(|e| !(e >= ETA_OUT));
+        let out = eta.map(|e| e.is_nan() || e < ETA_OUT);
         let eta = core::array::from_fn::<f64, 4, _>(|i| {
             if out[i] {
                 eta[i].max(0.0)

@@ -6,7 +6,8 @@
 //! checked forms and errata (E1..E9) are those of `SPEC.md`.
 //!
 //! Layers, as the paper's GNC scheme:
-//! - [`allocation`]: the rotor forces for (T, tau) at the rotors' health;
+//! - [`allocation`] and [`health`]: the rotor forces for (T, tau) at the rotors' health,
+//!   and the online estimate of that health;
 //! - [`control`]: the cascade controller of Problem 1 (eq. 10-15, App. A);
 //! - [`design`]: the offline design (epsilon, Delta-alpha, chi_Out, eta, phi_In,
 //!   Gamma_tau, P_W, P_T, Gamma_T) and the theory report;
@@ -44,6 +45,7 @@ pub mod design;
 pub mod disturbance;
 pub mod erg;
 pub mod error;
+pub mod health;
 pub mod model;
 pub mod observer;
 pub mod params;

@@ -68,9 +68,9 @@ proptest! {
         let a = al.allocate(t, &Vector3::from(tau), &eta);
         check_limits(&al, &a, &eta);
         // what the rotors deliver is in their degraded range
-        for i in 0..4 {
-            let d = eta[i] * a.f[i];
-            prop_assert!(d >= eta[i] * al.f_min - 1e-12 && d <= eta[i] * al.f_max + 1e-12);
+        for (e, f) in eta.iter().zip(&a.f) {
+            let d = e * f;
+            prop_assert!(d >= e * al.f_min - 1e-12 && d <= e * al.f_max + 1e-12);
         }
     }
 
@@ -84,8 +84,8 @@ proptest! {
         let al = paper();
         let a = al.allocate(t, &Vector3::from(tau), &eta);
         check_limits(&al, &a, &eta);
-        for i in 0..4 {
-            prop_assert_eq!(a.out[i], eta[i] < ETA_OUT);
+        for (i, e) in eta.iter().enumerate() {
+            prop_assert_eq!(a.out[i], *e < ETA_OUT);
             if a.out[i] {
                 prop_assert_eq!(a.f[i], al.f_min);
             }
