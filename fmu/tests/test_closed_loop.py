@@ -135,3 +135,36 @@ def test_fmpy_simulate_fmu_runs_both_fmus(version):
                        output=["p_z"])
     np.testing.assert_allclose(res["p_z"][-1], 9.81 / 2, rtol=1e-9)
     assert baseline(1.0, version).shape == (1001, len(cl.COLUMNS))
+
+
+DIGESTS = REPO / "fmu" / "tests" / "data" / "digests.txt"
+
+
+def _recorded(path):
+    """The recorded sha256 per key of a digests file (absent: empty)."""
+    if not path.exists():
+        return {}
+    rows = (line.rsplit(" ", 1) for line in path.read_text().splitlines()
+            if line.strip() and not line.startswith("#"))
+    return {k: v for k, v in rows}
+
+
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_paper_flight_is_byte_equal_to_the_recorded_one(version, request):
+    """The fmpy flight's every sample, byte for byte, against fmu/tests/data/digests.txt
+    (issue 19: a refactor leaves it equal; a change that means to alter the flight
+    re-records it with UAV_ERG_BLESS=1 and says why)."""
+    import hashlib
+    import os
+
+    flight = flight_of(version, request)
+    key = f"fmpy paper {version}"
+    digest = hashlib.sha256(np.ascontiguousarray(flight).tobytes()).hexdigest()
+    recorded = _recorded(DIGESTS)
+    if os.environ.get("UAV_ERG_BLESS"):
+        recorded[key] = digest
+        DIGESTS.write_text("# sha256 of the fmpy flights (fmu/tests/test_closed_loop.py); "
+                           "bless with UAV_ERG_BLESS=1\n"
+                           + "".join(f"{k} {v}\n" for k, v in sorted(recorded.items())))
+        return
+    assert recorded.get(key) == digest, f"{key}: {digest} != recorded {recorded.get(key)}"

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -131,3 +132,42 @@ def test_gil_released_during_flight():
     # it released the loop ticks about once a millisecond (the ideal plant's flight,
     # ~40 ms on an idle machine, was too short to tell)
     assert n > 20, (elapsed, n)
+
+
+DIGESTS = Path(__file__).resolve().parent / "data" / "digests.txt"
+
+
+def test_outputs_are_byte_equal_to_the_recorded_ones(py_flight):
+    """The package's flights (paper on the ideal and the quadrotor plant: every sample,
+    the rotors, the summary without its wall-clock keys) against
+    python/tests/data/digests.txt, byte for byte (issue 19: a refactor leaves them equal;
+    a change that means to alter them re-records with UAV_ERG_BLESS=1 and says why)."""
+    import hashlib
+    import json
+    import os
+
+    quad = uav_erg.fly(uav_erg.Scenario.from_file(PAPER), plant="quadrotor")
+    rotors = np.stack([np.asarray(v, dtype=np.float64) for v in quad["rotors"].values()])
+
+    def summary(f):
+        s = {k: v for k, v in f["summary"].items() if k not in WALL_CLOCK_KEYS}
+        return json.dumps(s, sort_keys=True).encode()
+
+    now = {
+        "paper ideal data": py_flight["data"].tobytes(),
+        "paper ideal summary": summary(py_flight),
+        "paper quadrotor data": quad["data"].tobytes(),
+        "paper quadrotor rotors": np.ascontiguousarray(rotors).tobytes(),
+        "paper quadrotor summary": summary(quad),
+    }
+    now = {k: hashlib.sha256(v).hexdigest() for k, v in now.items()}
+    if os.environ.get("UAV_ERG_BLESS"):
+        DIGESTS.parent.mkdir(exist_ok=True)
+        DIGESTS.write_text("# sha256 of the package's outputs (python/tests/test_flight.py); "
+                           "bless with UAV_ERG_BLESS=1\n"
+                           + "".join(f"{k} {v}\n" for k, v in sorted(now.items())))
+        return
+    recorded = dict(line.rsplit(" ", 1) for line in DIGESTS.read_text().splitlines()
+                    if line.strip() and not line.startswith("#"))
+    differ = sorted(k for k in now if recorded.get(k) != now[k])
+    assert not differ and set(recorded) == set(now), f"differ from {DIGESTS}: {differ}"
