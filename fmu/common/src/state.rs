@@ -9,21 +9,11 @@
 //! variable value (arrays included) and the model's own state.
 
 use crate::bytes::{self, Reader};
-use crate::entry::{magic_of, slice, slice_mut, Flavor, FmiInstance, Phase};
+use crate::entry::{slice, slice_mut};
+use crate::instance::{magic_of, Core, Flavor, FmiInstance, Phase};
 use crate::logger::EVENTS;
-use crate::{Logger, Model, Standard, Values};
+use crate::{Logger, Model, Values};
 use std::ffi::c_void;
-
-/// Everything an FMU state must restore.
-#[derive(Debug, Clone)]
-pub struct Core<M, P> {
-    pub phase: P,
-    pub values: Values,
-    pub model: Option<M>,
-    pub time: f64,
-    pub start_time: f64,
-    pub stop_time: Option<f64>,
-}
 
 /// A saved FMU state.
 #[repr(C)]
@@ -34,18 +24,6 @@ pub struct Snapshot<M, P> {
 }
 
 impl<M: Model, P: Phase> Core<M, P> {
-    /// A fresh instance's: the start values, no model yet, t = 0.
-    pub fn new(phase: P, standard: Standard) -> Core<M, P> {
-        Core {
-            phase,
-            values: Values::start(M::REALS, M::INTEGERS, standard),
-            model: None,
-            time: 0.0,
-            start_time: 0.0,
-            stop_time: None,
-        }
-    }
-
     /// The serialized bytes (see the module's documentation).
     pub fn to_bytes(&self, flavor: &Flavor, token: &str) -> Vec<u8> {
         let mut out = Vec::with_capacity(64 + 8 * self.values.real.len());

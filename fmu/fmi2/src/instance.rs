@@ -24,8 +24,7 @@ use crate::model::Model;
 use crate::types::Status;
 use crate::variable::{Causality, Kind, Standard, Values, Variable};
 use crate::xml::guid;
-use uav_erg_fmu_common::entry::{magic_of, Flavor};
-use uav_erg_fmu_common::state;
+use uav_erg_fmu_common::instance::{magic_of, Flavor};
 
 /// The FMI 2.0 CS phases this FMU can be in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -72,7 +71,7 @@ pub mod mask {
 }
 
 /// Everything an FMU state (`fmi2GetFMUstate`) must restore.
-pub type Core<M> = state::Core<M, Phase>;
+pub type Core<M> = uav_erg_fmu_common::instance::Core<M, Phase>;
 
 /// An instance as handed to the importer (`fmi2Component`).
 #[repr(C)]

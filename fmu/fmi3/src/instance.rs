@@ -21,9 +21,8 @@
 
 use crate::types::Status;
 use crate::xml::token;
-use uav_erg_fmu_common::entry::{magic_of, Flavor};
+use uav_erg_fmu_common::instance::{magic_of, Flavor};
 use uav_erg_fmu_common::logger::{Logger, CATEGORIES, EVENTS};
-use uav_erg_fmu_common::state;
 use uav_erg_fmu_common::{Causality, Kind, Model, Standard, Values, Variable};
 
 /// The FMI 3.0 CS phases this FMU can be in.
@@ -128,7 +127,7 @@ pub fn resolve<M: Model>(vr: u32) -> Option<Slot> {
 }
 
 /// Everything an FMU state (`fmi3GetFMUState`) must restore.
-pub type Core<M> = state::Core<M, Phase>;
+pub type Core<M> = uav_erg_fmu_common::instance::Core<M, Phase>;
 
 /// An instance as handed to the importer (`fmi3Instance`).
 #[repr(C)]
