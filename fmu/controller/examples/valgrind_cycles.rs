@@ -108,8 +108,8 @@ mod fmi3 {
     use libloading::{Library, Symbol};
     use std::ffi::{c_char, c_void, CString};
     use std::path::Path;
-    use uav_erg_fmi3::instance::vr_of;
     use uav_erg_fmi3::types::{LogMessageCallback, Status};
+    use uav_erg_fmi3::view::vr_of;
     use uav_erg_fmi3::xml::token;
     use uav_erg_fmu_common::Model;
     use uav_erg_fmu_models::{controller, plant};

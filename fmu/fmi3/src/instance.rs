@@ -20,10 +20,11 @@
 //!   Initialization Mode calculated on the spot.
 
 use crate::types::Status;
+use crate::view::{resolve, type_name, Slot, TIME_VR};
 use crate::xml::token;
 use uav_erg_fmu_common::instance::{magic_of, Flavor};
 use uav_erg_fmu_common::logger::{Logger, CATEGORIES, EVENTS};
-use uav_erg_fmu_common::{Causality, Kind, Model, Standard, Values, Variable};
+use uav_erg_fmu_common::{Causality, Model, Standard, Values, Variable};
 
 /// The FMI 3.0 CS phases this FMU can be in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -82,48 +83,6 @@ fn phase_names(m: u8) -> String {
         .map(|(_, n)| *n)
         .collect::<Vec<_>>()
         .join(", ")
-}
-
-/// The FMI 3.0 type of a row.
-pub fn type_name(v: &Variable) -> &'static str {
-    match (v.kind, v.structural_max.is_some()) {
-        (Kind::Float64, _) => "Float64",
-        (Kind::Int32, false) => "Int32",
-        (Kind::Int32, true) => "UInt64",
-    }
-}
-
-/// What a value reference names.
-#[derive(Debug, Clone, Copy)]
-pub enum Slot {
-    Time,
-    Real(&'static Variable),
-    Int(&'static Variable),
-}
-
-/// The value reference of the independent variable `time`.
-pub const TIME_VR: u32 = 0;
-
-/// The FMI 3.0 value reference of a row.
-pub fn vr_of<M: Model>(v: &Variable) -> u32 {
-    match v.kind {
-        Kind::Float64 => 1 + v.vr,
-        Kind::Int32 => 1 + M::REALS.len() as u32 + v.vr,
-    }
-}
-
-/// The row (or `time`) behind an FMI 3.0 value reference.
-pub fn resolve<M: Model>(vr: u32) -> Option<Slot> {
-    let nr = M::REALS.len() as u32;
-    let slot = match vr {
-        TIME_VR => return Some(Slot::Time),
-        v if v <= nr => Slot::Real(&M::REALS[(v - 1) as usize]),
-        v => Slot::Int(M::INTEGERS.get((v - 1 - nr) as usize)?),
-    };
-    match slot {
-        Slot::Real(v) | Slot::Int(v) if !v.in_standard(Standard::Fmi3) => None,
-        s => Some(s),
-    }
 }
 
 /// Everything an FMU state (`fmi3GetFMUState`) must restore.

@@ -5,7 +5,7 @@
 //! - The token hashes the same row attributes as the FMI 2.0 GUID, salted with
 //!   "fmi3", so the two FMUs of one model never accept each other's token.
 //! - Variables: `time` (independent, value reference 0), then the FMI 3.0 view of
-//!   the table (see [`crate::instance`] for the value references). Structural
+//!   the table (see [`crate::view`] for the value references). Structural
 //!   parameters are `UInt64` `structuralParameter`s; arrays have a `Dimension` that
 //!   names their structural parameter, and a fixed second one when they are
 //!   matrices.
@@ -15,7 +15,7 @@
 //!   directly (the model's list, as for FMI 2.0) and an `InitialUnknown` that depends
 //!   on all knowns (no `dependencies` attribute).
 
-use crate::instance::{type_name, vr_of, TIME_VR};
+use crate::view::{type_name, vr_of, TIME_VR};
 use std::fmt::Write;
 use uav_erg_fmu_common::logger::CATEGORIES;
 use uav_erg_fmu_common::xml::{escape, units_used};

@@ -70,7 +70,7 @@ code{{background:#f4f4f4}}</style></head><body>\n<h1>{id} {v}</h1>\n<p>{d}</p>\n
                 uav_erg_fmu_common::Kind::Int32 => "Integer".to_string(),
             },
             Standard::Fmi3 => {
-                let t = uav_erg_fmi3::instance::type_name(v);
+                let t = uav_erg_fmi3::view::type_name(v);
                 match v.array {
                     Some(a) if a.width > 1 => {
                         let n = M::INTEGERS[a.count as usize].name;
