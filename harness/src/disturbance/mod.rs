@@ -1,8 +1,8 @@
 //! Disturbances and imperfections (SPEC sections 11-12), the physics behind the core's
 //! scenario data ([`uav_erg::disturbance`]):
-//! - [`wind`]: the [`wind::Wind`] trait (`update(t, position)`, as RotorPy's), constant
-//!   wind, and the Dryden wind of [`dryden`] (MIL-F-8785C shaping filters, exact
-//!   discretization);
+//! - [`wind`]: the [`wind::Wind`] trait (`update(t, position)`, as RotorPy's) and
+//!   constant wind; [`dryden`]: the Dryden wind (MIL-F-8785C shaping filters, exact
+//!   discretization); [`AnyWind`]: the scenario's wind, one of the two;
 //! - [`sensing`]: noise and transport delay between the plant and the controller
 //!   (a [`uav_erg::sim::Sensor`]);
 //! - [`mismatch`]: the plant's scenario with mass, inertia, arm length and k_f scaled
@@ -21,12 +21,16 @@ pub mod wind;
 
 use crate::plant::{AnyPlant, PlantKind};
 use crate::HarnessError;
+use dryden::DrydenWind;
+use nalgebra::Vector3;
 use uav_erg::design::Design;
+use uav_erg::disturbance::WindSpec;
 use uav_erg::erg::{Direct, Governor};
 use uav_erg::model::{Command, Plant, State};
 use uav_erg::observer::Observed;
 use uav_erg::scenario::Scenario;
 use uav_erg::sim::{self, Geometry, Sample, Summary};
+use wind::{ConstantWind, Wind};
 
 /// No wind, exact sensing, no mismatch, no faults, no observer: the core's nominal
 /// closed loop (`sim::fly`).
@@ -70,7 +74,7 @@ pub fn fly_disturbed<G: Geometry>(
     plant_name: &str,
     on_sample: impl FnMut(&Sample),
 ) -> Result<(Summary, AnyPlant), HarnessError> {
-    let wind = scenario.wind.as_ref().map(wind::AnyWind::from_spec);
+    let wind = scenario.wind.as_ref().map(AnyWind::from_spec);
     let mut dp = DisturbedPlant::new(plant, wind, fault::Faults(scenario.faults.clone()));
     let mut sensor = sensing::NoisyDelayed::new(&scenario.sensing);
     let mut gov = Governor::new(design, &dp.state(), None)?;
@@ -113,16 +117,42 @@ pub fn fly_disturbed<G: Geometry>(
     Ok((summary, dp.inner))
 }
 
+/// The scenario's wind: constant, or constant plus Dryden turbulence.
+#[derive(Debug, Clone)]
+pub enum AnyWind {
+    Constant(ConstantWind),
+    Dryden(Box<DrydenWind>),
+}
+
+impl AnyWind {
+    pub fn from_spec(spec: &WindSpec) -> AnyWind {
+        let mean = Vector3::from(spec.mean);
+        match &spec.turbulence {
+            None => AnyWind::Constant(ConstantWind(mean)),
+            Some(t) => AnyWind::Dryden(Box::new(DrydenWind::new(mean, t, spec.seed))),
+        }
+    }
+}
+
+impl Wind for AnyWind {
+    fn update(&mut self, t: f64, position: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            AnyWind::Constant(w) => w.update(t, position),
+            AnyWind::Dryden(w) => w.update(t, position),
+        }
+    }
+}
+
 /// A plant with the scenario's wind and rotor faults (quadrotor plant).
 pub struct DisturbedPlant {
     pub inner: AnyPlant,
-    pub wind: Option<wind::AnyWind>,
+    pub wind: Option<AnyWind>,
     pub faults: fault::Faults,
     t: f64,
 }
 
 impl DisturbedPlant {
-    pub fn new(inner: AnyPlant, wind: Option<wind::AnyWind>, faults: fault::Faults) -> Self {
+    pub fn new(inner: AnyPlant, wind: Option<AnyWind>, faults: fault::Faults) -> Self {
         DisturbedPlant {
             inner,
             wind,
@@ -143,7 +173,7 @@ impl Plant for DisturbedPlant {
         if let AnyPlant::Quadrotor(q) = &mut self.inner {
             if let Some(w) = &mut self.wind {
                 let p = q.state().p;
-                q.wind = wind::Wind::update(w, self.t, &p);
+                q.wind = Wind::update(w, self.t, &p);
             }
             q.efficiency = self.faults.at(self.t);
         }
