@@ -3,7 +3,8 @@
 //! variant to [`Command`] and an arm to [`Command::run`].
 
 use crate::error::HarnessError;
-use crate::plant::{fly_scenario, FlyOptions, PlantKind};
+use crate::flight::{fly_scenario, FlyOptions};
+use crate::plant::PlantKind;
 use crate::{figures, record, report};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -217,7 +218,7 @@ fn rerun_path(arg: Option<&Path>, out: &Path) -> PathBuf {
 pub fn write_rerun(
     path: &Path,
     scenario: &Scenario,
-    flight: &crate::plant::Flight,
+    flight: &crate::flight::Flight,
 ) -> Result<(), HarnessError> {
     let info = crate::output::rerun::write(path, scenario, flight, Default::default())?;
     println!(
@@ -235,7 +236,7 @@ pub fn write_rerun(
 pub fn write_rerun(
     _path: &Path,
     _scenario: &Scenario,
-    _flight: &crate::plant::Flight,
+    _flight: &crate::flight::Flight,
 ) -> Result<(), HarnessError> {
     rerun_available("--rerun")
 }
@@ -539,7 +540,7 @@ fn fly(a: &FlyArgs) -> Result<(), HarnessError> {
 }
 
 /// The final one-line summary of a flight.
-pub fn one_line(f: &crate::plant::Flight) -> String {
+pub fn one_line(f: &crate::flight::Flight) -> String {
     let s = &f.summary;
     let lim = &f.design.params.limits;
     let v = &s.violations;

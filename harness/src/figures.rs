@@ -22,7 +22,7 @@
 
 use crate::collision::ParryGeometry;
 use crate::error::HarnessError;
-use crate::plant::Flight;
+use crate::flight::Flight;
 use nalgebra::Vector3;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;

@@ -9,6 +9,7 @@ pub mod disturbance;
 pub mod error;
 pub mod experiments;
 pub mod figures;
+pub mod flight;
 pub mod footprint;
 pub mod mpc;
 pub mod output;

@@ -6,7 +6,7 @@
 //! Angles follow the SPEC names: `theta`, `phi` and `yaw` in radians, `*_deg` in degrees.
 
 use crate::error::HarnessError;
-use crate::plant::Flight;
+use crate::flight::Flight;
 use crate::quad::plant::RotorSample;
 use std::io::Write;
 use std::path::Path;

@@ -13,7 +13,8 @@ use uav_erg::sim::{fly_sensed, BallGeometry, Sensor};
 use uav_erg_harness::disturbance::dryden::{Dryden, DrydenWind};
 use uav_erg_harness::disturbance::sensing::{angle_between, NoisyDelayed};
 use uav_erg_harness::disturbance::wind::Wind;
-use uav_erg_harness::plant::{fly_scenario, FlyOptions, PlantKind};
+use uav_erg_harness::flight::{fly_scenario, FlyOptions};
+use uav_erg_harness::plant::PlantKind;
 
 /// Samples of the three channels at step h.
 fn dryden_samples(sigma: [f64; 3], t: [f64; 3], h: f64, n: usize, seed: u64) -> [Vec<f64>; 3] {

@@ -7,7 +7,8 @@ use crate::error;
 use clap::ValueEnum;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
-use uav_erg_harness::plant::{fly_scenario, FlyOptions, PlantKind};
+use uav_erg_harness::flight::{fly_scenario, FlyOptions};
+use uav_erg_harness::plant::PlantKind;
 use uav_erg_harness::record;
 use uav_erg_harness::report::DesignReport;
 
@@ -138,7 +139,7 @@ fn rerun_available(record: bool) -> PyResult<()> {
 fn write_rerun(
     path: &std::path::Path,
     scenario: &uav_erg::scenario::Scenario,
-    flight: &uav_erg_harness::plant::Flight,
+    flight: &uav_erg_harness::flight::Flight,
 ) -> Result<(), uav_erg_harness::HarnessError> {
     uav_erg_harness::output::rerun::write(path, scenario, flight, Default::default()).map(|_| ())
 }
@@ -147,7 +148,7 @@ fn write_rerun(
 fn write_rerun(
     _path: &std::path::Path,
     _scenario: &uav_erg::scenario::Scenario,
-    _flight: &uav_erg_harness::plant::Flight,
+    _flight: &uav_erg_harness::flight::Flight,
 ) -> Result<(), uav_erg_harness::HarnessError> {
     Ok(())
 }

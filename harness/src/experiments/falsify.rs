@@ -10,7 +10,7 @@
 //! - designed (`Design::new(&scenario.params())`): an `Err` is a *refused* trial (the
 //!   validator or the certificate said no; recorded with the message, never flown);
 //! - checked at its initial state (`Governor::new`, eq. 56): a failure is refused too;
-//! - flown with the CLI's flight code ([`crate::plant::fly_designed`], ERG on, no
+//! - flown with the CLI's flight code ([`crate::flight::fly_designed`], ERG on, no
 //!   figures, default plant ideal).
 //!
 //! The knobs (names of `[[param]] name = "...", lo = .., hi = ..` in a `--space` file;
@@ -64,7 +64,8 @@
 //! (not in the order the threads finish); only `wall_clock_s` varies.
 
 use crate::error::HarnessError;
-use crate::plant::{fly_designed, FlyOptions, PlantKind};
+use crate::flight::{fly_designed, FlyOptions};
+use crate::plant::PlantKind;
 use cmaes::{CMAESOptions, DVector, Mode};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};

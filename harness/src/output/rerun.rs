@@ -32,7 +32,7 @@
 //! every `path`-th (with a point every `plots`-th sample).
 
 use crate::error::HarnessError;
-use crate::plant::Flight;
+use crate::flight::Flight;
 use crate::quad::params::Rotors;
 use nalgebra::{UnitQuaternion, Vector3};
 use re_sdk::{RecordingStream, RecordingStreamBuilder};
