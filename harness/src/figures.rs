@@ -941,17 +941,42 @@ fn top_view(path: &Path, d: &Data) -> DrawResult<()> {
     Ok(())
 }
 
+/// What `robustness.png` shows, as plain numbers (the robustness campaign's report
+/// turns itself into this: a figure never reads an experiment's types).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarginBars {
+    pub plant: &'static str,
+    pub cases_per_class: u64,
+    /// The robust margin's d_max \[m/s^2\] and the distance b it tightens by \[m\].
+    pub robust_margin_accel: f64,
+    pub robust_margin_m: f64,
+    /// The panels' captions, one per value of a row.
+    pub panels: [&'static str; 4],
+    /// One per disturbance class, top to bottom.
+    pub rows: Vec<MarginRow>,
+}
+
+/// One disturbance class of [`MarginBars`]: a value per panel \[%\] without and with
+/// the robust margin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarginRow {
+    pub name: String,
+    pub without_margin: [f64; 4],
+    pub with_margin: [f64; 4],
+}
+
 /// `robustness.png` (`uav-erg campaign --robustness`): one row per disturbance class,
-/// three panels of horizontal bars, without (orange) and with (blue) the robust margin:
-/// the cases that touched a wall or a sphere, the cases with a thrust or attitude-error
-/// violation, and the cases that reached r*, in per cent of the cases flown.
-pub fn robustness(path: &Path, r: &crate::robustness::Report) -> Result<(), HarnessError> {
+/// a panel of horizontal bars per value (`crate::robustness::margin_bars`: the cases
+/// that touched a wall or a sphere, those with a thrust or attitude-error violation,
+/// those over the torque limit, those that reached r*, in per cent of the cases flown),
+/// without (orange) and with (blue) the robust margin.
+pub fn robustness(path: &Path, r: &MarginBars) -> Result<(), HarnessError> {
     fonts()?;
     let fig = |e: String| HarnessError::Figure {
         path: path.to_path_buf(),
         reason: e,
     };
-    let n = r.classes.len();
+    let n = r.rows.len();
     let height = 140 + 34 * n as u32;
     let root = BitMapBackend::new(path, (1700, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fig(e.to_string()))?;
@@ -964,22 +989,7 @@ pub fn robustness(path: &Path, r: &crate::robustness::Report) -> Result<(), Harn
         .map_err(|e| fig(e.to_string()))?;
     let (left, rest) = root.split_horizontally(260);
     let panels = rest.split_evenly((1, 4));
-    type Pick = fn(&crate::robustness::Stats) -> f64;
-    let series: [(&str, Pick); 4] = [
-        ("cases touching a wall or sphere [%]", |s| {
-            100.0 * (s.violating_cases.wall.max(s.violating_cases.sphere)) as f64
-                / s.cases.max(1) as f64
-        }),
-        ("cases over T_max or Delta-alpha [%]", |s| {
-            100.0 * (s.violating_cases.thrust.max(s.violating_cases.attitude)) as f64
-                / s.cases.max(1) as f64
-        }),
-        ("cases over tau_max [%]", |s| {
-            100.0 * s.violating_cases.torque as f64 / s.cases.max(1) as f64
-        }),
-        ("cases reached [%]", |s| 100.0 * s.reached_fraction),
-    ];
-    for (pi, (panel, (label, pick))) in panels.iter().zip(series).enumerate() {
+    for (pi, (panel, label)) in panels.iter().zip(r.panels).enumerate() {
         let mut chart = ChartBuilder::on(panel)
             .margin(10)
             .x_label_area_size(40)
@@ -994,7 +1004,7 @@ pub fn robustness(path: &Path, r: &crate::robustness::Report) -> Result<(), Harn
             .label_style((FONT, 14))
             .draw()
             .map_err(|e| fig(e.to_string()))?;
-        for (i, c) in r.classes.iter().enumerate() {
+        for (i, c) in r.rows.iter().enumerate() {
             let y0 = (n - 1 - i) as f64;
             if pi == 0 {
                 // the class name on the left, level with its bars
@@ -1007,11 +1017,11 @@ pub fn robustness(path: &Path, r: &crate::robustness::Report) -> Result<(), Harn
                 ))
                 .map_err(|e| fig(e.to_string()))?;
             }
-            for (k, (st, color)) in [(&c.without_margin, ORANGE_W), (&c.with_margin, BLUE_P)]
+            for (k, (values, color)) in [(&c.without_margin, ORANGE_W), (&c.with_margin, BLUE_P)]
                 .into_iter()
                 .enumerate()
             {
-                let v = pick(st);
+                let v = values[pi];
                 let (a, b) = (y0 + 0.1 + 0.4 * k as f64, y0 + 0.45 + 0.4 * k as f64);
                 chart
                     .draw_series(std::iter::once(Rectangle::new(

@@ -25,6 +25,7 @@
 
 use crate::campaign::{case_seed, generate};
 use crate::disturbance;
+use crate::figures::{self, MarginBars, MarginRow};
 use crate::plant::{AnyPlant, PlantKind};
 use crate::HarnessError;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -639,5 +640,42 @@ pub fn write(dir: &Path, r: &Report) -> Result<(), HarnessError> {
     std::fs::write(&p, serde_json::to_string_pretty(r)? + "\n").map_err(HarnessError::io(&p))?;
     let p = dir.join("robustness.md");
     std::fs::write(&p, table(r)).map_err(HarnessError::io(&p))?;
-    crate::figures::robustness(&dir.join("robustness.png"), r)
+    figures::robustness(&dir.join("robustness.png"), &margin_bars(r))
+}
+
+/// `robustness.png`'s numbers: per class, the cases that touched a wall or a sphere,
+/// the cases with a thrust or attitude-error violation, those over the torque limit
+/// and the cases that reached r*, in per cent of the cases flown.
+pub fn margin_bars(r: &Report) -> MarginBars {
+    type Pick = fn(&Stats) -> f64;
+    let series: [(&str, Pick); 4] = [
+        ("cases touching a wall or sphere [%]", |s| {
+            100.0 * (s.violating_cases.wall.max(s.violating_cases.sphere)) as f64
+                / s.cases.max(1) as f64
+        }),
+        ("cases over T_max or Delta-alpha [%]", |s| {
+            100.0 * (s.violating_cases.thrust.max(s.violating_cases.attitude)) as f64
+                / s.cases.max(1) as f64
+        }),
+        ("cases over tau_max [%]", |s| {
+            100.0 * s.violating_cases.torque as f64 / s.cases.max(1) as f64
+        }),
+        ("cases reached [%]", |s| 100.0 * s.reached_fraction),
+    ];
+    MarginBars {
+        plant: r.plant,
+        cases_per_class: r.cases_per_class,
+        robust_margin_accel: r.robust_margin_accel,
+        robust_margin_m: r.robust_margin_m,
+        panels: series.map(|(label, _)| label),
+        rows: r
+            .classes
+            .iter()
+            .map(|c| MarginRow {
+                name: c.name.clone(),
+                without_margin: series.map(|(_, pick)| pick(&c.without_margin)),
+                with_margin: series.map(|(_, pick)| pick(&c.with_margin)),
+            })
+            .collect(),
+    }
 }
