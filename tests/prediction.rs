@@ -1,5 +1,5 @@
 //! The trajectory margins' prediction error bound (each design's
-//! `certificate.tightening`, measured by `design::certificate::predicted` from states on
+//! `certificate.tightening`, measured by `design::certify::predicted` from states on
 //! the boundary of what the prediction accepts), checked independently here: from states of governed flights (every scenario with the trajectory
 //! margins), the nominal closed loop with (w, theta) held (the ideal plant, RK4 at
 //! 1 ms, the cascade at 1 ms with zero-order hold, as `sim::fly` flies it) must stay

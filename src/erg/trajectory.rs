@@ -28,6 +28,7 @@ use crate::control::{
     attitude_error, attitude_pd, cascade_yaw, error_angle_of, thrust_vector, thrust_vectoring_yaw,
     CascadeOutput,
 };
+pub use crate::design::certificate::Tightening;
 use crate::design::Design;
 use crate::error::ParamError;
 use crate::model::{third_column, State};
@@ -37,24 +38,6 @@ use nalgebra::{Matrix2, Matrix3, Quaternion, UnitQuaternion, Vector2, Vector3};
 
 /// The prediction's grid step \[s\].
 pub const PREDICTION_STEP_S: f64 = 0.01;
-
-/// How much each limit is tightened along the prediction: the largest amount by
-/// which the true sampled-data closed loop exceeds the prediction's grid values between
-/// two grid points, measured for each design (`design::certificate::predicted`, times
-/// its safety factor) and carried in [`Design::certificate`].
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Tightening {
-    /// Thrust \[N\].
-    pub thrust: f64,
-    /// Torque norm [N m].
-    pub torque: f64,
-    /// Attitude error \[rad\].
-    pub alpha: f64,
-    /// Position (walls, spheres) \[m\].
-    pub position: f64,
-    /// Normalized Lyapunov margin at a checked grid point [-].
-    pub terminal: f64,
-}
 
 /// The prediction stops early at a checked grid point whose normalized Lyapunov
 /// margin ([`terminal_fraction`]) is at least this: from there on the state stays in
