@@ -1,7 +1,8 @@
 //! The disturbance observer (optional, `erg.observer_bandwidth` > 0): an estimate d^ of
 //! the external acceleration on the translational dynamics p'' = g e3 - (T/m) R(q) e3 + d
 //! from the measured velocity and the commanded thrust, fed forward in u of eq. 10
-//! (`control::cascade_yaw_ff`: u = m (kp (p - w) + kd p' + g e3 + d^)).
+//! (`control::cascade_yaw_ff`: u = m (kp (p - w) + kd p' + g e3 + d^_f), d^_f the filtered
+//! estimate below).
 //!
 //! First-order observer of bandwidth L [rad/s] without differentiating the velocity:
 //! d^ = z + L v, z' = -L z - L (L v + a_m), a_m = g e3 - (T/m) R(q) e3 the modelled
@@ -23,8 +24,8 @@
 //! Guarantees (README "Disturbance observer"): with d^ = d the outer loop is the
 //! nominal one, so the paper's margins hold again; what is left is the estimation error
 //! d - d^_f (transients of the filters, the sensor noise left by the output filter,
-//! motor lag), which is what the
-//! robust margin must cover (`disturbance_accel_max` bounds |d - d^|).
+//! motor lag), which is what the robust margin must cover (`disturbance_accel_max`
+//! bounds |d - d^_f|).
 //!
 //! # Example
 //!
