@@ -115,7 +115,10 @@ impl MismatchSpec {
 }
 
 /// One `[[faults]]` entry: rotor `rotor`'s efficiency (thrust and reaction torque)
-/// drops to `efficiency` at time `t`.
+/// drops to `efficiency` at time `t` (linearly from 1 over `ramp_s` when that is > 0).
+/// `reported`: the flight controller is told the true efficiency from `t` on (a
+/// reported failure, PX4's failure injection with a report); silent otherwise (the
+/// default: only an online health estimate can find it).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FaultSpec {
@@ -126,6 +129,45 @@ pub struct FaultSpec {
     /// Time of the fault \[s\] (>= 0).
     #[serde(default)]
     pub t: f64,
+    /// Duration of a linear degradation from 1 to `efficiency` starting at `t` \[s\]
+    /// (0: a step).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub ramp_s: f64,
+    /// The controller is told the rotor's true efficiency.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub reported: bool,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+impl FaultSpec {
+    /// A silent step fault.
+    pub fn step(rotor: usize, efficiency: f64, t: f64) -> Self {
+        FaultSpec {
+            rotor,
+            efficiency,
+            t,
+            ramp_s: 0.0,
+            reported: false,
+        }
+    }
+
+    /// The efficiency this fault gives its rotor at time t (1 before `t`).
+    pub fn efficiency_at(&self, t: f64) -> f64 {
+        if t < self.t {
+            1.0
+        } else if self.ramp_s > 0.0 && t < self.t + self.ramp_s {
+            1.0 + (self.efficiency - 1.0) * ((t - self.t) / self.ramp_s)
+        } else {
+            self.efficiency
+        }
+    }
 }
 
 fn default_seed() -> u64 {
@@ -257,7 +299,8 @@ impl FaultSpec {
                 "must lie in [0, 1]",
             ));
         }
-        non_negative(format!("faults[{i}].t"), self.t)
+        non_negative(format!("faults[{i}].t"), self.t)?;
+        non_negative(format!("faults[{i}].ramp_s"), self.ramp_s)
     }
 }
 
@@ -298,11 +341,7 @@ mod tests {
 
     #[test]
     fn bad_values_name_field_value_and_rule() {
-        let f = FaultSpec {
-            rotor: 5,
-            efficiency: 0.7,
-            t: 1.0,
-        };
+        let f = FaultSpec::step(5, 0.7, 1.0);
         let e = f.validate(0).unwrap_err().to_string();
         assert!(e.contains("faults[0].rotor") && e.contains("= 5") && e.contains("1 to 4"));
         let s = SensingSpec {

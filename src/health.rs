@@ -166,6 +166,16 @@ impl HealthEstimator {
     /// The measured state x at the end of a sample of length dt over which the rotors
     /// were commanded the forces `f_cmd` \[N\] (the allocation's output).
     pub fn update(&mut self, x: &State, f_cmd: &[f64; 4], dt: f64) {
+        self.update_in_wind(x, f_cmd, dt, &Vector3::zeros());
+    }
+
+    /// [`update`](Self::update) with the drag model's airspeed v - `wind` (world frame
+    /// [m/s], an estimate the controller has, e.g. from its disturbance observer; zero
+    /// wind is `update` bit for bit). The rotor drag's yaw moment -k_d sum_i w_i r_i x
+    /// v_air depends on the airspeed once the rotor speeds differ (after a fault is
+    /// handled): in 8 m/s wind ~0.08 N m, 1.2 N of a rotor's delivered force through
+    /// A^-1's yaw row, if the wind is left out.
+    pub fn update_in_wind(&mut self, x: &State, f_cmd: &[f64; 4], dt: f64, wind: &Vector3<f64>) {
         if !(dt.is_finite() && dt > 0.0) {
             return;
         }
@@ -205,7 +215,12 @@ impl HealthEstimator {
         // -c_D |v| v along b3 (SPEC section 12)
         let cfg = &self.config;
         if cfg.k_d != 0.0 || cfg.c_d.iter().any(|&c| c != 0.0) {
-            let v_body = x0.q.inverse() * (0.5 * (x0.v + x.v));
+            let v_mean = 0.5 * (x0.v + x.v);
+            let v_body = if *wind == Vector3::zeros() {
+                x0.q.inverse() * v_mean
+            } else {
+                x0.q.inverse() * (v_mean - wind)
+            };
             let frame = -v_body.norm() * Vector3::from(cfg.c_d).component_mul(&v_body);
             thrust += frame.z;
             let w_per_u = 1.0 / cfg.k_f.sqrt();
@@ -259,6 +274,21 @@ impl HealthEstimator {
         core::array::from_fn(|i| {
             if self.detected[i].is_some() {
                 self.eta[i]
+            } else {
+                1.0
+            }
+        })
+    }
+
+    /// [`handled`](Self::handled) relative to the healthiest rotor: eta_i / max_j eta_j
+    /// for detected rotors, 1 for the others. What a torque-balancing allocation needs
+    /// when the estimate is biased by a factor common to every rotor (a mass mismatch
+    /// scales every eta alike; the outer loop absorbs a uniform thrust loss).
+    pub fn handled_relative(&self) -> [f64; 4] {
+        let top = self.eta.iter().fold(0.0f64, |m, &e| m.max(e));
+        core::array::from_fn(|i| {
+            if self.detected[i].is_some() && top > 0.0 {
+                (self.eta[i] / top).clamp(ETA_FLOOR, 1.0)
             } else {
                 1.0
             }

@@ -45,6 +45,7 @@ pub mod design;
 pub mod disturbance;
 pub mod erg;
 pub mod error;
+pub mod fault_tolerance;
 pub mod health;
 pub mod model;
 pub mod observer;

@@ -20,6 +20,7 @@
 use crate::disturbance::{FaultSpec, MismatchSpec, SensingSpec, WindSpec};
 use crate::erg::Reference;
 use crate::error::ParamError;
+use crate::fault_tolerance::FaultToleranceSpec;
 use crate::model::{yaw_quaternion, State};
 use crate::params::{DesignChoices, ErgTuning, Gains, Limits, Params, Sphere, Vehicle, Wall};
 use nalgebra::{Matrix3, Vector3};
@@ -71,6 +72,9 @@ pub struct Scenario {
     /// `[[faults]]`: rotor efficiency drops (none by default).
     #[serde(default)]
     pub faults: Vec<FaultSpec>,
+    /// `[fault_tolerance]`: health estimation, integral action, adaptive limits (off).
+    #[serde(default, skip_serializing_if = "FaultToleranceSpec::is_off")]
+    pub fault_tolerance: FaultToleranceSpec,
 }
 
 fn default_tol() -> f64 {
@@ -336,6 +340,7 @@ impl Scenario {
             ));
         }
         crate::disturbance::validate(&self.wind, &self.sensing, &self.mismatch, &self.faults)?;
+        self.fault_tolerance.validate()?;
         Ok(())
     }
 

@@ -328,11 +328,7 @@ fn a_thrust_coefficient_mismatch_and_a_fault_reach_the_quadrotor_plant() {
     // as it did, and the design is untouched
     s.mismatch = MismatchSpec::default();
     let healthy = fly_scenario(&s, &opts).unwrap();
-    s.faults = vec![FaultSpec {
-        rotor: 1,
-        efficiency: 0.7,
-        t: 2.0,
-    }];
+    s.faults = vec![FaultSpec::step(1, 0.7, 2.0)];
     let faulty = fly_scenario(&s, &opts).unwrap();
     assert_eq!(faulty.design, healthy.design);
     let (a, b) = (

@@ -149,15 +149,7 @@ fn settled(f: &Flight, i: usize, target: f64, tol: f64) -> Option<f64> {
 #[test]
 fn rotor_1_at_70_percent_is_estimated_and_detected() {
     let t_fault = 2.0;
-    let f = fly(
-        12.0,
-        vec![FaultSpec {
-            rotor: 1,
-            efficiency: 0.7,
-            t: t_fault,
-        }],
-        None,
-    );
+    let f = fly(12.0, vec![FaultSpec::step(1, 0.7, t_fault)], None);
     let t_conv = settled(&f, 0, 0.7, 0.05).expect("rotor 1 settles at 0.7") - t_fault;
     let t_conv_02 = settled(&f, 0, 0.7, 0.02).expect("rotor 1 settles at 0.7") - t_fault;
     let dev_others = worst_deviation(&f, &[1, 2, 3], 1.0, 0.0);
