@@ -263,6 +263,7 @@ pub fn scenario_guarantees(s: &Scenario, d: &Design) -> Vec<Guarantee> {
             }
         }
     }
+    crate::fault_tolerant::guarantee_rows(s, &mut rows);
     rows
 }
 

@@ -8,6 +8,7 @@ pub mod coverage;
 pub mod disturbance;
 pub mod error;
 pub mod experiments;
+pub mod fault_tolerant;
 pub mod figures;
 pub mod footprint;
 pub mod mpc;

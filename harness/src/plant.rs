@@ -150,6 +150,8 @@ pub struct RotorFlight {
     pub samples: Vec<crate::quad::plant::RotorSample>,
     pub w_min: f64,
     pub w_max: f64,
+    /// The fault-tolerant controller's record (`[fault_tolerance]` on; None otherwise).
+    pub tolerance: Option<crate::fault_tolerant::ToleranceReport>,
 }
 
 impl Flight {
@@ -237,7 +239,20 @@ pub fn fly_designed(
             samples.push(*s);
         }
     };
-    let mut summary = if crate::disturbance::is_nominal(scenario) {
+    let mut tolerance = None;
+    let mut summary = if opts.erg && !scenario.fault_tolerance.is_off() {
+        let (summary, inner, rep) = crate::fault_tolerant::fly_scenario_tolerant(
+            scenario,
+            &design,
+            plant,
+            &mut geometry,
+            opts.plant,
+            on_sample,
+        )?;
+        plant = inner;
+        tolerance = Some(rep);
+        summary
+    } else if crate::disturbance::is_nominal(scenario) {
         sim::fly(
             scenario,
             &design,
@@ -267,6 +282,7 @@ pub fn fly_designed(
             samples: q.take_log(),
             w_min: q.rotors().w_min,
             w_max: q.rotors().w_max,
+            tolerance,
         }),
         _ => None,
     };

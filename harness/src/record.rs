@@ -201,7 +201,9 @@ pub fn write_rotor_csv(path: &Path, samples: &[RotorSample]) -> Result<(), Harne
 /// `summary.json`: the core's `Summary` (SPEC section 8 keys, `wall_clock_s` set), plus
 /// `erg` (bool, false for `--no-erg`), `real_time_factor` and `controller_step_s`,
 /// `plant_step_s`, and `rotor_saturated_samples`, `max_rotor_command_ratio` (the
-/// quadrotor plant's [`crate::quad::plant::RotorStats`]; null on the other plants). JSON has no infinity: a distance with nothing to measure is null.
+/// quadrotor plant's [`crate::quad::plant::RotorStats`]; null on the other plants), and with
+/// `[fault_tolerance]` on: `fault_detected_s`, `limits_in_force` ([t, T_max, tau_max] each
+/// time the ERG's limits changed) and `fault_tolerance` (the whole record). JSON has no infinity: a distance with nothing to measure is null.
 pub fn summary_json(
     flight: &Flight,
     scenario: &uav_erg::scenario::Scenario,
@@ -239,6 +241,15 @@ pub fn summary_json(
             "max_rotor_command_ratio".into(),
             r.map(|s| s.max_command_ratio).into(),
         );
+        // the fault-tolerant controller's record ([fault_tolerance] on)
+        if let Some(t) = flight.rotors.as_ref().and_then(|r| r.tolerance.as_ref()) {
+            m.insert("fault_tolerance".into(), serde_json::to_value(t)?);
+            m.insert("fault_detected_s".into(), t.fault_detected_s.into());
+            m.insert(
+                "limits_in_force".into(),
+                serde_json::to_value(&t.limits_in_force)?,
+            );
+        }
     }
     Ok(v)
 }

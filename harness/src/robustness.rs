@@ -36,7 +36,8 @@ use std::time::Instant;
 use uav_erg::design::Design;
 use uav_erg::disturbance::{FaultSpec, MismatchSpec, SensingSpec, WindSpec};
 use uav_erg::erg::Governor;
-use uav_erg::params::Gains;
+use uav_erg::fault_tolerance::FaultToleranceSpec;
+use uav_erg::params::{Gains, Limits};
 use uav_erg::rng::SplitMix64;
 use uav_erg::scenario::Scenario;
 use uav_erg::sim::{self, BallGeometry, Summary};
@@ -80,6 +81,12 @@ pub struct Class {
     /// The "reached" yaw tolerance \[deg\] (default: the campaign's).
     #[serde(default)]
     pub tolerance_yaw_deg: Option<f64>,
+    /// Every fault's time drawn per case, uniformly in [t0, t1] \[s\] (one draw per case).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fault_time_s: Option<[f64; 2]>,
+    /// The controller's `[fault_tolerance]` (default: off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fault_tolerance: Option<FaultToleranceSpec>,
 }
 
 impl RobustnessFile {
@@ -154,6 +161,17 @@ impl RobustnessFile {
             if c.gains.is_some() {
                 s.params().validated().map_err(in_class)?;
             }
+            if let Some([t0, t1]) = c.fault_time_s {
+                if !(t0.is_finite() && t1.is_finite() && 0.0 <= t0 && t0 <= t1) {
+                    return Err(in_class(ParamError::Invalid {
+                        field: "fault_time_s".into(),
+                        value: format!("[{t0}, {t1}]"),
+                        rule: "must be [t0, t1] with 0 <= t0 <= t1 [s]",
+                    })
+                    .into());
+                }
+            }
+            s.fault_tolerance.validate().map_err(in_class)?;
             uav_erg::disturbance::validate(&s.wind, &s.sensing, &s.mismatch, &s.faults)
                 .map_err(in_class)?;
         }
@@ -183,6 +201,13 @@ pub fn apply(s: &Scenario, c: &Class, heading: f64, seed: u64) -> Scenario {
     });
     s.mismatch = c.mismatch.unwrap_or_default();
     s.faults = c.faults.clone();
+    if let Some([t0, t1]) = c.fault_time_s {
+        let t = SplitMix64::new(seed ^ 0xFA_0175).range(t0, t1);
+        for f in &mut s.faults {
+            f.t = t;
+        }
+    }
+    s.fault_tolerance = c.fault_tolerance.unwrap_or_default();
     if let Some(g) = c.gains {
         s.gains = g;
     }
@@ -207,6 +232,13 @@ pub struct Run {
     pub min_obstacle_distance_m: f64,
     pub violations: sim::Violations,
     pub rotor_saturated_samples: u64,
+    /// Time from the first fault to its detection (or report) \[s\] (None: no fault or
+    /// not detected; fault-tolerant classes only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detection_delay_s: Option<f64>,
+    /// A detection before any fault or of a rotor without a fault.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub false_detection: bool,
 }
 
 /// Fly scenario `s` (already with the class applied) with `design` on `plant`.
@@ -218,7 +250,45 @@ fn fly_case(s: &Scenario, design: &Design, plant: PlantKind) -> Result<Run, Harn
         disturbance::mismatch::keep_nominal_mixer(q, s)?;
     }
     let mut geo = BallGeometry::for_scenario(s);
-    let (sum, p): (Summary, AnyPlant) = if disturbance::is_nominal(s) {
+    let mut detection = (None, false);
+    let (sum, p): (Summary, AnyPlant) = if !s.fault_tolerance.is_off() {
+        if plant != PlantKind::Quadrotor {
+            return Err(HarnessError::Plant {
+                plant: plant.name(),
+                reason: "[fault_tolerance] needs --plant quadrotor".into(),
+            });
+        }
+        let grid = if s.fault_tolerance.adaptive_limits {
+            let params = untold(s);
+            let alloc = crate::fault_tolerant::controller_allocator(s)?;
+            Some(crate::fault_tolerant::LimitGrid::new(
+                &alloc,
+                &params,
+                |p| {
+                    let base =
+                        base_design_with(&p.gains, p.erg.disturbance_accel_max, Some(p.limits))
+                            .ok_or_else(|| HarnessError::Plant {
+                                plant: "quadrotor",
+                                reason: format!("no design at the limits {:?}", p.limits),
+                            })?;
+                    Ok(base.with_constraints(p)?)
+                },
+            ))
+        } else {
+            None
+        };
+        let (sum, p, rep) = crate::fault_tolerant::fly_tolerant(
+            s,
+            design,
+            p,
+            &mut geo,
+            grid.as_ref(),
+            plant.name(),
+            |_| {},
+        )?;
+        detection = detection_of(s, &rep);
+        (sum, p)
+    } else if disturbance::is_nominal(s) {
         let sum = sim::fly(s, design, &mut p, &mut geo, true, plant.name(), |_| {})?;
         (sum, p)
     } else {
@@ -235,7 +305,33 @@ fn fly_case(s: &Scenario, design: &Design, plant: PlantKind) -> Result<Run, Harn
         min_obstacle_distance_m: sum.min_obstacle_distance_m,
         violations: sum.violations,
         rotor_saturated_samples,
+        detection_delay_s: detection.0,
+        false_detection: detection.1,
     })
+}
+
+/// (time from the first fault to its detection, whether something was detected that is
+/// not a fault: before any fault, or a rotor without one).
+fn detection_of(s: &Scenario, rep: &crate::fault_tolerant::ToleranceReport) -> (Option<f64>, bool) {
+    let faults = crate::disturbance::fault::Faults(s.faults.clone());
+    let first = faults.first_time();
+    let mut false_detection = false;
+    for (i, d) in rep.detected_s.iter().enumerate() {
+        if let Some(t) = d {
+            let own = s
+                .faults
+                .iter()
+                .filter(|f| f.rotor == i + 1)
+                .map(|f| f.t)
+                .reduce(f64::min);
+            false_detection |= own.is_none_or(|t_f| *t < t_f);
+        }
+    }
+    let delay = match (first, rep.fault_detected_s) {
+        (Some(t_f), Some(t)) if t >= t_f => Some(t - t_f),
+        _ => None,
+    };
+    (delay, false_detection)
 }
 
 /// The case's parameters with the design told of no sensing noise: the campaign measures
@@ -264,9 +360,18 @@ fn margin_design(s: &Scenario, d_max: f64, bw: f64) -> Option<Design> {
 /// per process, gains and d_max (the offline steps are the slow part; each case then
 /// only swaps its walls and spheres in, `Design::with_constraints`).
 fn base_design(gains: &Gains, d_max: f64) -> Option<Design> {
-    type Key = [u64; 5];
+    base_design_with(gains, d_max, None)
+}
+
+/// [`base_design`] with the limits replaced (None: the paper's).
+fn base_design_with(gains: &Gains, d_max: f64, limits: Option<Limits>) -> Option<Design> {
+    type Key = [u64; 8];
     static CACHE: OnceLock<std::sync::Mutex<Vec<(Key, Design)>>> = OnceLock::new();
-    let key = [gains.kp, gains.kd, gains.hp, gains.hd, d_max].map(f64::to_bits);
+    let l = limits.map_or([f64::NAN; 3], |l| [l.t_max, l.tau_max, l.dalpha]);
+    let key = [
+        gains.kp, gains.kd, gains.hp, gains.hd, d_max, l[0], l[1], l[2],
+    ]
+    .map(f64::to_bits);
     let cache = CACHE.get_or_init(Default::default);
     if let Some((_, d)) = cache.lock().ok()?.iter().find(|(k, _)| *k == key) {
         return Some(d.clone());
@@ -274,6 +379,9 @@ fn base_design(gains: &Gains, d_max: f64) -> Option<Design> {
     let mut p = Scenario::paper().params();
     p.gains = *gains;
     p.erg.disturbance_accel_max = d_max;
+    if let Some(l) = limits {
+        p.limits = l;
+    }
     let d = Design::new(&p).ok()?;
     cache.lock().ok()?.push((key, d.clone()));
     Some(d)
@@ -377,14 +485,36 @@ pub struct Stats {
     pub reached_fraction: f64,
     pub time_to_goal_p50_s: Option<f64>,
     pub time_to_goal_p90_s: Option<f64>,
+    /// Fault-tolerant classes: cases whose fault was detected (or reported), the time
+    /// from the fault to that p50 / p90 \[s\], and cases with a false detection.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub detection: Option<Detection>,
 }
 
-fn stats<'a>(runs: impl Iterator<Item = &'a Run>) -> Stats {
+/// Fault detection over a class's cases.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Detection {
+    pub detected_cases: u64,
+    pub delay_p50_s: Option<f64>,
+    pub delay_p90_s: Option<f64>,
+    pub false_detection_cases: u64,
+}
+
+/// The p-quantile (nearest rank) of sorted values.
+fn quantile(sorted: &[f64], f: f64) -> Option<f64> {
+    (!sorted.is_empty())
+        .then(|| sorted[((f * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1])
+}
+
+fn stats<'a>(runs: impl Iterator<Item = &'a Run>, tolerant: bool) -> Stats {
     let (mut vs, mut vc) = (Kinds::default(), Kinds::default());
     let (mut ww, mut ws) = (f64::INFINITY, f64::INFINITY);
     let (mut n, mut reached, mut sat) = (0u64, 0u64, 0u64);
     let mut ttg = Vec::new();
+    let (mut delays, mut false_det) = (Vec::new(), 0u64);
     for r in runs {
+        delays.extend(r.detection_delay_s);
+        false_det += u64::from(r.false_detection);
         n += 1;
         let v = &r.violations;
         for (s, c, x) in [
@@ -406,10 +536,8 @@ fn stats<'a>(runs: impl Iterator<Item = &'a Run>) -> Stats {
         }
     }
     ttg.sort_by(f64::total_cmp);
-    let q = |f: f64| {
-        (!ttg.is_empty())
-            .then(|| ttg[((f * ttg.len() as f64).ceil() as usize).clamp(1, ttg.len()) - 1])
-    };
+    delays.sort_by(f64::total_cmp);
+    let q = |f: f64| quantile(&ttg, f);
     Stats {
         cases: n,
         violating_samples: vs,
@@ -420,6 +548,12 @@ fn stats<'a>(runs: impl Iterator<Item = &'a Run>) -> Stats {
         reached_fraction: reached as f64 / n.max(1) as f64,
         time_to_goal_p50_s: q(0.5),
         time_to_goal_p90_s: q(0.9),
+        detection: tolerant.then(|| Detection {
+            detected_cases: delays.len() as u64,
+            delay_p50_s: quantile(&delays, 0.5),
+            delay_p90_s: quantile(&delays, 0.9),
+            false_detection_cases: false_det,
+        }),
     }
 }
 
@@ -581,8 +715,11 @@ pub fn merge(
         classes.push(ClassReport {
             name: c.name.clone(),
             class: c.clone(),
-            without_margin: stats(rs.iter().map(|r| &r.without)),
-            with_margin: stats(rs.iter().filter_map(|r| r.with.as_ref())),
+            without_margin: stats(rs.iter().map(|r| &r.without), c.fault_tolerance.is_some()),
+            with_margin: stats(
+                rs.iter().filter_map(|r| r.with.as_ref()),
+                c.fault_tolerance.is_some(),
+            ),
             margin_inadmissible: rs.iter().filter(|r| r.with.is_none()).count() as u64,
         });
     }
@@ -627,6 +764,30 @@ pub fn table(r: &Report) -> String {
                 f(st.time_to_goal_p50_s),
                 f(st.time_to_goal_p90_s),
             );
+        }
+    }
+    let tolerant: Vec<_> = r
+        .classes
+        .iter()
+        .filter(|c| c.class.fault_tolerance.is_some())
+        .collect();
+    if !tolerant.is_empty() {
+        s += "\nFault detection (fault-tolerant classes: time from the fault to its detection or report):\n\n| class | margin | cases with a fault detected | detection p50 / p90 [s] | false detections |\n|---|---|---|---|---|\n";
+        for c in tolerant {
+            for (label, st) in [("off", &c.without_margin), ("on", &c.with_margin)] {
+                if let Some(d) = &st.detection {
+                    s += &format!(
+                        "| {} | {} | {} of {} | {} / {} | {} |\n",
+                        c.name,
+                        label,
+                        d.detected_cases,
+                        st.cases,
+                        d.delay_p50_s.map_or("-".to_string(), |v| format!("{v:.3}")),
+                        d.delay_p90_s.map_or("-".to_string(), |v| format!("{v:.3}")),
+                        d.false_detection_cases
+                    );
+                }
+            }
         }
     }
     s

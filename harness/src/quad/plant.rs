@@ -64,6 +64,11 @@ pub struct QuadrotorPlant {
     pub wind: Vector3<f64>,
     /// Rotor efficiencies (thrust and reaction torque factor, 1 = healthy).
     pub efficiency: [f64; 4],
+    /// The health the flight controller's allocation assumes (1 = healthy: the mixer
+    /// of healthy rotors, bit for bit; `crate::fault_tolerant` sets it).
+    pub health: [f64; 4],
+    /// The last allocation's rotor commands \[N\] and whether it saturated.
+    last_command: ([f64; 4], bool),
     stats: RotorStats,
     log: Option<Vec<RotorSample>>,
     /// The last physics step's forces (for tests).
@@ -109,6 +114,8 @@ impl QuadrotorPlant {
             motor,
             wind: Vector3::zeros(),
             efficiency: [1.0; 4],
+            health: [1.0; 4],
+            last_command: ([0.0; 4], false),
             stats: RotorStats::default(),
             log: None,
             last_forces: None,
@@ -216,9 +223,17 @@ impl QuadrotorPlant {
         self.last_forces = Some(forces);
     }
 
-    /// The mixer's allocation of a command (what `advance` does first).
+    /// The mixer's allocation of a command at the assumed [`health`](Self::health)
+    /// (what `advance` does first).
     pub fn allocate(&self, cmd: &Command) -> Allocation {
-        self.mixer.allocate(cmd.thrust, &cmd.torque)
+        self.mixer
+            .allocate_with_health(cmd.thrust, &cmd.torque, &self.health)
+    }
+
+    /// The rotor thrusts the last controller sample commanded \[N\] and whether its
+    /// allocation saturated (zeros before the first sample).
+    pub fn last_command(&self) -> ([f64; 4], bool) {
+        self.last_command
     }
 }
 
@@ -229,6 +244,7 @@ impl Plant for QuadrotorPlant {
 
     fn advance(&mut self, cmd: &Command, dt: f64) {
         let a = self.allocate(cmd);
+        self.last_command = (a.f, a.saturated);
         let r = self.controller_rotors.as_ref().unwrap_or(&self.rotors);
         let w_cmd = a.f.map(|f| r.speed_of(f));
         let ratio = a
