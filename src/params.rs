@@ -130,6 +130,25 @@ pub struct ErgTuning {
     /// external acceleration is fed forward in u of eq. 10.
     #[serde(default)]
     pub observer_bandwidth: f64,
+    /// How the governor moves (w, theta) (`erg.step_rule`): the paper's Euler step of the
+    /// navigation field scaled by Delta_w (default), or the verified jump
+    /// (`crate::erg::fast`, trajectory margins only).
+    #[serde(default)]
+    pub step_rule: StepRule,
+}
+
+/// How the governor moves the applied reference (scenario `erg.step_rule`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepRule {
+    /// w' = Delta_w rho_w, theta' = Delta_theta rho_theta (eq. 29), one Euler step per
+    /// sample.
+    #[default]
+    Field,
+    /// Every `crate::erg::fast::JUMP_EVERY` samples, (w, theta) jumps as far along the
+    /// navigation field's flow as a trajectory-margin prediction verifies (bisection);
+    /// held in between. Requires `dsm = "trajectory"`.
+    VerifiedJump,
 }
 
 /// The kind of dynamic safety margin (scenario `erg.dsm`, FMU `dsm` 0/1).
@@ -297,6 +316,7 @@ impl ErgTuning {
             kappa_terminal: default_kappa_terminal(),
             disturbance_accel_max: 0.0,
             observer_bandwidth: 0.0,
+            step_rule: StepRule::Field,
         }
     }
 }
@@ -438,6 +458,13 @@ impl Params {
                 "observer_bandwidth",
                 e.observer_bandwidth,
                 "L erg_step must be at most 0.5 (the observer must be slower than the sampling)",
+            ));
+        }
+        if e.step_rule == StepRule::VerifiedJump && e.dsm != Dsm::Trajectory {
+            return Err(ParamError::invalid(
+                "step_rule",
+                "verified_jump",
+                "the verified jump verifies each jump with the trajectory margins' prediction: use dsm = \"trajectory\"",
             ));
         }
         if e.dsm == Dsm::Trajectory && e.disturbance_accel_max > 0.0 {

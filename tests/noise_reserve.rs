@@ -298,7 +298,11 @@ fn the_reserves_are_zero_without_noise_and_grow_with_it() {
     };
     let c = Design::new(&p).unwrap();
     assert!(!c.certificate.noise.applied);
-    assert!(c.certificate.noise.torque >= p.limits.tau_max, "{:?}", c.certificate.noise);
+    assert!(
+        c.certificate.noise.torque >= p.limits.tau_max,
+        "{:?}",
+        c.certificate.noise
+    );
     assert_eq!(c.dalpha_enforced(), exact.dalpha_enforced());
     for k in [
         "sensing_noise",
@@ -405,5 +409,8 @@ fn the_impulse_l1_bounds_a_colored_inputs_deviation() {
             assert!(rms <= l1, "kp {kp} kd {kd} rho {rho}: rms {rms} > l1 {l1}");
         }
     }
-    assert!(worst_constant > 0.8, "worst constant-input ratio {worst_constant}");
+    assert!(
+        worst_constant > 0.8,
+        "worst constant-input ratio {worst_constant}"
+    );
 }

@@ -34,7 +34,10 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// Run the CLI; its stderr when it refuses (a plant that cannot fly a scenario's
@@ -120,7 +123,16 @@ fn measure() -> BTreeMap<String, String> {
         let out = dir.join(format!("campaign-{dsm}"));
         let n = cases.to_string();
         run(
-            &["campaign", "--cases", &n, "--seed", "1", "--dsm", dsm, "--no-progress"],
+            &[
+                "campaign",
+                "--cases",
+                &n,
+                "--seed",
+                "1",
+                "--dsm",
+                dsm,
+                "--no-progress",
+            ],
             &out,
         )
         .unwrap();

@@ -306,7 +306,10 @@ fn declared_residuals_add_up_against_d_max() {
             r["numbers"]["residual_estimate_total"].as_f64().unwrap(),
         );
         let d_max = r["numbers"]["d_max"].as_f64().unwrap();
-        assert!(own < d_max && total > d_max, "{c}: {own} {total} (d_max {d_max})");
+        assert!(
+            own < d_max && total > d_max,
+            "{c}: {own} {total} (d_max {d_max})"
+        );
         assert_eq!(r["status"], "not_covered", "{c}");
     }
 }

@@ -49,7 +49,9 @@ use super::Design;
 use crate::error::ParamError;
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
-use crate::params::{DesignChoices, Dsm, ErgTuning, Gains, Limits, Params, Sphere, Vehicle, Wall};
+use crate::params::{
+    DesignChoices, Dsm, ErgTuning, Gains, Limits, Params, Sphere, StepRule, Vehicle, Wall,
+};
 use core::fmt::Write as _;
 use nalgebra::{Matrix2, Matrix3, Vector3};
 use thiserror::Error;
@@ -129,7 +131,8 @@ pub struct DesignData {
     pub noise_sigma_v: f64,
     pub noise_sigma_attitude: f64,
     pub noise_sigma_omega: f64,
-    /// The kind of dynamic safety margins: 0 Lyapunov, 1 trajectory ([`Dsm`]), and the
+    /// The kind of dynamic safety margins: 0 Lyapunov, 1 trajectory ([`Dsm`]), 2
+    /// trajectory with the verified jump ([`StepRule::VerifiedJump`]), and the
     /// trajectory margins' horizon (s) and terminal kappa.
     pub dsm: f64,
     pub horizon_s: f64,
@@ -391,9 +394,10 @@ impl DesignData {
             noise_sigma_v: p.noise.sigma_v,
             noise_sigma_attitude: p.noise.sigma_attitude,
             noise_sigma_omega: p.noise.sigma_omega,
-            dsm: match e.dsm {
-                Dsm::Lyapunov => 0.0,
-                Dsm::Trajectory => 1.0,
+            dsm: match (e.dsm, e.step_rule) {
+                (Dsm::Lyapunov, _) => 0.0,
+                (Dsm::Trajectory, StepRule::Field) => 1.0,
+                (Dsm::Trajectory, StepRule::VerifiedJump) => 2.0,
             },
             horizon_s: e.horizon_s,
             kappa_terminal: e.kappa_terminal,
@@ -456,15 +460,17 @@ impl DesignData {
                 "unused wall and sphere slots must be zero",
             ));
         }
-        let dsm = if self.dsm == 0.0 {
-            Dsm::Lyapunov
+        let (dsm, step_rule) = if self.dsm == 0.0 {
+            (Dsm::Lyapunov, StepRule::Field)
         } else if self.dsm == 1.0 {
-            Dsm::Trajectory
+            (Dsm::Trajectory, StepRule::Field)
+        } else if self.dsm == 2.0 {
+            (Dsm::Trajectory, StepRule::VerifiedJump)
         } else {
             return Err(ParamError::invalid(
                 "dsm",
                 self.dsm,
-                "must be 0 (Lyapunov) or 1 (trajectory)",
+                "must be 0 (Lyapunov), 1 (trajectory) or 2 (trajectory, verified jump)",
             ));
         };
         let m3 = |a: &[f64; 9]| Matrix3::from_fn(|i, k| a[3 * i + k]);
@@ -510,6 +516,7 @@ impl DesignData {
                 dsm,
                 horizon_s: self.horizon_s,
                 kappa_terminal: self.kappa_terminal,
+                step_rule,
             },
             walls: self.walls[..nw]
                 .iter()

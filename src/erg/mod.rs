@@ -22,6 +22,7 @@
 //! and [`trajectory`] (along the predicted closed loop, with the Lyapunov set as
 //! terminal condition), selected by `erg.dsm` ([`Dsm`]).
 
+pub mod fast;
 pub mod lyapunov;
 pub mod trajectory;
 
@@ -34,6 +35,7 @@ use crate::model::{wrap_angle, yaw_of, yaw_quaternion, State};
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
 pub use crate::params::Dsm;
+use crate::params::StepRule;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// The guidance reference (r, phi).
@@ -186,6 +188,8 @@ pub struct Governor {
     pub theta: f64,
     yaw: (f64, UnitQuaternion<f64>),
     verified: (Vector3<f64>, f64),
+    /// The verified jump's state ([`fast`]; unused by the Euler step).
+    jump: fast::Jump,
 }
 
 /// Equal applied references (the yaw cache and the verified reference are not part of
@@ -205,6 +209,7 @@ impl Governor {
             theta,
             yaw: (theta, yaw_quaternion(theta)),
             verified: (w, theta),
+            jump: fast::Jump::default(),
         }
     }
 
@@ -290,6 +295,9 @@ impl Governor {
     ) -> StepOutput {
         let out = match design.params.erg.dsm {
             Dsm::Lyapunov => self.output_with(design, x, a_ff),
+            Dsm::Trajectory if design.params.erg.step_rule == StepRule::VerifiedJump => {
+                return fast::step(self, design, x, reference); // moves (w, theta) itself
+            }
             Dsm::Trajectory => self.output_verified(design, x),
         };
         self.integrate(design, &out, reference);

@@ -265,6 +265,7 @@ pub fn params_from(v: &Values) -> Params {
             },
             horizon_s: v[R::HORIZON_S],
             kappa_terminal: v[R::KAPPA_TERMINAL],
+            step_rule: Default::default(),
         },
         walls: (0..n_walls)
             .map(|k| Wall {

@@ -33,7 +33,7 @@ use std::time::Instant;
 use uav_erg::design::Design;
 use uav_erg::erg::{Governor as Erg, Navigator, Reference, StepOutput};
 use uav_erg::model::{IdealPlant, State};
-use uav_erg::params::{Dsm, ErgTuning};
+use uav_erg::params::{Dsm, ErgTuning, StepRule};
 use uav_erg::scenario::Scenario;
 use uav_erg::sim::{fly_with, BallGeometry, Sample, Summary};
 
@@ -42,14 +42,17 @@ use uav_erg::sim::{fly_with, BallGeometry, Sample, Summary};
 pub enum GovernorKind {
     ErgLyapunov,
     ErgTrajectory,
+    /// The trajectory margins with the verified jump (`uav_erg::erg::fast`).
+    ErgFast,
     Mpc,
     Cbf,
 }
 
 impl GovernorKind {
-    pub const ALL: [GovernorKind; 4] = [
+    pub const ALL: [GovernorKind; 5] = [
         GovernorKind::ErgLyapunov,
         GovernorKind::ErgTrajectory,
+        GovernorKind::ErgFast,
         GovernorKind::Mpc,
         GovernorKind::Cbf,
     ];
@@ -59,6 +62,7 @@ impl GovernorKind {
         match self {
             GovernorKind::ErgLyapunov => "erg-lyapunov",
             GovernorKind::ErgTrajectory => "erg-trajectory",
+            GovernorKind::ErgFast => "erg-fast",
             GovernorKind::Mpc => "mpc",
             GovernorKind::Cbf => "cbf",
         }
@@ -69,6 +73,7 @@ impl GovernorKind {
         match self {
             GovernorKind::ErgLyapunov => erg_name(Dsm::Lyapunov),
             GovernorKind::ErgTrajectory => erg_name(Dsm::Trajectory),
+            GovernorKind::ErgFast => "ERG (verified jump)",
             GovernorKind::Mpc => "MPC-RG",
             GovernorKind::Cbf => "CBF-QP",
         }
@@ -78,6 +83,7 @@ impl GovernorKind {
         match self {
             GovernorKind::ErgLyapunov => ERG_C,
             GovernorKind::ErgTrajectory => TRAJ_C,
+            GovernorKind::ErgFast => FAST_C,
             GovernorKind::Mpc => MPC_C,
             GovernorKind::Cbf => CBF_C,
         }
@@ -85,7 +91,7 @@ impl GovernorKind {
 }
 
 /// The accepted `--governors` names, comma separated (for messages).
-pub const ACCEPTED_GOVERNORS: &str = "erg-lyapunov, erg-trajectory, mpc, cbf";
+pub const ACCEPTED_GOVERNORS: &str = "erg-lyapunov, erg-trajectory, erg-fast, mpc, cbf";
 
 /// An ordered list of governors without repeats.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -307,6 +313,14 @@ pub fn with_dsm(s: &Scenario, dsm: Dsm) -> Scenario {
     out
 }
 
+/// `s` flown with the trajectory margins ([`with_dsm`]) and the verified jump
+/// (`erg.step_rule = "verified_jump"`, `uav_erg::erg::fast`).
+pub fn with_fast(s: &Scenario) -> Scenario {
+    let mut out = with_dsm(s, Dsm::Trajectory);
+    out.erg.step_rule = StepRule::VerifiedJump;
+    out
+}
+
 /// The name of a governor row.
 pub fn erg_name(dsm: Dsm) -> &'static str {
     match dsm {
@@ -354,7 +368,12 @@ impl CompareConfig {
 pub fn row(s: &Scenario, kind: GovernorKind, cfg: &CompareConfig) -> Result<Row, HarnessError> {
     let sd = match kind {
         GovernorKind::ErgLyapunov => with_dsm(s, Dsm::Lyapunov),
-        GovernorKind::ErgTrajectory => with_dsm(s, Dsm::Trajectory),
+        GovernorKind::ErgTrajectory => {
+            let mut out = with_dsm(s, Dsm::Trajectory);
+            out.erg.step_rule = StepRule::Field;
+            out
+        }
+        GovernorKind::ErgFast => with_fast(s),
         GovernorKind::Mpc | GovernorKind::Cbf => s.clone(),
     };
     let design = Design::new(&sd.params())?;
@@ -380,7 +399,7 @@ pub fn row(s: &Scenario, kind: GovernorKind, cfg: &CompareConfig) -> Result<Row,
         )
     };
     let (summary, cost, mpc_stats, cbf_stats) = match kind {
-        GovernorKind::ErgLyapunov | GovernorKind::ErgTrajectory => {
+        GovernorKind::ErgLyapunov | GovernorKind::ErgTrajectory | GovernorKind::ErgFast => {
             let mut nav = Timed::new(Erg::new(&design, &x0, None)?, |_| false);
             let sum = fly(&mut nav)?;
             (sum, nav.cost(), None, None)
@@ -487,6 +506,7 @@ pub fn table(rows: &[Row]) -> String {
 
 const ERG_C: RGBColor = RGBColor(31, 119, 180);
 const TRAJ_C: RGBColor = RGBColor(44, 160, 44);
+const FAST_C: RGBColor = RGBColor(148, 103, 189);
 const MPC_C: RGBColor = RGBColor(230, 110, 0);
 const CBF_C: RGBColor = RGBColor(148, 60, 190);
 const OBST: RGBColor = RGBColor(200, 200, 200);

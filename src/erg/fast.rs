@@ -1,0 +1,191 @@
+//! The verified jump (`erg.step_rule = "verified_jump"`, trajectory margins only): a
+//! governor that moves the applied reference (w, theta) as far along the navigation
+//! field as the trajectory margins verify, instead of the Euler step Delta_w rho_w.
+//!
+//! Every [`JUMP_EVERY`] samples (the first one included) the governor tries a
+//! candidate (w', theta'): w' = the flow of the navigation field rho_w (eq. 31a, 50,
+//! 53-55, unchanged) from w for a pseudo-time lambda tau_hi, theta' = theta + lambda
+//! psi_hi toward phi. The candidate is *verified* at the current state x if every slack
+//! of its trajectory-margin prediction from x ([`super::trajectory::slacks`]: the
+//! design's per-design tightening and the Lyapunov terminal set) is non-negative,
+//! exactly the test the trajectory margins apply to their own moved reference. lambda =
+//! 1 is tried first; if it fails, [`BISECTIONS`] bisection steps keep the largest
+//! verified lambda found (lambda = 0, the current reference, is the fallback). The
+//! accepted reference is applied from this sample on and held until the next jump
+//! sample; tau_hi and psi_hi grow by [`GROWTH`] from the last accepted step (from
+//! [`FLOW_MIN`], [`YAW_MIN`]), capped at [`FLOW_MAX`] and at the remaining yaw.
+//!
+//! Safety (nominal model, the trajectory margins' argument): every reference applied is
+//! verified at the state where it was first applied (the initial one by
+//! [`Governor::new`]'s check, each jump by its prediction), and the closed loop with a
+//! verified reference held keeps every constraint for all time: on the horizon by the
+//! prediction within its tightening, after it inside the Lyapunov margins' invariant
+//! set (Theorem 1, eq. 45-52). Holding it between jumps needs no check: the state stays
+//! on that verified prediction. A failed candidate is never applied. What the jump adds
+//! to the trajectory margins' own use of the predictor is the kind of (x, w) pairs
+//! predicted: any accepted error state, not only those the Euler step reaches; the
+//! tightening is sampled for this design on boundary states of the accepted set in
+//! random directions (`design::certificate::predicted`), which covers these pairs as a
+//! sample, not as a theorem; `tests/fast.rs` flies the true closed loop from sampled
+//! accepted jumps with the reference held and finds no violation.
+//!
+//! Cost: the samples between jumps evaluate the cascade and the Lyapunov functions only
+//! (as the Lyapunov ERG); a jump sample costs one prediction (lambda = 1 verified) or
+//! 1 + [`BISECTIONS`], each early-stopped as the trajectory margins' are. Once the flow
+//! from w moves it less than [`SETTLED_M`] and theta is at phi, no prediction is made.
+
+use super::{lyapunov, rho_w, trajectory, Active, Governor, Margins, Reference, StepOutput};
+use crate::control::cascade_yaw;
+use crate::design::Design;
+use crate::model::{wrap_angle, yaw_quaternion, State};
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
+use nalgebra::Vector3;
+
+/// Samples between two jump attempts (the reference is held in between).
+pub const JUMP_EVERY: u32 = 10;
+
+/// Bisection steps after a failed lambda = 1 (resolution 2^-BISECTIONS of the try).
+pub const BISECTIONS: usize = 3;
+
+/// Growth of the tried flow length and yaw step over the last accepted ones.
+pub const GROWTH: f64 = 1.5;
+
+/// Largest Euler step of the field's flow [pseudo-s] (also at most half of eta_w).
+pub const FLOW_STEP: f64 = 0.05;
+
+/// Smallest and largest flow length tried per jump [pseudo-s]; away from r* and the
+/// obstacles |rho_w| = 1, so this is the jump length in metres.
+pub const FLOW_MIN: f64 = 0.01;
+pub const FLOW_MAX: f64 = 16.0;
+
+/// Smallest yaw step tried \[rad\].
+pub const YAW_MIN: f64 = 0.005;
+
+/// A candidate that moves w less than this \[m\] (with theta at phi) is not tried.
+pub const SETTLED_M: f64 = 1e-9;
+
+/// The verified jump's own state in the [`Governor`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Jump {
+    /// Samples since the start (the jump samples are k % JUMP_EVERY == 0).
+    k: u32,
+    /// The last accepted flow length [pseudo-s] and |yaw step| \[rad\].
+    tau: f64,
+    yaw: f64,
+    /// The minimum margin of the last tried candidate (reported as `active`).
+    active: Option<Active>,
+}
+
+/// The navigation field's flow from w for the pseudo-time `tau`: n = ceil(tau / step)
+/// equal explicit Euler steps of w' = rho_w(w, r) (step <= FLOW_STEP, <= eta_w / 2, so
+/// that the attraction's linear part near r* is integrated stably).
+pub fn flow(design: &Design, w: &Vector3<f64>, r: &Vector3<f64>, tau: f64) -> Vector3<f64> {
+    let step = FLOW_STEP.min(0.5 * design.params.erg.eta_w);
+    let n = (tau / step).ceil().clamp(1.0, 1e6) as usize;
+    let h = tau / n as f64;
+    let mut w = *w;
+    for _ in 0..n {
+        let f = rho_w(design, &w, r);
+        if !(f.x.is_finite() && f.y.is_finite() && f.z.is_finite()) {
+            break;
+        }
+        w += h * f;
+    }
+    w
+}
+
+/// Is (w, theta) verified at x: every slack of its prediction non-negative? With the
+/// margins (for `active`).
+pub fn verify(design: &Design, x: &State, w: &Vector3<f64>, theta: f64) -> (bool, Margins) {
+    let p = &design.params;
+    let q_theta = yaw_quaternion(theta);
+    let c0 = cascade_yaw(&p.vehicle, &p.gains, x, w, &q_theta);
+    let s = trajectory::slacks(design, x, w, &q_theta, &c0);
+    let (m, ok) = trajectory::margins(design, &s);
+    (ok, m)
+}
+
+/// One jump attempt from the governor's (w, theta) at x: the accepted reference is
+/// written into the governor (unchanged if no candidate is verified).
+fn jump(gov: &mut Governor, design: &Design, x: &State, reference: &Reference) {
+    let r = &reference.r;
+    let dyaw = wrap_angle(reference.phi - gov.theta);
+    let tau_hi = (GROWTH * gov.jump.tau).clamp(FLOW_MIN, FLOW_MAX);
+    let yaw_hi = (GROWTH * gov.jump.yaw).max(YAW_MIN).min(dyaw.abs()) * dyaw.signum();
+    let w_hi = flow(design, &gov.w, r, tau_hi);
+    if (w_hi - gov.w).norm() < SETTLED_M && yaw_hi == 0.0 {
+        return; // at rest at the field's equilibrium: nothing to verify
+    }
+    let (w0, theta0) = (gov.w, gov.theta);
+    let candidate = |lam: f64| {
+        let w = if lam == 1.0 {
+            w_hi
+        } else {
+            flow(design, &w0, r, lam * tau_hi)
+        };
+        (w, wrap_angle(theta0 + lam * yaw_hi))
+    };
+    let (ok, m) = verify(design, x, &w_hi, candidate(1.0).1);
+    gov.jump.active = Some(m.active);
+    let mut best = if ok {
+        Some((1.0, candidate(1.0)))
+    } else {
+        None
+    };
+    if !ok {
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..BISECTIONS {
+            let mid = 0.5 * (lo + hi);
+            let (w, theta) = candidate(mid);
+            if verify(design, x, &w, theta).0 {
+                lo = mid;
+                best = Some((mid, (w, theta)));
+            } else {
+                hi = mid;
+            }
+        }
+    }
+    match best {
+        Some((lam, (w, theta))) => {
+            gov.w = w;
+            gov.theta = theta;
+            if theta.to_bits() != gov.yaw.0.to_bits() {
+                gov.yaw = (theta, yaw_quaternion(theta));
+            }
+            gov.verified = (w, theta);
+            gov.jump.tau = lam * tau_hi;
+            gov.jump.yaw = (lam * yaw_hi).abs();
+        }
+        None => {
+            // nothing verified: keep the reference, try a shorter step next time
+            let shrink = 0.5f64.powi(BISECTIONS as i32 + 1);
+            gov.jump.tau = shrink * tau_hi;
+            gov.jump.yaw = shrink * yaw_hi.abs();
+        }
+    }
+}
+
+/// One sample of the verified jump: a jump attempt on jump samples, then the cascade
+/// for the (held or new) reference. `delta_w` reports the distance w moved this sample
+/// over erg_step, `delta_theta` the same for theta (0 when held).
+pub(super) fn step(
+    gov: &mut Governor,
+    design: &Design,
+    x: &State,
+    reference: &Reference,
+) -> StepOutput {
+    let (w0, theta0) = (gov.w, gov.theta);
+    if gov.jump.k % JUMP_EVERY == 0 {
+        jump(gov, design, x, reference);
+    }
+    gov.jump.k = gov.jump.k.wrapping_add(1);
+    let (c, lyap) = lyapunov::evaluate(design, x, &gov.w, &gov.q_theta());
+    let h = design.params.erg.erg_step;
+    let m = Margins {
+        delta_w: (gov.w - w0).norm() / h,
+        delta_theta: wrap_angle(gov.theta - theta0).abs() / h,
+        active: gov.jump.active.unwrap_or(Active::Terminal),
+    };
+    gov.assemble(c, lyap, m)
+}
