@@ -284,7 +284,8 @@ pub struct CampaignArgs {
     #[arg(long)]
     pub robustness: Option<PathBuf>,
     /// The dynamic safety margins: the paper's Lyapunov ones or the trajectory ones
-    /// (with `scenarios/paper_trajectory.toml`'s tuning).
+    /// (with `scenarios/paper_trajectory.toml`'s tuning), or `fast`: the trajectory ones
+    /// with the verified jump (`erg.step_rule = "verified_jump"`).
     #[arg(long, value_enum, default_value_t = DsmArg::Lyapunov)]
     pub dsm: DsmArg,
     /// After the campaign, fly again with recording on the K cases of smallest
@@ -299,13 +300,15 @@ pub struct CampaignArgs {
 pub enum DsmArg {
     Lyapunov,
     Trajectory,
+    /// The trajectory margins with the verified jump (`uav_erg::erg::fast`).
+    Fast,
 }
 
 impl From<DsmArg> for uav_erg::params::Dsm {
     fn from(a: DsmArg) -> Self {
         match a {
             DsmArg::Lyapunov => uav_erg::params::Dsm::Lyapunov,
-            DsmArg::Trajectory => uav_erg::params::Dsm::Trajectory,
+            DsmArg::Trajectory | DsmArg::Fast => uav_erg::params::Dsm::Trajectory,
         }
     }
 }
@@ -331,11 +334,13 @@ fn campaign(a: &CampaignArgs) -> Result<(), HarnessError> {
         out: a.out.clone(),
         progress: !a.no_progress,
     };
-    let tuning = match uav_erg::params::Dsm::from(a.dsm) {
-        uav_erg::params::Dsm::Lyapunov => None,
-        uav_erg::params::Dsm::Trajectory => {
-            Some(uav_erg::scenario::Scenario::paper_trajectory().erg)
-        }
+    let tuning = match a.dsm {
+        DsmArg::Lyapunov => None,
+        DsmArg::Trajectory => Some(uav_erg::scenario::Scenario::paper_trajectory().erg),
+        DsmArg::Fast => Some(uav_erg::params::ErgTuning {
+            step_rule: uav_erg::params::StepRule::VerifiedJump,
+            ..uav_erg::scenario::Scenario::paper_trajectory().erg
+        }),
     };
     let (lines, agg) = crate::campaign::run_range_tuned(&opts, 0, tuning.as_ref())?;
     crate::campaign::write(&a.out, &lines, &agg)?;

@@ -2,18 +2,27 @@
 //! governor that moves the applied reference (w, theta) as far along the navigation
 //! field as the trajectory margins verify, instead of the Euler step Delta_w rho_w.
 //!
-//! Every [`JUMP_EVERY`] samples (the first one included) the governor tries a
-//! candidate (w', theta'): w' = the flow of the navigation field rho_w (eq. 31a, 50,
-//! 53-55, unchanged) from w for a pseudo-time lambda tau_hi, theta' = theta + lambda
-//! psi_hi toward phi. The candidate is *verified* at the current state x if every slack
-//! of its trajectory-margin prediction from x ([`super::trajectory::slacks`]: the
-//! design's per-design tightening and the Lyapunov terminal set) is non-negative,
-//! exactly the test the trajectory margins apply to their own moved reference. lambda =
-//! 1 is tried first; if it fails, [`BISECTIONS`] bisection steps keep the largest
-//! verified lambda found (lambda = 0, the current reference, is the fallback). The
-//! accepted reference is applied from this sample on and held until the next jump
-//! sample; tau_hi and psi_hi grow by [`GROWTH`] from the last accepted step (from
-//! [`FLOW_MIN`], [`YAW_MIN`]), capped at [`FLOW_MAX`] and at the remaining yaw.
+//! The governor keeps a *carrot* c on the flow of the navigation field rho_w (eq. 31a,
+//! 50, 53-55, unchanged; [`flow`]) and, every [`JUMP_EVERY`] samples (the first one
+//! included), tries candidates (w', theta') in this order, each *verified* at the
+//! current state x if every slack of its trajectory-margin prediction from x
+//! ([`super::trajectory::slacks`]: the design's per-design tightening and the Lyapunov
+//! terminal set) is non-negative, exactly the test the trajectory margins apply to
+//! their own moved reference:
+//! 1. c_hi = the flow from c for the pseudo-time tau_hi, theta + psi_hi toward phi, and
+//!    w' = [`placed`]: the reference for which the PD's acceleration is that of a
+//!    slightly stiffer, critically damped virtual loop toward c_hi
+//!    ([`VIRTUAL_STIFFNESS`], [`VIRTUAL_DAMPING`]; it brakes before the goal instead of
+//!    the PD's overshoot and slow tail);
+//! 2. w' = c_hi with the yaw step, then w' = c_hi with theta held;
+//! 3. [`BISECTIONS`] bisection steps over lambda in (0, 1) with w' = c(lambda tau_hi),
+//!    theta held, keeping the largest verified lambda.
+//!
+//! The first verified candidate is applied from this sample on (c moves to its carrot)
+//! and held until the next jump sample; if none is verified, the current reference is
+//! kept. tau_hi and psi_hi grow by [`GROWTH`] from the last accepted step (from
+//! [`FLOW_MIN`], [`YAW_MIN`]), capped at [`FLOW_MAX`] and at the remaining yaw; the yaw
+//! moves only where it costs the translation nothing (candidates 1-2).
 //!
 //! Safety (nominal model, the trajectory margins' argument): every reference applied is
 //! verified at the state where it was first applied (the initial one by
@@ -65,9 +74,19 @@ pub const YAW_MIN: f64 = 0.005;
 /// A candidate that moves w less than this \[m\] (with theta at phi) is not tried.
 pub const SETTLED_M: f64 = 1e-9;
 
+/// The virtual outer loop the applied reference is placed for: the acceleration
+/// K' (c - p) - D' v toward the carrot c (the field's flow point), K' = VIRTUAL_STIFFNESS
+/// kp, D' = 2 VIRTUAL_DAMPING sqrt(K'): w = c + (K'/kp - 1)(c - p) - (D' - kd)/kp v. 1 and
+/// the paper's damping ratio would give w = c.
+pub const VIRTUAL_STIFFNESS: f64 = 1.5;
+pub const VIRTUAL_DAMPING: f64 = 1.0;
+
 /// The verified jump's own state in the [`Governor`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Jump {
+    /// The carrot c: the point of the navigation field's flow the reference is placed
+    /// for (None before the first jump: c = w).
+    carrot: Option<Vector3<f64>>,
     /// Samples since the start (the jump samples are k % JUMP_EVERY == 0).
     k: u32,
     /// The last accepted flow length [pseudo-s] and |yaw step| \[rad\].
@@ -106,56 +125,84 @@ pub fn verify(design: &Design, x: &State, w: &Vector3<f64>, theta: f64) -> (bool
     (ok, m)
 }
 
+/// The applied reference that makes the PD's acceleration kp (w - p) - kd v equal the
+/// virtual loop's K' (c - p) - D' v ([`VIRTUAL_STIFFNESS`]).
+pub fn placed(design: &Design, x: &State, c: &Vector3<f64>) -> Vector3<f64> {
+    let g = &design.params.gains;
+    let k = VIRTUAL_STIFFNESS * g.kp;
+    let d = 2.0 * VIRTUAL_DAMPING * k.sqrt();
+    c + (VIRTUAL_STIFFNESS - 1.0) * (c - x.p) - ((d - g.kd) / g.kp) * x.v
+}
+
 /// One jump attempt from the governor's (w, theta) at x: the accepted reference is
 /// written into the governor (unchanged if no candidate is verified).
 fn jump(gov: &mut Governor, design: &Design, x: &State, reference: &Reference) {
     let r = &reference.r;
+    let c0 = gov.jump.carrot.unwrap_or(gov.w);
     let dyaw = wrap_angle(reference.phi - gov.theta);
     let tau_hi = (GROWTH * gov.jump.tau).clamp(FLOW_MIN, FLOW_MAX);
     let yaw_hi = (GROWTH * gov.jump.yaw).max(YAW_MIN).min(dyaw.abs()) * dyaw.signum();
-    let w_hi = flow(design, &gov.w, r, tau_hi);
-    if (w_hi - gov.w).norm() < SETTLED_M && yaw_hi == 0.0 {
+    let c_hi = flow(design, &c0, r, tau_hi);
+    let (w0, theta0) = (gov.w, gov.theta);
+    let at = |lam: f64| {
+        if lam == 1.0 {
+            c_hi
+        } else {
+            flow(design, &c0, r, lam * tau_hi)
+        }
+    };
+    let yaw_at = |lam: f64| wrap_angle(theta0 + lam * yaw_hi);
+    let w_hi = placed(design, x, &c_hi);
+    if (w_hi - w0).norm() < SETTLED_M && (c_hi - w0).norm() < SETTLED_M && yaw_hi == 0.0 {
         return; // at rest at the field's equilibrium: nothing to verify
     }
-    let (w0, theta0) = (gov.w, gov.theta);
-    let candidate = |lam: f64| {
-        let w = if lam == 1.0 {
-            w_hi
-        } else {
-            flow(design, &w0, r, lam * tau_hi)
-        };
-        (w, wrap_angle(theta0 + lam * yaw_hi))
-    };
-    let (ok, m) = verify(design, x, &w_hi, candidate(1.0).1);
+    // first the reference placed for the virtual loop toward the farthest carrot
+    let (ok, m) = verify(design, x, &w_hi, yaw_at(1.0));
     gov.jump.active = Some(m.active);
-    let mut best = if ok {
-        Some((1.0, candidate(1.0)))
-    } else {
-        None
-    };
+    let mut best = ok.then_some((1.0, (c_hi, w_hi, yaw_at(1.0))));
     if !ok {
+        // then the carrot itself (w = c): the full step with the yaw, the full step with
+        // the yaw held, then the largest verified step by bisection (yaw held)
         let (mut lo, mut hi) = (0.0, 1.0);
-        for _ in 0..BISECTIONS {
-            let mid = 0.5 * (lo + hi);
-            let (w, theta) = candidate(mid);
-            if verify(design, x, &w, theta).0 {
-                lo = mid;
-                best = Some((mid, (w, theta)));
-            } else {
-                hi = mid;
+        let mut lam = 1.0;
+        if verify(design, x, &c_hi, yaw_at(1.0)).0 {
+            best = Some((1.0, (c_hi, c_hi, yaw_at(1.0))));
+        } else {
+            for _ in 0..=BISECTIONS {
+                let c = at(lam);
+                if verify(design, x, &c, theta0).0 {
+                    best = Some((lam, (c, c, theta0)));
+                    if lam == 1.0 {
+                        break;
+                    }
+                    lo = lam;
+                } else {
+                    hi = lam;
+                }
+                lam = 0.5 * (lo + hi);
             }
         }
     }
     match best {
-        Some((lam, (w, theta))) => {
+        Some((lam, (c, w, theta))) => {
+            gov.jump.carrot = Some(c);
             gov.w = w;
             gov.theta = theta;
             if theta.to_bits() != gov.yaw.0.to_bits() {
                 gov.yaw = (theta, yaw_quaternion(theta));
             }
             gov.verified = (w, theta);
-            gov.jump.tau = lam * tau_hi;
-            gov.jump.yaw = (lam * yaw_hi).abs();
+            let shrink = if lam > 0.0 {
+                lam
+            } else {
+                0.5f64.powi(BISECTIONS as i32 + 1)
+            };
+            gov.jump.tau = shrink * tau_hi;
+            gov.jump.yaw = if theta.to_bits() == theta0.to_bits() {
+                0.5 * gov.jump.yaw
+            } else {
+                (shrink * yaw_hi).abs()
+            };
         }
         None => {
             // nothing verified: keep the reference, try a shorter step next time
