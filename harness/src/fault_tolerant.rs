@@ -441,7 +441,10 @@ pub fn fly_tolerant<G: Geometry>(
     plant_name: &str,
     on_sample: impl FnMut(&Sample),
 ) -> Result<(Summary, AnyPlant, ToleranceReport), HarnessError> {
-    let wind = scenario.wind.as_ref().map(crate::disturbance::AnyWind::from_spec);
+    let wind = scenario
+        .wind
+        .as_ref()
+        .map(crate::disturbance::AnyWind::from_spec);
     let faults = Faults(scenario.faults.clone());
     let link: Shared = Rc::default();
     let mut dp = LinkedPlant {
