@@ -34,6 +34,11 @@
 #define NoiseReserve_WORDS 6
 
 /**
+ * The length of [`Self::to_array`].
+ */
+#define DisturbanceObserver_WORDS 15
+
+/**
  * The result of every call.
  */
 typedef enum UavErgStatus {
@@ -162,7 +167,8 @@ typedef struct UavErgDesignData {
   double noise_sigma_attitude;
   double noise_sigma_omega;
   /**
-   * The kind of dynamic safety margins: 0 Lyapunov, 1 trajectory ([`Dsm`]), and the
+   * The kind of dynamic safety margins: 0 Lyapunov, 1 trajectory ([`Dsm`]), 2
+   * trajectory with the verified jump ([`StepRule::VerifiedJump`]), and the
    * trajectory margins' horizon (s) and terminal kappa.
    */
   double dsm;
