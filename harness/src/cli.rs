@@ -384,7 +384,7 @@ pub struct CompareArgs {
     /// Output directory for compare.md, compare.json, erg_vs_mpc.png and pareto.png.
     #[arg(long, default_value = "out/compare")]
     pub out: PathBuf,
-    /// Governors to fly, comma separated: erg-lyapunov, erg-trajectory, mpc, cbf.
+    /// Governors to fly, comma separated: erg-lyapunov, erg-trajectory, erg-fast, mpc, cbf.
     #[arg(long, default_value = "erg-lyapunov,erg-trajectory,mpc")]
     pub governors: String,
     /// The CBF filter's weight of the vertical deviation from the nominal acceleration

@@ -176,7 +176,7 @@ fn compare_cli_rejects_an_unknown_governor_with_exit_2() {
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(err.contains("`erg-fastest`"), "{err}");
     assert!(
-        err.contains("erg-lyapunov, erg-trajectory, mpc, cbf"),
+        err.contains("erg-lyapunov, erg-trajectory, erg-fast, mpc, cbf"),
         "{err}"
     );
     assert!(!out_dir.join("compare.md").exists());

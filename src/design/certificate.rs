@@ -969,6 +969,7 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
             );
         }
     }
+    crate::erg::fast::annotate(p, &mut rows);
     rows
 }
 

@@ -18,6 +18,9 @@
 //! 3. [`BISECTIONS`] bisection steps over lambda in (0, 1) with w' = c(lambda tau_hi),
 //!    theta held, keeping the largest verified lambda.
 //!
+//! If none is verified the reference is kept and the carrot is reset to it (a carrot
+//! that ran ahead of what verifies would otherwise stall the governor).
+//!
 //! The first verified candidate is applied from this sample on (c moves to its carrot)
 //! and held until the next jump sample; if none is verified, the current reference is
 //! kept. tau_hi and psi_hi grow by [`GROWTH`] from the last accepted step (from
@@ -205,7 +208,9 @@ fn jump(gov: &mut Governor, design: &Design, x: &State, reference: &Reference) {
             };
         }
         None => {
-            // nothing verified: keep the reference, try a shorter step next time
+            // nothing verified: keep the reference, restart the carrot from it, try a
+            // shorter step next time
+            gov.jump.carrot = Some(gov.w);
             let shrink = 0.5f64.powi(BISECTIONS as i32 + 1);
             gov.jump.tau = shrink * tau_hi;
             gov.jump.yaw = shrink * yaw_hi.abs();
@@ -235,4 +240,20 @@ pub(super) fn step(
         active: gov.jump.active.unwrap_or(Active::Terminal),
     };
     gov.assemble(c, lyap, m)
+}
+
+/// The guarantee table's rows under the verified jump: the margin kind is the
+/// trajectory margins' and so is the argument; each `trajectory` row's basis says how
+/// the jump uses the prediction (its status unchanged: the same prediction, tightening
+/// and terminal set certify every applied reference).
+pub fn annotate(p: &crate::params::Params, rows: &mut [crate::design::certificate::Guarantee]) {
+    if p.erg.step_rule != crate::params::StepRule::VerifiedJump {
+        return;
+    }
+    for g in rows.iter_mut().filter(|g| g.margin == "trajectory") {
+        g.basis = format!(
+            "{}; step rule verified_jump (erg::fast): every applied (w, theta) is this prediction's verified reference at the state it is first applied from (the initial one by eq. 56's check) and is then held, so the argument is the trajectory margins' own; the jump's (x, w) pairs are any accepted ones, the tightening is sampled on the accepted set's boundary in random directions (tests/fast.rs flies the held loops of sampled jumps: no violation)",
+            g.basis
+        );
+    }
 }

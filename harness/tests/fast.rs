@@ -1,0 +1,88 @@
+//! The verified jump (`erg-fast`, `uav_erg::erg::fast`) in `compare`: on the three
+//! comparison scenarios it reaches the goal with zero violations of every kind, the
+//! paper's in <= 12 s and each no later than the MPC reference governor (flown in the
+//! same test), and a 200-case campaign (`campaign --dsm fast`) has no violation.
+
+use std::path::Path;
+use uav_erg::params::StepRule;
+use uav_erg::scenario::Scenario;
+use uav_erg_harness::campaign::{self, CampaignOptions};
+use uav_erg_harness::mpc::compare::{row, CompareConfig, GovernorKind, Governors};
+use uav_erg_harness::plant::PlantKind;
+
+fn scenario(name: &str) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../scenarios")
+        .join(format!("{name}.toml"));
+    Scenario::from_file(&path).expect("scenario file parses")
+}
+
+#[test]
+fn erg_fast_reaches_the_three_goals_no_later_than_the_mpc_with_zero_violations() {
+    let cfg = CompareConfig::default();
+    for name in ["paper", "goal_behind_wall", "walls_and_spheres"] {
+        let s = scenario(name);
+        let fast = row(&s, GovernorKind::ErgFast, &cfg).expect("erg-fast flies");
+        let mpc = row(&s, GovernorKind::Mpc, &cfg).expect("the MPC flies");
+        let v = &fast.summary.violations;
+        assert_eq!(
+            (v.thrust, v.torque, v.wall, v.obstacle, v.attitude),
+            (0, 0, 0, 0, 0),
+            "{name}: {:#?}",
+            fast.summary
+        );
+        let t = fast
+            .summary
+            .time_to_goal_s
+            .expect("erg-fast reaches the goal");
+        let t_mpc = mpc
+            .summary
+            .time_to_goal_s
+            .expect("the MPC reaches the goal");
+        assert!(t <= t_mpc, "{name}: erg-fast {t} s, MPC {t_mpc} s");
+        if name == "paper" {
+            assert!(t <= 12.0, "paper: {t} s");
+        }
+        // the cost of an update: far below one MPC solve
+        let solve = mpc.cost.solve_us_median.expect("the MPC solves");
+        assert!(
+            100.0 * fast.cost.step_us_median < solve,
+            "{name}: step {} us, MPC solve {solve} us",
+            fast.cost.step_us_median
+        );
+    }
+}
+
+#[test]
+fn erg_fast_is_a_governor_name() {
+    assert_eq!(
+        Governors::parse("erg-fast").unwrap().0,
+        vec![GovernorKind::ErgFast]
+    );
+}
+
+/// Sampled: 200 random cases of the campaign's generator with the verified jump (the
+/// tuning `campaign --dsm fast` flies): zero violations of every kind.
+#[test]
+fn two_hundred_campaign_cases_with_the_verified_jump_have_no_violation() {
+    let opts = CampaignOptions {
+        cases: 200,
+        plant: PlantKind::Ideal,
+        seed: 1,
+        threads: 0,
+        out: std::env::temp_dir().join("uav-erg-fast-campaign-test"),
+        progress: false,
+    };
+    let mut erg = Scenario::paper_trajectory().erg;
+    erg.step_rule = StepRule::VerifiedJump;
+    let (lines, agg) = campaign::run_range_tuned(&opts, 0, Some(&erg)).expect("campaign runs");
+    assert_eq!(lines.len(), 200);
+    let v = agg.violations;
+    assert_eq!(
+        (v.thrust, v.torque, v.wall, v.obstacle, v.attitude),
+        (0, 0, 0, 0, 0),
+        "{agg:#?}"
+    );
+    assert!(lines.iter().all(|l| l.first_contact_s.is_none()));
+    assert!(agg.reached >= 190, "{agg:#?}");
+}
