@@ -241,19 +241,3 @@ pub(super) fn step(
     };
     gov.assemble(c, lyap, m)
 }
-
-/// The guarantee table's rows under the verified jump: the margin kind is the
-/// trajectory margins' and so is the argument; each `trajectory` row's basis says how
-/// the jump uses the prediction (its status unchanged: the same prediction, tightening
-/// and terminal set certify every applied reference).
-pub fn annotate(p: &crate::params::Params, rows: &mut [crate::design::certificate::Guarantee]) {
-    if p.erg.step_rule != crate::params::StepRule::VerifiedJump {
-        return;
-    }
-    for g in rows.iter_mut().filter(|g| g.margin == "trajectory") {
-        g.basis = format!(
-            "{}; step rule verified_jump (erg::fast): every applied (w, theta) is this prediction's verified reference at the state it is first applied from (the initial one by eq. 56's check) and is then held, so the argument is the trajectory margins' own; the jump's (x, w) pairs are any accepted ones, the tightening is sampled on the accepted set's boundary in random directions (tests/fast.rs flies the held loops of sampled jumps: no violation)",
-            g.basis
-        );
-    }
-}
