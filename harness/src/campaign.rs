@@ -27,6 +27,7 @@
 //! Every summary line is a pure function of (seed, case): `cases.jsonl` is identical
 //! bit for bit whatever `--threads`; the wall clock only enters `aggregate.json`.
 
+use crate::mpc::compare::{self, CompareConfig, GovernorKind, StepCost};
 use crate::plant::{AnyPlant, PlantKind};
 use crate::HarnessError;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -39,7 +40,7 @@ use std::sync::OnceLock;
 use std::time::Instant;
 use uav_erg::design::Design;
 use uav_erg::erg::Governor;
-use uav_erg::params::ErgTuning;
+use uav_erg::params::{ErgTuning, StepRule};
 use uav_erg::rng::SplitMix64;
 use uav_erg::scenario::{ReferenceSpec, Scenario, SphereSpec, WallSpec};
 use uav_erg::sim::{fly, BallGeometry, Summary, Violations};
@@ -178,6 +179,47 @@ pub struct Aggregate {
     pub walls_total: u64,
     pub spheres_total: u64,
     pub settle_s: f64,
+    /// `--governor`'s name and step cost (absent for the ERG campaigns of `--dsm`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub governor: Option<GovernorCost>,
+}
+
+/// A governor campaign's cost per step \[us\] (wall clock, same run): over the cases,
+/// the median of each case's median step and the 99th percentile of each case's p99
+/// step; for the QP governors the same of the steps that ran a solve.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GovernorCost {
+    pub name: &'static str,
+    pub step_us_median: f64,
+    /// The mean over the cases of each case's mean step (the amortized cost).
+    pub step_us_mean: f64,
+    pub step_us_p99: f64,
+    pub solve_us_median: Option<f64>,
+    pub solve_us_p99: Option<f64>,
+}
+
+impl GovernorCost {
+    /// Fold the cases' costs (empty: zeros).
+    pub fn of(kind: GovernorKind, costs: &[StepCost]) -> GovernorCost {
+        let sorted = |f: &dyn Fn(&StepCost) -> Option<f64>| {
+            let mut v: Vec<f64> = costs.iter().filter_map(f).collect();
+            v.sort_by(f64::total_cmp);
+            v
+        };
+        let median = sorted(&|c| Some(c.step_us_median));
+        let p99 = sorted(&|c| Some(c.step_us_p99));
+        let s_median = sorted(&|c| c.solve_us_median);
+        let s_p99 = sorted(&|c| c.solve_us_p99);
+        GovernorCost {
+            name: kind.name(),
+            step_us_median: quantile(&median, 0.5).unwrap_or(0.0),
+            step_us_mean: costs.iter().map(|c| c.step_us_mean).sum::<f64>()
+                / costs.len().max(1) as f64,
+            step_us_p99: quantile(&p99, 0.99).unwrap_or(0.0),
+            solve_us_median: quantile(&s_median, 0.5),
+            solve_us_p99: quantile(&s_p99, 0.99),
+        }
+    }
 }
 
 /// The seed of case `case` of a campaign with seed `seed`.
@@ -327,8 +369,20 @@ pub fn run_case_tuned(
     let mut p = AnyPlant::new(plant, &s)?;
     let mut geo = BallGeometry::for_scenario(&s);
     let sum: Summary = fly(&s, &design, &mut p, &mut geo, true, plant.name(), |_| {})?;
+    Ok(case_line(seed, case, attempts, &s, &design, &sum))
+}
+
+/// The summary line of case `case` flown as `sum`.
+fn case_line(
+    seed: u64,
+    case: u64,
+    attempts: u32,
+    s: &Scenario,
+    design: &Design,
+    sum: &Summary,
+) -> CaseLine {
     let lim = &design.params.limits;
-    Ok(CaseLine {
+    CaseLine {
         case,
         seed: case_seed(seed, case),
         attempts,
@@ -351,7 +405,44 @@ pub fn run_case_tuned(
         attitude_ratio: sum.max_attitude_error_deg.to_radians() / lim.dalpha,
         violations: sum.violations,
         first_contact_s: sum.first_contact_s,
-    })
+    }
+}
+
+/// The ERG tuning a governor's campaign draws its cases with: the paper's (None) for the
+/// Lyapunov ERG, the MPC and the CBF (they fly the same scenarios), and
+/// `scenarios/paper_trajectory.toml`'s for the trajectory kinds, the field or the
+/// verified jump (`uav-erg campaign --dsm trajectory | fast` draws the same).
+pub fn tuning_for(kind: GovernorKind) -> Option<ErgTuning> {
+    let trajectory = uav_erg::scenario::Scenario::paper_trajectory().erg;
+    match kind {
+        GovernorKind::ErgLyapunov | GovernorKind::Mpc | GovernorKind::Cbf => None,
+        GovernorKind::ErgTrajectory => Some(ErgTuning {
+            step_rule: StepRule::Field,
+            ..trajectory
+        }),
+        GovernorKind::ErgFast => Some(ErgTuning {
+            step_rule: StepRule::VerifiedJump,
+            ..trajectory
+        }),
+    }
+}
+
+/// Generate case `case` with [`tuning_for`]`(kind)` and fly it with the governor `kind`
+/// on the ideal plant through `compare`'s timed flight ([`compare::row`]): the line
+/// (a pure function of seed and case) and the step cost (wall clock, kept out of the
+/// line).
+pub fn run_case_governor(
+    seed: u64,
+    case: u64,
+    kind: GovernorKind,
+    cfg: &CompareConfig,
+) -> Result<(CaseLine, StepCost), HarnessError> {
+    let (s, design, attempts) = generate_tuned(seed, case, tuning_for(kind).as_ref())?;
+    let row = compare::row(&s, kind, cfg)?;
+    Ok((
+        case_line(seed, case, attempts, &s, &design, &row.summary),
+        row.cost,
+    ))
 }
 
 /// The case's clearance: its smallest wall or sphere distance \[m\] (+inf with neither).
@@ -470,6 +561,7 @@ pub fn aggregate(
         walls_total: walls,
         spheres_total: spheres,
         settle_s: SETTLE_S,
+        governor: None,
     }
 }
 
@@ -495,6 +587,46 @@ pub fn run_range_tuned(
     first_case: u64,
     erg: Option<&ErgTuning>,
 ) -> Result<(Vec<CaseLine>, Aggregate), HarnessError> {
+    let (lines, threads, wall) = run_cases(opts, first_case, |case| {
+        run_case_tuned(opts.seed, case, opts.plant, erg)
+    })?;
+    let agg = aggregate(&lines, opts, threads, wall);
+    Ok((lines, agg))
+}
+
+/// The campaign of the governor `kind` (`uav-erg campaign --governor`, ideal plant
+/// only): cases drawn with [`tuning_for`]`(kind)`, each flown by [`run_case_governor`];
+/// the aggregate carries the cost per step ([`GovernorCost`]).
+pub fn run_governor(
+    opts: &CampaignOptions,
+    kind: GovernorKind,
+    cfg: &CompareConfig,
+) -> Result<(Vec<CaseLine>, Aggregate), HarnessError> {
+    if opts.plant != PlantKind::Ideal {
+        return Err(HarnessError::Param(uav_erg::ParamError::Invalid {
+            field: "--plant".into(),
+            value: opts.plant.name().into(),
+            rule: "`campaign --governor` flies the ideal plant (as `compare`)",
+        }));
+    }
+    cfg.validate()?;
+    let (out, threads, wall) = run_cases(opts, 0, |case| {
+        run_case_governor(opts.seed, case, kind, cfg)
+    })?;
+    let (lines, costs): (Vec<CaseLine>, Vec<StepCost>) = out.into_iter().unzip();
+    let mut agg = aggregate(&lines, opts, threads, wall);
+    agg.governor = Some(GovernorCost::of(kind, &costs));
+    Ok((lines, agg))
+}
+
+/// Cases `first_case .. first_case + opts.cases` through `f` on a rayon pool of
+/// `opts.threads`, with the progress bar: the results in case order, the threads, the
+/// wall clock \[s\].
+fn run_cases<T: Send>(
+    opts: &CampaignOptions,
+    first_case: u64,
+    f: impl Fn(u64) -> Result<T, HarnessError> + Sync,
+) -> Result<(Vec<T>, usize, f64), HarnessError> {
     let end = first_case.checked_add(opts.cases).ok_or_else(|| {
         HarnessError::Param(uav_erg::ParamError::Invalid {
             field: "first_case".into(),
@@ -526,11 +658,11 @@ pub fn run_range_tuned(
         .progress_chars("=> "),
     );
     let start = Instant::now();
-    let lines: Result<Vec<CaseLine>, HarnessError> = pool.install(|| {
+    let out: Result<Vec<T>, HarnessError> = pool.install(|| {
         (first_case..end)
             .into_par_iter()
             .map(|case| {
-                let l = run_case_tuned(opts.seed, case, opts.plant, erg);
+                let l = f(case);
                 bar.inc(1);
                 l
             })
@@ -538,9 +670,7 @@ pub fn run_range_tuned(
     });
     let wall = start.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    let lines = lines?;
-    let agg = aggregate(&lines, opts, threads, wall);
-    Ok((lines, agg))
+    Ok((out?, threads, wall))
 }
 
 /// Write `cases.jsonl` and `aggregate.json` into `dir`.

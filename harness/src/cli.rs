@@ -289,6 +289,12 @@ pub struct CampaignArgs {
     /// with the verified jump (`erg.step_rule = "verified_jump"`).
     #[arg(long, value_enum, default_value_t = DsmArg::Lyapunov)]
     pub dsm: DsmArg,
+    /// Fly every case with this governor (one of `compare --governors`' names:
+    /// erg-lyapunov, erg-trajectory, erg-fast, mpc, cbf) through `compare`'s timed
+    /// flight, ideal plant only; aggregate.json gets its cost per step. The ERG kinds
+    /// draw their cases as `--dsm`, the MPC and the CBF the Lyapunov ERG's cases.
+    #[arg(long, conflicts_with_all = ["robustness", "rerun_worst", "dsm"])]
+    pub governor: Option<String>,
     /// After the campaign, fly again with recording on the K cases of smallest
     /// clearance and every violating case, and write DIR/rerun/case-N.rrd. Needs the
     /// `rerun` cargo feature.
@@ -335,14 +341,20 @@ fn campaign(a: &CampaignArgs) -> Result<(), HarnessError> {
         out: a.out.clone(),
         progress: !a.no_progress,
     };
-    let tuning = match a.dsm {
-        DsmArg::Lyapunov => None,
-        DsmArg::Trajectory => Some(uav_erg::scenario::Scenario::paper_trajectory().erg),
-        DsmArg::Fast => Some(uav_erg::params::ErgTuning {
-            step_rule: uav_erg::params::StepRule::VerifiedJump,
-            ..uav_erg::scenario::Scenario::paper_trajectory().erg
-        }),
-    };
+    if let Some(name) = &a.governor {
+        let kind = crate::mpc::compare::GovernorKind::from_name(name)?;
+        let cfg = crate::mpc::compare::CompareConfig::default();
+        let (lines, agg) = crate::campaign::run_governor(&opts, kind, &cfg)?;
+        crate::campaign::write(&a.out, &lines, &agg)?;
+        println!("{}", serde_json::to_string_pretty(&agg)?);
+        println!("-> {}", a.out.display());
+        return Ok(());
+    }
+    let tuning = crate::campaign::tuning_for(match a.dsm {
+        DsmArg::Lyapunov => crate::mpc::compare::GovernorKind::ErgLyapunov,
+        DsmArg::Trajectory => crate::mpc::compare::GovernorKind::ErgTrajectory,
+        DsmArg::Fast => crate::mpc::compare::GovernorKind::ErgFast,
+    });
     let (lines, agg) = crate::campaign::run_range_tuned(&opts, 0, tuning.as_ref())?;
     crate::campaign::write(&a.out, &lines, &agg)?;
     println!("{}", serde_json::to_string_pretty(&agg)?);

@@ -56,6 +56,10 @@ use uav_erg::params::{Limits, Params};
 use uav_erg::scenario::Scenario;
 use uav_erg::sim::{self, Geometry, Sample, Summary};
 
+/// Unallocated yaw torque above which the yaw reference is released \[N m\] (a
+/// thousandth of the paper's tau_max: the allocation's rounding is ~1e-15).
+pub const YAW_RELEASE_NM: f64 = 2e-4;
+
 /// The health levels of the adaptive limits' grid (the worst rotor's health).
 pub const LEVELS: [f64; 4] = [0.9, 0.8, 0.7, 0.6];
 
@@ -209,23 +213,34 @@ pub struct ToleranceReport {
     pub final_health: [f64; 4],
     /// The estimate at the end (None: no estimation).
     pub final_estimate: Option<[f64; 4]>,
+    /// Samples whose yaw torque the degraded rotors could not produce, where the yaw
+    /// reference was released to the measured yaw ([`Tolerant`]'s `release_yaw`).
+    pub yaw_released_samples: u64,
 }
 
 /// A navigator's estimate of the external acceleration (world frame [m/s^2]), if it has
 /// one: the disturbance observer's.
 pub trait AccelEstimate {
     fn accel_estimate(&self) -> Option<Vector3<f64>>;
+    /// The ERG inside (for the yaw release of [`Tolerant`]).
+    fn governor_mut(&mut self) -> &mut Governor;
 }
 
 impl AccelEstimate for Governor {
     fn accel_estimate(&self) -> Option<Vector3<f64>> {
         None
     }
+    fn governor_mut(&mut self) -> &mut Governor {
+        self
+    }
 }
 
 impl AccelEstimate for Observed {
     fn accel_estimate(&self) -> Option<Vector3<f64>> {
         Some(self.obs.estimate())
+    }
+    fn governor_mut(&mut self) -> &mut Governor {
+        &mut self.gov
     }
 }
 
@@ -418,8 +433,37 @@ impl<N: Navigator + AccelEstimate> Navigator for Tolerant<'_, N> {
             let frozen = self.link.borrow().saturated;
             out.torque += i.step(&out.cascade.q_err, dt, frozen);
         }
+        if health.iter().any(|&h| h < 1.0) {
+            self.release_yaw(&out, x, &health);
+        }
         self.k += 1;
         out
+    }
+}
+
+impl<N: Navigator + AccelEstimate> Tolerant<'_, N> {
+    /// Yaw last, to the end: with a degraded rotor the allocation gives up yaw first
+    /// (`uav_erg::allocation`), and a yaw torque it cannot produce lets the yaw error grow
+    /// without bound: the attitude error alpha~ (which includes yaw) then reaches
+    /// Delta-alpha, the ERG's attitude margin holds w for good and the vehicle never gets
+    /// to its goal (measured: most of the "all together" cases that did not arrive). When
+    /// this sample's command leaves more than [`YAW_RELEASE_NM`] of yaw torque unallocated
+    /// at the handled health, the governor's yaw reference theta is moved to the measured
+    /// yaw (PX4 likewise stops controlling yaw after a motor failure). That only shrinks
+    /// the attitude error (q_C turns about e3 towards the vehicle; w and the translational
+    /// loop are untouched); the ERG then moves theta back towards phi at its own rate
+    /// Delta_theta, and yaw is released again while it stays out of reach. Healthy rotors
+    /// (every health 1) never release it.
+    fn release_yaw(&mut self, out: &StepOutput, x: &State, health: &[f64; 4]) {
+        let a = self.alloc.allocate(out.thrust, &out.torque, health);
+        if a.unallocated[3].abs() > YAW_RELEASE_NM {
+            let gov = self.inner.governor_mut();
+            let err = uav_erg::model::yaw_of(&x.q) - gov.theta;
+            let wrapped = (err + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                - std::f64::consts::PI;
+            gov.theta += wrapped;
+            self.report.yaw_released_samples += 1;
+        }
     }
 }
 

@@ -108,6 +108,31 @@ fn a_silent_fault_is_detected_and_handled_a_reported_one_at_once() {
     assert!(r.reached);
 }
 
+/// "all together, fault-tolerant" cases 1, 3 and 7 of seed 1: after the silent fault the
+/// yaw torque the vehicle needs (the faulty rotor spins faster, and its rotor drag in the
+/// 8 m/s wind turns the vehicle: k_d dw |r| |v_air| ~ 0.08 N m) is at or beyond what the
+/// degraded rotors can produce. Before the yaw release the yaw error grew to 70 deg, the
+/// attitude error passed Delta-alpha for 8 608 / 23 098 / 14 604 samples and the ERG held w
+/// for the rest of the flight; with it the attitude limit holds.
+#[test]
+fn a_yaw_torque_out_of_reach_releases_yaw_and_keeps_the_attitude_limit() {
+    let f = class_file();
+    let (i, c) = f
+        .classes
+        .iter()
+        .enumerate()
+        .find(|(_, c)| c.name == "all together, fault-tolerant")
+        .unwrap();
+    for case in [1, 3, 7] {
+        let r = run_case(&f, c, i, 1, case, PlantKind::Quadrotor)
+            .unwrap()
+            .without;
+        println!("case {case}: {r:?}");
+        assert_eq!(r.violations.attitude, 0, "case {case}: {r:?}");
+        assert_eq!(r.violations.wall + r.violations.obstacle, 0, "case {case}");
+    }
+}
+
 #[test]
 fn the_limits_at_a_health_level_follow_the_allocation() {
     let s = Scenario::paper();

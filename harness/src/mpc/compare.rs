@@ -79,6 +79,18 @@ impl GovernorKind {
         }
     }
 
+    /// The governor named `name` (one of [`ACCEPTED_GOVERNORS`]).
+    pub fn from_name(name: &str) -> Result<GovernorKind, HarnessError> {
+        let name = name.trim();
+        GovernorKind::ALL
+            .into_iter()
+            .find(|g| g.name() == name)
+            .ok_or_else(|| HarnessError::UnknownGovernor {
+                value: name.to_string(),
+                accepted: ACCEPTED_GOVERNORS,
+            })
+    }
+
     fn color(self) -> RGBColor {
         match self {
             GovernorKind::ErgLyapunov => ERG_C,
@@ -114,14 +126,7 @@ impl Governors {
     pub fn parse(list: &str) -> Result<Governors, HarnessError> {
         let mut out = Vec::new();
         for item in list.split(',') {
-            let name = item.trim();
-            let g = GovernorKind::ALL
-                .into_iter()
-                .find(|g| g.name() == name)
-                .ok_or_else(|| HarnessError::UnknownGovernor {
-                    value: name.to_string(),
-                    accepted: ACCEPTED_GOVERNORS,
-                })?;
+            let g = GovernorKind::from_name(item)?;
             if !out.contains(&g) {
                 out.push(g);
             }
@@ -134,6 +139,9 @@ impl Governors {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct StepCost {
     pub step_us_median: f64,
+    /// The mean: the amortized cost per step (the MPC's solves spread over the samples
+    /// between its knots).
+    pub step_us_mean: f64,
     pub step_us_p99: f64,
     /// Over the steps that ran a QP solve (None for the ERG).
     pub solve_us_median: Option<f64>,
@@ -255,9 +263,11 @@ impl<N: Navigator> Timed<N> {
 
     fn cost(&mut self) -> StepCost {
         let solves = (!self.solves.is_empty()).then(|| percentiles(&mut self.solves));
+        let mean = self.steps.iter().sum::<f64>() / self.steps.len().max(1) as f64;
         let (m, p) = percentiles(&mut self.steps);
         StepCost {
             step_us_median: m,
+            step_us_mean: mean,
             step_us_p99: p,
             solve_us_median: solves.map(|s| s.0),
             solve_us_p99: solves.map(|s| s.1),
@@ -464,7 +474,7 @@ fn opt_us(x: Option<f64>) -> String {
 /// The markdown table of the rows.
 pub fn table(rows: &[Row]) -> String {
     let mut t = String::from(
-        "| scenario | governor | time to goal [s] | path [m] | max climb [m] | max T [N] | max \\|tau\\| [N m] | max attitude err [deg] | min wall dist [m] | min sphere dist [m] | violations T/tau/wall/sphere/att | step median / p99 [us] | solve median / p99 [us] | QP infeasible / fallbacks | wall clock [s] |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| scenario | governor | time to goal [s] | path [m] | max climb [m] | max T [N] | max \\|tau\\| [N m] | max attitude err [deg] | min wall dist [m] | min sphere dist [m] | violations T/tau/wall/sphere/att | step median / mean / p99 [us] | solve median / p99 [us] | QP infeasible / fallbacks | wall clock [s] |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
         let s = &r.summary;
@@ -476,7 +486,7 @@ pub fn table(rows: &[Row]) -> String {
             _ => "-".into(),
         };
         t += &format!(
-            "| {} | {} | {} | {:.1} | {:.2} | {:.2} | {:.4} | {:.2} | {} | {} | {}/{}/{}/{}/{} | {:.2} / {:.2} | {} / {} | {} | {:.3} |\n",
+            "| {} | {} | {} | {:.1} | {:.2} | {:.2} | {:.4} | {:.2} | {} | {} | {}/{}/{}/{}/{} | {:.2} / {:.2} / {:.2} | {} / {} | {} | {:.3} |\n",
             r.scenario,
             r.governor,
             s.time_to_goal_s
@@ -494,6 +504,7 @@ pub fn table(rows: &[Row]) -> String {
             v.obstacle,
             v.attitude,
             c.step_us_median,
+            c.step_us_mean,
             c.step_us_p99,
             opt_us(c.solve_us_median),
             opt_us(c.solve_us_p99),
