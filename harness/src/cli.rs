@@ -284,6 +284,10 @@ pub struct CampaignArgs {
     /// robustness.json, robustness.md and robustness.png.
     #[arg(long)]
     pub robustness: Option<PathBuf>,
+    /// With `--robustness`: fly only the class of this name (repeatable). Each class keeps
+    /// its index in the file, so its rows equal those of the whole file's campaign.
+    #[arg(long, requires = "robustness")]
+    pub class: Vec<String>,
     /// The dynamic safety margins: the paper's Lyapunov ones or the trajectory ones
     /// (with `scenarios/paper_trajectory.toml`'s tuning), or `fast`: the trajectory ones
     /// with the verified jump (`erg.step_rule = "verified_jump"`).
@@ -327,7 +331,20 @@ fn campaign(a: &CampaignArgs) -> Result<(), HarnessError> {
     if let Some(file) = &a.robustness {
         let f = crate::robustness::RobustnessFile::from_file(file)?;
         let threads = a.threads.map_or(0, |t| t as usize);
-        let r = crate::robustness::run(&f, a.cases, a.seed, a.plant, threads, !a.no_progress)?;
+        let r = if a.class.is_empty() {
+            crate::robustness::run(&f, a.cases, a.seed, a.plant, threads, !a.no_progress)?
+        } else {
+            let only = crate::robustness::class_indices(&f, &a.class)?;
+            crate::robustness::run_classes(
+                &f,
+                &only,
+                a.cases,
+                a.seed,
+                a.plant,
+                threads,
+                !a.no_progress,
+            )?
+        };
         crate::robustness::write(&a.out, &r)?;
         print!("{}", crate::robustness::table(&r));
         println!("-> {}", a.out.join("robustness.json").display());

@@ -652,16 +652,61 @@ pub fn run(
     threads: usize,
     progress: bool,
 ) -> Result<Report, HarnessError> {
-    let bar = bar(cases * file.classes.len() as u64, progress);
+    let all: Vec<usize> = (0..file.classes.len()).collect();
+    run_classes(file, &all, cases, seed, plant, threads, progress)
+}
+
+/// The indices of the classes named `names` (each must name one; `campaign --class`).
+pub fn class_indices(file: &RobustnessFile, names: &[String]) -> Result<Vec<usize>, HarnessError> {
+    let mut out = Vec::new();
+    for n in names {
+        let i = file
+            .classes
+            .iter()
+            .position(|c| &c.name == n)
+            .ok_or_else(|| {
+                HarnessError::Param(ParamError::Invalid {
+                    field: "--class".into(),
+                    value: n.clone(),
+                    rule: "must be the name of a [[class]] of the robustness file",
+                })
+            })?;
+        if !out.contains(&i) {
+            out.push(i);
+        }
+    }
+    out.sort_unstable();
+    Ok(out)
+}
+
+/// [`run`] for the classes `classes` (indices into the file, ascending) only: each class
+/// keeps its index, so its cases (headings, noise seeds) are those of the whole file's run
+/// and its rows equal that run's.
+pub fn run_classes(
+    file: &RobustnessFile,
+    classes: &[usize],
+    cases: u64,
+    seed: u64,
+    plant: PlantKind,
+    threads: usize,
+    progress: bool,
+) -> Result<Report, HarnessError> {
+    let bar = bar(cases * classes.len() as u64, progress);
     let start = Instant::now();
     let mut results = Vec::new();
-    for (i, c) in file.classes.iter().enumerate() {
-        bar.set_message(c.name.clone());
+    for &i in classes {
+        bar.set_message(
+            file.classes
+                .get(i)
+                .map(|c| c.name.clone())
+                .unwrap_or_default(),
+        );
         results.extend(run_range(file, i, 0, cases, seed, plant, threads, &bar)?);
     }
     bar.finish_and_clear();
-    merge(
+    merge_classes(
         file,
+        classes,
         cases,
         seed,
         plant,
@@ -678,11 +723,25 @@ pub fn merge(
     cases: u64,
     seed: u64,
     plant: PlantKind,
+    results: Vec<CaseResult>,
+    wall_clock_s: f64,
+) -> Result<Report, HarnessError> {
+    let all: Vec<usize> = (0..file.classes.len()).collect();
+    merge_classes(file, &all, cases, seed, plant, results, wall_clock_s)
+}
+
+/// [`merge`] of the classes `selected` (indices into the file, ascending) only.
+pub fn merge_classes(
+    file: &RobustnessFile,
+    selected: &[usize],
+    cases: u64,
+    seed: u64,
+    plant: PlantKind,
     mut results: Vec<CaseResult>,
     wall_clock_s: f64,
 ) -> Result<Report, HarnessError> {
     results.sort_by_key(|r| (r.class, r.case));
-    let n = file.classes.len();
+    let n = selected.len();
     let incomplete = |value: String| {
         HarnessError::Param(ParamError::Invalid {
             field: "robustness shards".into(),
@@ -697,12 +756,10 @@ pub fn merge(
         )));
     }
     let mut classes = Vec::with_capacity(n);
-    for (i, (c, rs)) in file
-        .classes
-        .iter()
-        .zip(results.chunks(cases.max(1) as usize))
-        .enumerate()
-    {
+    for (&i, rs) in selected.iter().zip(results.chunks(cases.max(1) as usize)) {
+        let c = file.classes.get(i).ok_or_else(|| {
+            incomplete(format!("class {i} of a file with {}", file.classes.len()))
+        })?;
         if let Some((k, r)) = rs
             .iter()
             .enumerate()

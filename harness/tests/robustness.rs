@@ -6,7 +6,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use uav_erg_harness::plant::PlantKind;
-use uav_erg_harness::robustness::{merge, run, run_range, CaseResult, RobustnessFile};
+use uav_erg_harness::robustness::{
+    class_indices, merge, run, run_classes, run_range, CaseResult, RobustnessFile,
+};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -59,6 +61,20 @@ fn the_shipped_classes_fly_and_report_one_entry_each_deterministically() {
         assert_eq!(x.without_margin, y.without_margin);
         assert_eq!(x.with_margin, y.with_margin);
     }
+    // `campaign --class`: a subset keeps each class's index, so its rows are the whole
+    // file's
+    let last = f.classes.len() - 1;
+    let names = [f.classes[last].name.clone(), f.classes[1].name.clone()];
+    let only = class_indices(&f, &names).unwrap();
+    assert_eq!(only, vec![1, last]);
+    let sub = run_classes(&f, &only, 2, 3, PlantKind::Quadrotor, 2, false).unwrap();
+    assert_eq!(sub.classes.len(), 2);
+    for (x, &i) in sub.classes.iter().zip(&only) {
+        assert_eq!(x.name, a.classes[i].name);
+        assert_eq!(x.without_margin, a.classes[i].without_margin);
+        assert_eq!(x.with_margin, a.classes[i].with_margin);
+    }
+    assert!(class_indices(&f, &["no such class".to_string()]).is_err());
     // the figure and the files
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("robustness-small");
     uav_erg_harness::robustness::write(&dir, &b).unwrap();
