@@ -36,8 +36,17 @@ sed 's/^disturbance_accel_max = .*/disturbance_accel_max = 0.0/; s/name = "paper
 cp out/paper_wind-quadrotor/top_view.png docs/figures/paper_wind_top_view.png
 cp out/paper_wind-quadrotor/constraints.png docs/figures/paper_wind_constraints.png
 cp out/paper_wind_no_margin-quadrotor/top_view.png docs/figures/paper_wind_no_margin_top_view.png
+# a silent rotor fault with the fault-tolerant controller (docs/robustness.md "Fault tolerance")
+"$BIN" fly scenarios/paper_rotor_fault.toml --plant quadrotor --out out/paper_rotor_fault-quadrotor
+cp out/paper_rotor_fault-quadrotor/limits.png docs/figures/paper_rotor_fault_limits.png
+cp out/paper_rotor_fault-quadrotor/top_view.png docs/figures/paper_rotor_fault_top_view.png
+# every scenario's summary line: on every plant, the disturbed ones (wind, faults: the
+# rotors are the quadrotor's) on the quadrotor only; robustness.toml is a class file
 for s in scenarios/*.toml; do
-  for p in ideal rapier quadrotor; do
+  [ "$(basename "$s")" = robustness.toml ] && continue
+  plants="ideal rapier quadrotor"
+  if grep -q '^\[wind\]\|^\[\[faults\]\]' "$s"; then plants=quadrotor; fi
+  for p in $plants; do
     "$BIN" fly "$s" --plant "$p" --no-figures --out "out/$(basename "$s" .toml)-$p"
   done
 done

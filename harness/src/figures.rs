@@ -88,7 +88,12 @@ pub fn draw_all(
         .rotors
         .as_ref()
         .map(|_| ("rotors.png", rotors as DrawFn));
-    for (name, draw) in figs.into_iter().chain(quad) {
+    let tolerant: Option<(&str, DrawFn)> = flight
+        .rotors
+        .as_ref()
+        .and_then(|r| r.tolerance.as_ref())
+        .map(|_| ("limits.png", limits as DrawFn));
+    for (name, draw) in figs.into_iter().chain(quad).chain(tolerant) {
         let path = dir.join(name);
         draw(&path, &data).map_err(|e| HarnessError::Figure {
             path: path.clone(),
@@ -587,6 +592,74 @@ fn rotors(path: &Path, d: &Data) -> DrawResult<()> {
         },
     ];
     draw_panels(path, &d.title("Rotors"), &panels, d.duration())
+}
+
+/// The fault-tolerant controller's limits in force over time (`[fault_tolerance]`, the
+/// summary's `limits_in_force`) against the commanded thrust and torque norm, with the
+/// fault's detection time.
+fn limits(path: &Path, d: &Data) -> DrawResult<()> {
+    let Some(rep) = d.flight.rotors.as_ref().and_then(|r| r.tolerance.as_ref()) else {
+        return Ok(());
+    };
+    let t_end = d.duration();
+    // a step line through the changes, held to the end
+    let steps = |value: fn(&(f64, f64, f64)) -> f64| {
+        let mut pts = Vec::new();
+        for (k, l) in rep.limits_in_force.iter().enumerate() {
+            if k > 0 {
+                pts.push((l.0, value(&rep.limits_in_force[k - 1])));
+            }
+            pts.push((l.0, value(l)));
+        }
+        if let Some(l) = rep.limits_in_force.last() {
+            pts.push((t_end, value(l)));
+        }
+        pts
+    };
+    let detected = rep
+        .fault_detected_s
+        .map_or("no fault detected".to_string(), |t| {
+            format!("fault detected at {t:.3} s")
+        });
+    let line = |label: &str, y: Vec<f64>, color| Series {
+        label: label.into(),
+        points: envelope(&d.t, &y),
+        color,
+        width: 2,
+        dash: Dash::Solid,
+    };
+    let bound = |label: String, points| Series {
+        label,
+        points,
+        color: LIMIT,
+        width: 2,
+        dash: Dash::Dashed,
+    };
+    let panels = [
+        Panel {
+            ylabel: "thrust [N]".into(),
+            series: vec![
+                line("T commanded", d.series(|s| s.out.thrust), BLUE_P),
+                bound(format!("T_max in force ({detected})"), steps(|l| l.1)),
+            ],
+            limits: vec![],
+            empty_note: None,
+        },
+        Panel {
+            ylabel: "|torque| [N m]".into(),
+            series: vec![
+                line(
+                    "|tau| commanded",
+                    d.series(|s| s.out.torque.norm()),
+                    ORANGE_W,
+                ),
+                bound("tau_max in force".into(), steps(|l| l.2)),
+            ],
+            limits: vec![],
+            empty_note: None,
+        },
+    ];
+    draw_panels(path, &d.title("Limits in force"), &panels, t_end)
 }
 
 /// Points of a circle in the x-y plane.

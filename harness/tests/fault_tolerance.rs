@@ -237,3 +237,36 @@ fn integral_action_takes_the_torque_and_attitude_rows_out_of_proved() {
     println!("sensing gains, 20 ms motors, 10 ms delay: phase margin {pm0:.2} deg, with hi = 2.9 {pm2:.2} deg");
     assert!(pm2 < pm0 && pm2 > 45.0);
 }
+
+/// `scenarios/paper_rotor_fault.toml` through the command line: the silent fault is
+/// detected, the limits in force shrink (summary.json's `limits_in_force`), `limits.png`
+/// shows them, and the flight reaches the goal with no wall or sphere crossed.
+#[test]
+fn the_rotor_fault_scenario_flies_and_draws_the_limits_in_force() {
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("paper_rotor_fault");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_uav-erg"))
+        .arg("fly")
+        .arg(root().join("scenarios/paper_rotor_fault.toml"))
+        .args(["--plant", "quadrotor", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(status.status.success(), "{status:?}");
+    let png = std::fs::metadata(out.join("limits.png")).unwrap().len();
+    assert!(png > 10_000, "limits.png: {png} bytes");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    println!("{}", s["limits_in_force"]);
+    let lim = s["limits_in_force"].as_array().unwrap();
+    assert!(lim.len() >= 2, "{lim:?}");
+    let t_max = |k: usize| lim[k][1].as_f64().unwrap();
+    let detected = s["fault_detected_s"].as_f64().unwrap();
+    assert!((5.0..5.3).contains(&detected), "detected at {detected}");
+    assert!(t_max(lim.len() - 1) < t_max(0), "{lim:?}");
+    assert_eq!(s["reached"], true, "{s}");
+    let v = &s["violations"];
+    assert_eq!(
+        (v["wall"].as_u64(), v["obstacle"].as_u64()),
+        (Some(0), Some(0))
+    );
+}
