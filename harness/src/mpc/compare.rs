@@ -519,7 +519,7 @@ const ERG_C: RGBColor = RGBColor(31, 119, 180);
 const TRAJ_C: RGBColor = RGBColor(44, 160, 44);
 const FAST_C: RGBColor = RGBColor(148, 103, 189);
 const MPC_C: RGBColor = RGBColor(230, 110, 0);
-const CBF_C: RGBColor = RGBColor(148, 60, 190);
+const CBF_C: RGBColor = RGBColor(214, 39, 40);
 const OBST: RGBColor = RGBColor(200, 200, 200);
 
 /// The line {c_x x + c_y y + k = 0} clipped to the rectangle [x0, x1] x [y0, y1].
