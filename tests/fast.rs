@@ -12,7 +12,7 @@
 //!   the jump produces (its tightening is sampled on other pairs, see the module docs);
 //! - the governed flights themselves keep every constraint.
 
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 use uav_erg::control::cascade_yaw;
 use uav_erg::design::Design;
 use uav_erg::erg::trajectory::{margins, slacks};
@@ -23,49 +23,14 @@ use uav_erg::rng::SplitMix64;
 use uav_erg::scenario::Scenario;
 use uav_erg::sim::saturate;
 
-const DT: f64 = 1e-3;
+mod common;
+use common::{broken, held_loop_violation, DT};
 
 /// `scenarios/paper_trajectory.toml`'s parameters with the verified jump.
 fn fast_params() -> Params {
     let mut p = Scenario::paper_trajectory().params();
     p.erg.step_rule = StepRule::VerifiedJump;
     p
-}
-
-/// The first constraint the controller's commands or the position break at x.
-fn broken(d: &Design, x: &State, w: &Vector3<f64>, q_theta: &UnitQuaternion<f64>) -> bool {
-    let p = &d.params;
-    let c = cascade_yaw(&p.vehicle, &p.gains, x, w, q_theta);
-    c.thrust > p.limits.t_max
-        || c.torque.norm() > p.limits.tau_max
-        || c.alpha_err > p.limits.dalpha
-        || p.walls.iter().any(|wl| wl.distance(&x.p) < 0.0)
-        || p.spheres.iter().any(|s| s.distance(&x.p) < 0.0)
-}
-
-/// The first time at which the nominal loop from x with (w, q_theta) held breaks a
-/// constraint, within `seconds`.
-fn held_loop_violation(
-    d: &Design,
-    x: &State,
-    w: &Vector3<f64>,
-    q_theta: &UnitQuaternion<f64>,
-    seconds: f64,
-) -> Option<f64> {
-    let p = &d.params;
-    let mut plant = IdealPlant::new(&p.vehicle, *x, DT);
-    for k in 0..(seconds / DT).round() as usize {
-        let xs = plant.state();
-        if broken(d, &xs, w, q_theta) {
-            return Some(k as f64 * DT);
-        }
-        let c = cascade_yaw(&p.vehicle, &p.gains, &xs, w, q_theta);
-        plant.advance(
-            &saturate(c.thrust, c.torque, p.limits.t_max, p.limits.tau_max),
-            DT,
-        );
-    }
-    None
 }
 
 #[derive(Debug, Default)]

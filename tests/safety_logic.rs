@@ -24,8 +24,8 @@ use uav_erg::params::{Dsm, Params, Sphere, Wall};
 use uav_erg::rng::SplitMix64;
 use uav_erg::sim::saturate;
 
-/// The controller's (and the plant's) sample period \[s\].
-const DT: f64 = 1e-3;
+mod common;
+use common::{held_loop_violation, DT};
 
 /// The paper's vehicle, gains and limits with the trajectory margins over `horizon_s`.
 fn trajectory_params(horizon_s: f64) -> Params {
@@ -38,35 +38,6 @@ fn trajectory_params(horizon_s: f64) -> Params {
 /// Every slack but the terminal one non-negative: what the horizon alone sees.
 fn horizon_clear(s: &Slacks) -> bool {
     s.thrust >= 0.0 && s.torque >= 0.0 && s.alpha >= 0.0 && s.wall.0 >= 0.0 && s.sphere.0 >= 0.0
-}
-
-/// The first time \[s\] at which the nominal closed loop from x with (w, q_theta) held
-/// breaks a constraint of the design (thrust, torque, attitude error on the
-/// controller's commands; walls and spheres on the position), within `seconds`.
-fn held_loop_violation(
-    d: &Design,
-    x: &State,
-    w: &Vector3<f64>,
-    q_theta: &UnitQuaternion<f64>,
-    seconds: f64,
-) -> Option<f64> {
-    let p = &d.params;
-    let mut plant = IdealPlant::new(&p.vehicle, *x, DT);
-    for k in 0..(seconds / DT).round() as usize {
-        let xs = plant.state();
-        let c = cascade_yaw(&p.vehicle, &p.gains, &xs, w, q_theta);
-        if c.thrust > p.limits.t_max
-            || c.torque.norm() > p.limits.tau_max
-            || c.alpha_err > p.limits.dalpha
-            || p.walls.iter().any(|wl| wl.distance(&xs.p) < 0.0)
-            || p.spheres.iter().any(|s| s.distance(&xs.p) < 0.0)
-        {
-            return Some(k as f64 * DT);
-        }
-        let cmd = saturate(c.thrust, c.torque, p.limits.t_max, p.limits.tau_max);
-        plant.advance(&cmd, DT);
-    }
-    None
 }
 
 /// x at p with velocity v, its attitude on the cascade's commanded one (q_C) for (w, q_theta).
