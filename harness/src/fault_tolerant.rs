@@ -499,17 +499,8 @@ pub fn fly_tolerant<G: Geometry>(
     let gov = Governor::new(design, &dp.state(), None)?;
     let alloc = controller_allocator(scenario)?;
     let bandwidth = design.params.erg.observer_bandwidth;
-    let (summary, report) = if bandwidth > 0.0 {
-        let mut nav = Tolerant::new(
-            Observed::new(gov, bandwidth),
-            link,
-            scenario,
-            design,
-            alloc,
-            faults,
-            grid,
-        );
-        let s = sim::fly_sensed(
+    let fly = |mut nav: &mut dyn Navigator| {
+        sim::fly_sensed(
             scenario,
             design,
             &mut dp,
@@ -518,21 +509,15 @@ pub fn fly_tolerant<G: Geometry>(
             &mut sensor,
             plant_name,
             on_sample,
-        )?;
-        (s, nav.report)
+        )
+    };
+    let (summary, report) = if bandwidth > 0.0 {
+        let inner = Observed::new(gov, bandwidth);
+        let mut nav = Tolerant::new(inner, link, scenario, design, alloc, faults, grid);
+        (fly(&mut nav)?, nav.report)
     } else {
         let mut nav = Tolerant::new(gov, link, scenario, design, alloc, faults, grid);
-        let s = sim::fly_sensed(
-            scenario,
-            design,
-            &mut dp,
-            geometry,
-            &mut nav,
-            &mut sensor,
-            plant_name,
-            on_sample,
-        )?;
-        (s, nav.report)
+        (fly(&mut nav)?, nav.report)
     };
     Ok((summary, dp.inner.inner, report))
 }

@@ -439,3 +439,13 @@ impl Navigator for Direct {
         Governor::at(reference.r, wrap_angle(reference.phi)).output(design, x)
     }
 }
+
+/// A navigator behind a mutable reference, `&mut dyn Navigator` included: one flight
+/// function can fly navigators of different types (the harness's flights with and
+/// without the observer).
+impl<N: Navigator + ?Sized> Navigator for &mut N {
+    #[inline(always)]
+    fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
+        (**self).step(design, x, reference)
+    }
+}

@@ -25,7 +25,7 @@ use dryden::DrydenWind;
 use nalgebra::Vector3;
 use uav_erg::design::Design;
 use uav_erg::disturbance::WindSpec;
-use uav_erg::erg::{Direct, Governor};
+use uav_erg::erg::{Direct, Governor, Navigator};
 use uav_erg::model::{Command, Plant, State};
 use uav_erg::observer::Observed;
 use uav_erg::scenario::Scenario;
@@ -79,8 +79,7 @@ pub fn fly_disturbed<G: Geometry>(
     let mut sensor = sensing::NoisyDelayed::new(&scenario.sensing);
     let mut gov = Governor::new(design, &dp.state(), None)?;
     let bandwidth = design.params.erg.observer_bandwidth;
-    let summary = if erg && bandwidth > 0.0 {
-        let mut nav = Observed::new(gov, bandwidth);
+    let fly = |mut nav: &mut dyn Navigator| {
         sim::fly_sensed(
             scenario,
             design,
@@ -90,29 +89,14 @@ pub fn fly_disturbed<G: Geometry>(
             &mut sensor,
             plant_name,
             on_sample,
-        )?
+        )
+    };
+    let summary = if erg && bandwidth > 0.0 {
+        fly(&mut Observed::new(gov, bandwidth))?
     } else if erg {
-        sim::fly_sensed(
-            scenario,
-            design,
-            &mut dp,
-            geometry,
-            &mut gov,
-            &mut sensor,
-            plant_name,
-            on_sample,
-        )?
+        fly(&mut gov)?
     } else {
-        sim::fly_sensed(
-            scenario,
-            design,
-            &mut dp,
-            geometry,
-            &mut Direct,
-            &mut sensor,
-            plant_name,
-            on_sample,
-        )?
+        fly(&mut Direct)?
     };
     Ok((summary, dp.inner))
 }

@@ -234,16 +234,6 @@ impl PathAcc {
 }
 
 /// Any navigator with each step timed; `solving` tells the steps that ran a QP solve.
-/// A navigator behind `&mut dyn` as one `fly_with` takes (one flight function for
-/// every governor of [`row`]).
-struct DynNav<'a>(&'a mut dyn Navigator);
-
-impl Navigator for DynNav<'_> {
-    fn step(&mut self, design: &Design, x: &State, reference: &Reference) -> StepOutput {
-        self.0.step(design, x, reference)
-    }
-}
-
 struct Timed<N> {
     nav: N,
     solving: fn(&N) -> bool,
@@ -397,13 +387,13 @@ pub fn row(s: &Scenario, kind: GovernorKind, cfg: &CompareConfig) -> Result<Row,
     let mut acc = PathAcc::new();
     let t0 = Instant::now();
     // the same flight for every governor: the ideal plant, the scenario's geometry
-    let mut fly = |nav: &mut dyn Navigator| {
+    let mut fly = |mut nav: &mut dyn Navigator| {
         fly_with(
             &sd,
             &design,
             &mut plant,
             &mut geo,
-            &mut DynNav(nav),
+            &mut nav,
             "ideal",
             |x: &Sample| acc.push(x),
         )
