@@ -258,6 +258,69 @@ impl HealthEstimator {
         }
     }
 
+    /// The length of [`Self::to_array`].
+    pub const WORDS: usize = 38;
+
+    /// The state as numbers (for saving an FMU state): S_cd, S_cc (4 each), the modelled
+    /// rotor speeds (4, NaN before the first command), the last measured state (p, v,
+    /// q as w x y z, omega: 13), the time, the times below the band (4), the detection
+    /// times (4, NaN: none), the estimate (4). The vehicle, the allocation and the
+    /// configuration are not in it: [`Self::from_array`] takes them.
+    pub fn to_array(&self) -> [f64; Self::WORDS] {
+        let mut o = [0.0; Self::WORDS];
+        let x = &self.prev;
+        let q = x.q.quaternion();
+        let u = self.u.unwrap_or([f64::NAN; 4]);
+        let parts: [&[f64]; 10] = [
+            &self.s_cd,
+            &self.s_cc,
+            &u,
+            x.p.as_slice(),
+            x.v.as_slice(),
+            &[q.w, q.i, q.j, q.k],
+            x.omega.as_slice(),
+            &[self.t],
+            &self.below,
+            &self.detected.map(|d| d.unwrap_or(f64::NAN)),
+        ];
+        let mut k = 0;
+        for part in parts {
+            o[k..k + part.len()].copy_from_slice(part);
+            k += part.len();
+        }
+        o[k..].copy_from_slice(&self.eta);
+        o
+    }
+
+    /// The estimator in the state [`Self::to_array`] gave, for this vehicle, allocation
+    /// and configuration (those [`Self::new`] was given).
+    pub fn from_array(
+        vehicle: &Vehicle,
+        alloc: &Allocator,
+        config: HealthConfig,
+        s: &[f64; Self::WORDS],
+    ) -> Self {
+        let four = |k: usize| -> [f64; 4] { core::array::from_fn(|i| s[k + i]) };
+        let v3 = |k: usize| Vector3::new(s[k], s[k + 1], s[k + 2]);
+        let q = nalgebra::Quaternion::new(s[18], s[19], s[20], s[21]);
+        let prev = State {
+            p: v3(12),
+            v: v3(15),
+            // the saved quaternion is unit already: no renormalization
+            q: nalgebra::UnitQuaternion::new_unchecked(q),
+            omega: v3(22),
+        };
+        let mut e = HealthEstimator::new(vehicle, alloc, config, &prev);
+        e.s_cd = four(0);
+        e.s_cc = four(4);
+        e.u = s[8].is_finite().then(|| four(8));
+        e.t = s[25];
+        e.below = four(26);
+        e.detected = four(30).map(|d| d.is_finite().then_some(d));
+        e.eta = four(34);
+        e
+    }
+
     /// The estimate eta_i in [[`ETA_FLOOR`], 1].
     pub fn estimate(&self) -> [f64; 4] {
         self.eta

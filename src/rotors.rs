@@ -1,6 +1,8 @@
 //! The scenario's `[rotors]` section (SPEC section 12): the motor-level data of a
-//! quadrotor in PX4's quad-X layout. Plain data, checked here; the physics that uses it
-//! (mixer, motors, aerodynamics, the rapier body) lives in the harness (`harness/src/quad/`).
+//! quadrotor in PX4's quad-X layout, and the rotor table [`QUAD_X`]. Plain data, checked
+//! here; the allocation is [`crate::allocation`] ([`RotorsSpec::allocator`]); the physics
+//! that uses it (motors, aerodynamics, the rapier body) lives in the harness
+//! (`harness/src/quad/`).
 //!
 //! RotorPy's `Multirotor` parameter names are given beside each field.
 //!
@@ -16,6 +18,7 @@
 //! assert_eq!(e.field(), "rotors.w_max");
 //! ```
 
+use crate::allocation::Allocator;
 use crate::error::ParamError;
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
@@ -33,8 +36,53 @@ pub enum MixerPriority {
     Clip,
 }
 
+/// One row of the rotor table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RotorGeometry {
+    /// PX4's motor number.
+    pub number: u8,
+    pub name: &'static str,
+    /// Unit vector from the centre of mass to the hub, FRD body frame.
+    pub dir: [f64; 3],
+    /// Spin sense: +1 counter-clockwise seen from above (reaction torque +k_m w^2 about
+    /// +b3, i.e. yaw to the right in FRD), -1 clockwise.
+    pub spin: i32,
+}
+
+const H: f64 = core::f64::consts::FRAC_1_SQRT_2;
+
+/// PX4's quad-X (FRD): 1 front-right and 2 rear-left spin counter-clockwise seen from
+/// above, 3 front-left and 4 rear-right clockwise. The only rotor table in the code
+/// (the harness's plant and mixer and the controller FMU's allocation read it).
+pub const QUAD_X: [RotorGeometry; 4] = [
+    RotorGeometry {
+        number: 1,
+        name: "front-right",
+        dir: [H, H, 0.0],
+        spin: 1,
+    },
+    RotorGeometry {
+        number: 2,
+        name: "rear-left",
+        dir: [-H, -H, 0.0],
+        spin: 1,
+    },
+    RotorGeometry {
+        number: 3,
+        name: "front-left",
+        dir: [H, -H, 0.0],
+        spin: -1,
+    },
+    RotorGeometry {
+        number: 4,
+        name: "rear-right",
+        dir: [-H, H, 0.0],
+        spin: -1,
+    },
+];
+
 /// `[rotors]`: four rotors on an X frame (FRD body, PX4 numbering; the table of
-/// positions and spin senses is the harness's `quad::params::QUAD_X`).
+/// positions and spin senses is [`QUAD_X`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RotorsSpec {
@@ -67,6 +115,32 @@ pub struct RotorsSpec {
 }
 
 impl RotorsSpec {
+    /// The hub positions (x_i, y_i) in the FRD body frame \[m\]: `arm_m` times
+    /// [`QUAD_X`]'s directions.
+    pub fn hubs(&self) -> [[f64; 2]; 4] {
+        QUAD_X.map(|g| [self.arm_m * g.dir[0], self.arm_m * g.dir[1]])
+    }
+
+    /// The spin senses s_i: `spin`, or [`QUAD_X`]'s.
+    pub fn spin_senses(&self) -> [f64; 4] {
+        self.spin.unwrap_or(QUAD_X.map(|g| g.spin)).map(f64::from)
+    }
+
+    /// The health-aware allocation of these rotors (checked first): forces in
+    /// [k_f w_min^2, k_f w_max^2].
+    pub fn allocator(&self) -> Result<Allocator, ParamError> {
+        self.check()?;
+        Allocator::new(
+            &self.hubs(),
+            &self.spin_senses(),
+            self.k_f,
+            self.k_m,
+            self.k_f * self.w_min * self.w_min,
+            self.k_f * self.w_max * self.w_max,
+            self.priority,
+        )
+    }
+
     /// Check every value (field, value and rule on failure).
     pub fn check(&self) -> Result<(), ParamError> {
         let pos = |f: &str, x: f64| {

@@ -224,3 +224,48 @@ fn non_finite_demands_and_health_give_finite_commands() {
         }
     }
 }
+
+#[test]
+fn the_paper_rotors_spec_builds_the_same_allocator() {
+    // scenarios/paper.toml's [rotors] through RotorsSpec::allocator (the rotor table
+    // QUAD_X) is this file's hand-written quad-X, bit for bit
+    let spec = uav_erg::scenario::Scenario::paper().rotors.unwrap();
+    assert_eq!(spec.allocator().unwrap(), paper());
+    let bad = uav_erg::rotors::RotorsSpec { k_f: 0.0, ..spec };
+    assert_eq!(bad.allocator().unwrap_err().field(), "rotors.k_f");
+}
+
+#[test]
+fn the_health_estimator_state_round_trips_through_its_array() {
+    use uav_erg::health::{HealthConfig, HealthEstimator};
+    use uav_erg::model::State;
+    use uav_erg::params::Vehicle;
+    let (al, v) = (paper(), Vehicle::paper());
+    let cfg = HealthConfig::default();
+    let x0 = State::at_rest(Vector3::zeros(), 0.0);
+    let mut a = HealthEstimator::new(&v, &al, cfg, &x0);
+    // before any command: no modelled rotor speed, nothing detected
+    let fresh = HealthEstimator::from_array(&v, &al, cfg, &a.to_array());
+    assert_eq!(fresh, a);
+    // rotor 1 delivering 60 % of hover commands (attitude held level, the rates and
+    // velocity integrated from the wrench it delivers): the estimate moves and the
+    // fault is detected
+    let hover = v.m * v.g / 4.0;
+    let eta = [0.6, 1.0, 1.0, 1.0];
+    let w = al.wrench(&[hover; 4], &eta);
+    let tau = Vector3::new(w[1], w[2], w[3]);
+    let j_inv = v.j.try_inverse().unwrap();
+    let mut x = x0;
+    for _ in 0..600 {
+        x.omega += 1e-3 * j_inv * tau;
+        x.v.z += 1e-3 * (v.g - w[0] / v.m);
+        a.update(&x, &[hover; 4], 1e-3);
+    }
+    assert!(a.estimate()[0] < 0.9 && a.detected().iter().any(|d| d.is_some()));
+    let b = HealthEstimator::from_array(&v, &al, cfg, &a.to_array());
+    assert_eq!(b, a);
+    let (mut a2, mut b2) = (a.clone(), b);
+    a2.update(&x, &[hover; 4], 1e-3);
+    b2.update(&x, &[hover; 4], 1e-3);
+    assert_eq!(a2.to_array().map(f64::to_bits), b2.to_array().map(f64::to_bits));
+}

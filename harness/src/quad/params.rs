@@ -2,52 +2,11 @@
 
 use crate::error::HarnessError;
 use nalgebra::Vector3;
-use std::f64::consts::FRAC_1_SQRT_2 as H;
 use uav_erg::rotors::{MixerPriority, RotorsSpec};
 use uav_erg::scenario::Scenario;
 use uav_erg::ParamError;
 
-/// One row of the rotor table.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RotorGeometry {
-    /// PX4's motor number.
-    pub number: u8,
-    pub name: &'static str,
-    /// Unit vector from the centre of mass to the hub, FRD body frame.
-    pub dir: [f64; 3],
-    /// Spin sense: +1 counter-clockwise seen from above (reaction torque +k_m w^2 about
-    /// +b3, i.e. yaw to the right in FRD), -1 clockwise.
-    pub spin: i32,
-}
-
-/// PX4's quad-X (FRD): 1 front-right and 2 rear-left spin counter-clockwise seen from
-/// above, 3 front-left and 4 rear-right clockwise. The only rotor table in the code.
-pub const QUAD_X: [RotorGeometry; 4] = [
-    RotorGeometry {
-        number: 1,
-        name: "front-right",
-        dir: [H, H, 0.0],
-        spin: 1,
-    },
-    RotorGeometry {
-        number: 2,
-        name: "rear-left",
-        dir: [-H, -H, 0.0],
-        spin: 1,
-    },
-    RotorGeometry {
-        number: 3,
-        name: "front-left",
-        dir: [H, -H, 0.0],
-        spin: -1,
-    },
-    RotorGeometry {
-        number: 4,
-        name: "rear-right",
-        dir: [-H, H, 0.0],
-        spin: -1,
-    },
-];
+pub use uav_erg::rotors::{RotorGeometry, QUAD_X};
 
 /// The rotor table as a markdown table (for the README and `uav-erg design`).
 pub fn table_markdown(arm_m: f64) -> String {
