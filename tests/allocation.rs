@@ -267,5 +267,8 @@ fn the_health_estimator_state_round_trips_through_its_array() {
     let (mut a2, mut b2) = (a.clone(), b);
     a2.update(&x, &[hover; 4], 1e-3);
     b2.update(&x, &[hover; 4], 1e-3);
-    assert_eq!(a2.to_array().map(f64::to_bits), b2.to_array().map(f64::to_bits));
+    assert_eq!(
+        a2.to_array().map(f64::to_bits),
+        b2.to_array().map(f64::to_bits)
+    );
 }
