@@ -35,18 +35,37 @@
 //!   sensor in flight, not a late start) stay errors. With 0 (the default) the
 //!   all-zero state is an error as any zero quaternion. The SSP's paper parameter
 //!   set turns it on ([`SSP_PARAMETERS`]).
+//! - Rotor outputs (issue 20, SPEC section 16; rows appended to the tables, so every
+//!   earlier variable keeps its value reference and value): each sample's (T, tau) is
+//!   allocated by the core's [`Allocator`] to a PX4 quad-X ([`uav_erg::rotors::QUAD_X`],
+//!   spin senses fixed) with the rotor parameters (the names of `[rotors]`, defaults
+//!   `scenarios/paper.toml`'s, which `--plant quadrotor` flies): `w_cmd_i` =
+//!   sqrt(f_i / k_f), `unallocated_*` what the limits leave unproduced. With
+//!   `health_estimation` = 1 the core's [`HealthEstimator`] runs on the measured state
+//!   and the commanded rotor forces (no rotor measurement inputs: the estimator needs
+//!   none, and a plant without ESC telemetry could not feed them), once per
+//!   communication step (created on the first measured step, then updated with the
+//!   command in force since the last one: exact for h = erg_step), and the allocation
+//!   uses the handled health relative to the healthiest rotor (as the harness's
+//!   `fault_tolerant::Tolerant`). The drag model of the estimator assumes no wind.
+//!   Invalid rotor parameters are errors of `fmi2ExitInitializationMode` naming the FMU
+//!   parameter; rotors that cannot hover the vehicle are a warning, since T and tau do
+//!   not depend on them.
 
 use crate::common::{inertia, params_key};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
 use std::sync::Arc;
+use uav_erg::allocation::Allocator;
 use uav_erg::design::Design;
 use uav_erg::erg::{Active, Governor, Reference, StepOutput};
+use uav_erg::health::{HealthConfig, HealthEstimator};
 use uav_erg::model::State;
 use uav_erg::observer::DisturbanceObserver;
 use uav_erg::params::{
     DesignChoices, Dsm, ErgTuning, Gains, Limits, Params, Sphere, Vehicle, Wall,
 };
+use uav_erg::rotors::{MixerPriority, RotorsSpec};
 use uav_erg_fmu_common::bytes::{self, Reader};
 use uav_erg_fmu_common::logger::{DESIGN, EVENTS};
 use uav_erg_fmu_common::{variables, Experiment, Logger, Model, ModelInfo, Values, Variable as V};
@@ -158,6 +177,30 @@ variables! {
         OBSERVER_BANDWIDTH = V::param("observer_bandwidth", "rad/s", 0.0, "Disturbance observer bandwidth; its estimate is fed forward in u of eq. 10 (0 = off)"),
         HORIZON_S = V::param("horizon_s", "s", 3.0, "Prediction horizon of the trajectory margins (dsm = 1), at most 20 s"),
         KAPPA_TERMINAL = V::param("kappa_terminal", "m/s", 10.0, "kappa of the trajectory margins' terminal condition (dsm = 1)"),
+
+        // rotor level (issue 20): appended, so the rows above keep their value references
+        W_CMD_1 = V::held_output("w_cmd_1", "rad/s", "Rotor 1 (front-right, counter-clockwise) speed command: (T, tau) allocated at the handled rotor health (PX4 quad-X, priority mixer_priority), in [w_min, w_max]"),
+        W_CMD_2 = V::held_output("w_cmd_2", "rad/s", "Rotor 2 (rear-left, counter-clockwise) speed command"),
+        W_CMD_3 = V::held_output("w_cmd_3", "rad/s", "Rotor 3 (front-left, clockwise) speed command"),
+        W_CMD_4 = V::held_output("w_cmd_4", "rad/s", "Rotor 4 (rear-right, clockwise) speed command"),
+        ROTOR_HEALTH_1 = V::held_output("rotor_health_1", "", "Rotor 1 health estimate eta_1 in (0, 1]: the fraction of its commanded thrust it delivers (1 while health_estimation = 0)"),
+        ROTOR_HEALTH_2 = V::held_output("rotor_health_2", "", "Rotor 2 health estimate eta_2"),
+        ROTOR_HEALTH_3 = V::held_output("rotor_health_3", "", "Rotor 3 health estimate eta_3"),
+        ROTOR_HEALTH_4 = V::held_output("rotor_health_4", "", "Rotor 4 health estimate eta_4"),
+        UNALLOCATED_T = V::held_output("unallocated_T", "N", "Thrust the rotor commands leave unproduced: T minus the thrust of w_cmd at the handled health (0 unless a rotor limit is reached)"),
+        UNALLOCATED_TAU_X = V::held_output("unallocated_tau_x", "N.m", "Torque the rotor commands leave unproduced, body x"),
+        UNALLOCATED_TAU_Y = V::held_output("unallocated_tau_y", "N.m", "Torque the rotor commands leave unproduced, body y"),
+        UNALLOCATED_TAU_Z = V::held_output("unallocated_tau_z", "N.m", "Torque the rotor commands leave unproduced, body z (yaw gives way first)"),
+        ARM_M = V::param("arm_m", "m", 0.225, "Rotor hub distance from the centre of mass; hubs at arm_m (+-1/sqrt 2, +-1/sqrt 2, 0) in PX4 quad-X order (FRD body), spin senses fixed (1, 2 counter-clockwise, 3, 4 clockwise)"),
+        K_F = V::param("k_f", "N.s2/rad2", 1.5328125e-5, "Rotor thrust coefficient: f_i = k_f w_i^2"),
+        K_M = V::param("k_m", "N.m.s2/rad2", 2.5e-7, "Rotor yaw-moment coefficient: reaction torque +-k_m w_i^2 about b3"),
+        W_MIN = V::param("w_min", "rad/s", 100.0, "Lowest rotor speed (idle)"),
+        W_MAX = V::param("w_max", "rad/s", 800.0, "Highest rotor speed (> w_min)"),
+        TAU_M = V::param("tau_m", "s", 0.001, "Motor time constant the health estimator assumes, w' = (w_cmd - w) / tau_m (0: ideal motors)"),
+        K_D = V::param("k_d", "kg/rad", 3.95e-4, "Rotor drag (H-force) coefficient, -k_d w_i times the airspeed in the rotor plane: the health estimator's drag model (0: none)"),
+        C_D_Z = V::param("c_d_z", "kg/m", 0.0252, "Frame drag coefficient along body z, -c_D,z |v| v_z: the health estimator's drag model (the frame drag along the thrust axis; the in-plane c_D,x, c_D,y do not enter the estimate)"),
+        HEALTH_MEMORY_S = V::param("health_memory_s", "s", 0.25, "Health estimator forgetting time T_f (health_estimation = 1)"),
+        HEALTH_CONFIRM_S = V::param("health_confirm_s", "s", 0.1, "How long a rotor's relative health must stay below 1 - 0.15 before its fault is detected (health_estimation = 1)"),
     }
 }
 
@@ -170,6 +213,13 @@ variables! {
         HOLD_UNTIL_MEASURED = V::int_param("hold_until_measured", 0, "1: before the first valid measurement, a step whose measured state (p, v, q, omega) is all zero (no measurement yet: q = 0 is not a rotation) holds the governor and outputs a zero command (active_constraint = 0) instead of failing, for masters without initial value propagation (fmpy simulate_ssp); 0: such a step is an error").range(0.0, 1.0),
         DSM = V::int_param("dsm", 0, "Dynamic safety margins: 0 Lyapunov (the paper's, section 5), 1 trajectory (predicted closed loop with (w, theta) held + Lyapunov terminal set)").range(0.0, 1.0),
         STRICT = V::int_param("strict", 0, "1: a design whose guarantee table (logDesign) has a row not covered is an error in exitInitializationMode; 0: such rows are logged as warnings").range(0.0, 1.0),
+        // rotor level (issue 20), appended
+        HEALTH_ESTIMATION = V::int_param("health_estimation", 0, "1: estimate each rotor's health online from the measured state and the rotor commands (uav_erg::health) and allocate at the handled health (the estimate of rotors whose fault is detected); 0: rotors assumed healthy").range(0.0, 1.0),
+        MIXER_PRIORITY = V::int_param("mixer_priority", 0, "What gives way when a rotor would leave [w_min, w_max]: 0 yaw last (PX4's sequential desaturation, air-mode off), 1 each rotor clipped").range(0.0, 1.0),
+        ROTOR_FAULT_1 = V::int_output("rotor_fault_1", "1 once rotor 1's fault is detected (latched; health_estimation = 1), else 0"),
+        ROTOR_FAULT_2 = V::int_output("rotor_fault_2", "1 once rotor 2's fault is detected"),
+        ROTOR_FAULT_3 = V::int_output("rotor_fault_3", "1 once rotor 3's fault is detected"),
+        ROTOR_FAULT_4 = V::int_output("rotor_fault_4", "1 once rotor 4's fault is detected"),
     }
 }
 
@@ -304,6 +354,134 @@ fn state_from(v: &Values) -> Result<State, String> {
 
 fn reference_from(v: &Values) -> Reference {
     Reference::new([v[R::R_X], v[R::R_Y], v[R::R_Z]], v[R::PHI])
+}
+
+/// The rotors given by the FMU parameters (PX4 quad-X, spin senses fixed). Not yet
+/// validated: [`rotor_layer`] does that.
+pub fn rotors_from(v: &Values) -> RotorsSpec {
+    RotorsSpec {
+        arm_m: v[R::ARM_M],
+        k_f: v[R::K_F],
+        k_m: v[R::K_M],
+        w_min: v[R::W_MIN],
+        w_max: v[R::W_MAX],
+        tau_m: v[R::TAU_M],
+        k_d: v[R::K_D],
+        // the estimator uses the frame drag along b3 only (uav_erg::health): the in-plane
+        // coefficients are not FMU parameters
+        c_d: [0.0, 0.0, v[R::C_D_Z]],
+        spin: None,
+        // an out-of-range code is refused by the variable's range when set
+        priority: if v[I::MIXER_PRIORITY] == 1 {
+            MixerPriority::Clip
+        } else {
+            MixerPriority::YawLast
+        },
+    }
+}
+
+/// The health estimator's configuration given by the FMU parameters.
+pub fn health_config_from(v: &Values) -> HealthConfig {
+    HealthConfig {
+        memory_s: v[R::HEALTH_MEMORY_S],
+        confirm_s: v[R::HEALTH_CONFIRM_S],
+        ..HealthConfig::for_rotors(&rotors_from(v))
+    }
+}
+
+/// The FMU name of a `[rotors]` field of [`RotorsSpec::check`] (`rotors.c_d[2]` is
+/// `c_d_z`).
+fn fmu_name(field: &str) -> String {
+    let f = field.strip_prefix("rotors.").unwrap_or(field);
+    match f {
+        "c_d[2]" => "c_d_z".into(),
+        f => f.into(),
+    }
+}
+
+/// The allocation and the estimator's configuration from the rotor parameters, or the
+/// error naming the FMU parameter that is wrong. Rotors that cannot hover the vehicle,
+/// or a thrust limit T_max beyond what they produce, are warnings: the ERG's command
+/// (T, tau) does not depend on the rotors, only w_cmd does (saturated then, the rest
+/// in `unallocated_*`).
+pub fn rotor_layer(v: &Values, log: &Logger) -> Result<(Allocator, HealthConfig), String> {
+    let spec = rotors_from(v);
+    let alloc = spec.allocator().map_err(|e| match e {
+        uav_erg::ParamError::Invalid { field, value, rule } => format!(
+            "rotor parameters: invalid `{}` = {value}: {rule}",
+            fmu_name(&field)
+        ),
+        e => format!("rotor parameters: {e}"),
+    })?;
+    let cfg = health_config_from(v);
+    for (name, x) in [
+        ("health_memory_s", cfg.memory_s),
+        ("health_confirm_s", cfg.confirm_s),
+    ] {
+        if !(x.is_finite() && x > 0.0) {
+            return Err(format!(
+                "rotor parameters: invalid `{name}` = {x}: must be finite and > 0 [s]"
+            ));
+        }
+    }
+    let mg = v[R::M] * v[R::G];
+    let (lo, hi) = (4.0 * alloc.f_min, 4.0 * alloc.f_max);
+    if !(lo..=hi).contains(&mg) {
+        log.warning(&format!(
+            "rotor parameters: the rotors cannot hover the vehicle: m g = {mg} N outside [4 k_f w_min^2, 4 k_f w_max^2] = [{lo}, {hi}] N (w_cmd saturates)"
+        ));
+    }
+    if v[R::T_MAX] > hi * (1.0 + 1e-12) {
+        log.warning(&format!(
+            "rotor parameters: T_max = {} N exceeds the rotors' 4 k_f w_max^2 = {hi} N: thrust near T_max is not allocated (unallocated_T)",
+            v[R::T_MAX]
+        ));
+    }
+    Ok((alloc, cfg))
+}
+
+/// Write the rotor outputs for the command in `v` (T, tau) at health `handled`, with
+/// the estimate `estimate` and the detections `fault`; the commanded rotor forces.
+fn write_rotor_outputs(
+    v: &mut Values,
+    alloc: &Allocator,
+    k_f: f64,
+    handled: &[f64; 4],
+    estimate: &[f64; 4],
+    fault: [bool; 4],
+) -> [f64; 4] {
+    let torque = Vector3::new(v[R::TAU_X], v[R::TAU_Y], v[R::TAU_Z]);
+    let a = alloc.allocate(v[R::T], &torque, handled);
+    let w = [R::W_CMD_1, R::W_CMD_2, R::W_CMD_3, R::W_CMD_4];
+    let h = [
+        R::ROTOR_HEALTH_1,
+        R::ROTOR_HEALTH_2,
+        R::ROTOR_HEALTH_3,
+        R::ROTOR_HEALTH_4,
+    ];
+    let d = [
+        I::ROTOR_FAULT_1,
+        I::ROTOR_FAULT_2,
+        I::ROTOR_FAULT_3,
+        I::ROTOR_FAULT_4,
+    ];
+    for i in 0..4 {
+        v[w[i]] = (a.f[i].max(0.0) / k_f).sqrt();
+        v[h[i]] = estimate[i];
+        v[d[i]] = i32::from(fault[i]);
+    }
+    for (r, x) in [
+        R::UNALLOCATED_T,
+        R::UNALLOCATED_TAU_X,
+        R::UNALLOCATED_TAU_Y,
+        R::UNALLOCATED_TAU_Z,
+    ]
+    .into_iter()
+    .zip(a.unallocated.iter())
+    {
+        v[r] = *x;
+    }
+    a.f
 }
 
 /// The `active_constraint` code: the core's [`Active::code`] for walls and spheres
@@ -461,6 +639,111 @@ pub struct Controller {
     measured: bool,
     /// The parameter values the design was built from (for reuse on load).
     key: Vec<u64>,
+    /// The rotor level: the allocation, the estimator's configuration and, with
+    /// `health_estimation` = 1, the estimator (from the first measured sample on).
+    rotors: Rotors,
+}
+
+/// The controller's rotor level (module doc "Rotor outputs").
+#[derive(Debug, Clone)]
+struct Rotors {
+    alloc: Allocator,
+    config: HealthConfig,
+    est: Option<HealthEstimator>,
+    /// The rotor forces commanded by the last sample [N] (None: no sample yet).
+    f_prev: Option<[f64; 4]>,
+    /// The communication time of the measurement the estimator last read [s].
+    t_meas: f64,
+}
+
+impl Rotors {
+    fn new(values: &Values, log: &Logger) -> Result<Rotors, String> {
+        let (alloc, config) = rotor_layer(values, log)?;
+        Ok(Rotors {
+            alloc,
+            config,
+            est: None,
+            f_prev: None,
+            t_meas: 0.0,
+        })
+    }
+
+    /// The estimator's part of a communication step at time t whose first sample reads
+    /// the measured state x: started on the first measured step, then updated with the
+    /// command in force since its last measurement.
+    fn measure(&mut self, values: &Values, vehicle: &Vehicle, x: &State, t: f64) {
+        if values[I::HEALTH_ESTIMATION] != 1 {
+            return;
+        }
+        match (&mut self.est, self.f_prev) {
+            (None, _) => {
+                self.est = Some(HealthEstimator::new(vehicle, &self.alloc, self.config, x));
+                self.t_meas = t;
+            }
+            (Some(e), Some(f)) if t > self.t_meas => {
+                e.update(x, &f, t - self.t_meas);
+                self.t_meas = t;
+            }
+            _ => {}
+        }
+    }
+
+    /// The rotor outputs for the command in `values`.
+    fn write(&mut self, values: &mut Values) {
+        let (handled, estimate, fault) = match &self.est {
+            Some(e) => (
+                e.handled_relative(),
+                e.estimate(),
+                e.detected().map(|d| d.is_some()),
+            ),
+            None => ([1.0; 4], [1.0; 4], [false; 4]),
+        };
+        let k_f = values[R::K_F];
+        self.f_prev = Some(write_rotor_outputs(
+            values,
+            &self.alloc,
+            k_f,
+            &handled,
+            &estimate,
+            fault,
+        ));
+    }
+
+    fn save(&self, out: &mut Vec<u8>) {
+        bytes::put_f64(out, self.t_meas);
+        bytes::put_u64(out, self.f_prev.is_some() as u64);
+        for x in self.f_prev.unwrap_or([0.0; 4]) {
+            bytes::put_f64(out, x);
+        }
+        bytes::put_u64(out, self.est.is_some() as u64);
+        if let Some(e) = &self.est {
+            for x in e.to_array() {
+                bytes::put_f64(out, x);
+            }
+        }
+    }
+
+    fn load(&mut self, r: &mut Reader, vehicle: &Vehicle) -> Result<(), String> {
+        self.t_meas = r.f64()?;
+        let has_f = r.u64()? != 0;
+        let f = [r.f64()?, r.f64()?, r.f64()?, r.f64()?];
+        self.f_prev = has_f.then_some(f);
+        self.est = if r.u64()? != 0 {
+            let mut a = [0.0; HealthEstimator::WORDS];
+            for x in &mut a {
+                *x = r.f64()?;
+            }
+            Some(HealthEstimator::from_array(
+                vehicle,
+                &self.alloc,
+                self.config,
+                &a,
+            ))
+        } else {
+            None
+        };
+        Ok(())
+    }
 }
 
 impl Controller {
@@ -503,6 +786,9 @@ impl Model for Controller {
         let mut preview = gov;
         let out = preview.step(&design, &x0, &reference_from(values));
         write_outputs(values, &out);
+        let mut rotors = Rotors::new(values, log)?;
+        rotors.write(values);
+        rotors.f_prev = None; // a preview: no command has been applied yet
         log.debug(
             EVENTS,
             &format!(
@@ -519,6 +805,7 @@ impl Model for Controller {
             t0: start_time,
             measured: false,
             key: params_key(values, R::TABLE, I::TABLE),
+            rotors,
         })
     }
 
@@ -537,6 +824,7 @@ impl Model for Controller {
                 self.next += 1;
             }
             write_no_measurement(values, &self.gov);
+            self.rotors.write(values);
             log.debug(
                 EVENTS,
                 &format!(
@@ -547,6 +835,8 @@ impl Model for Controller {
         }
         let x = state_from(values)?;
         self.measured = true;
+        self.rotors
+            .measure(values, &self.design.params.vehicle, &x, t);
         let r = reference_from(values);
         while self.t0 + self.next as f64 * dt < end - tol {
             let out = match &mut self.obs {
@@ -561,6 +851,7 @@ impl Model for Controller {
             write_outputs(values, &out);
             self.next += 1;
         }
+        self.rotors.write(values);
         Ok(())
     }
 
@@ -581,6 +872,7 @@ impl Model for Controller {
                 bytes::put_f64(out, x);
             }
         }
+        self.rotors.save(out);
     }
 
     fn load(
@@ -605,12 +897,17 @@ impl Model for Controller {
         } else {
             None
         };
-        r.finish()?;
         let key = params_key(values, R::TABLE, I::TABLE);
         let design = match current {
             Some(c) if c.key == key => c.design.clone(),
             _ => Arc::new(Self::design_for(values, log)?),
         };
+        let mut rotors = match current {
+            Some(c) if c.key == key => c.rotors.clone(),
+            _ => Rotors::new(values, log)?,
+        };
+        rotors.load(&mut r, &design.params.vehicle)?;
+        r.finish()?;
         Ok(Controller {
             obs,
             design,
@@ -619,6 +916,7 @@ impl Model for Controller {
             t0,
             measured,
             key,
+            rotors,
         })
     }
 

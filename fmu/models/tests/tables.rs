@@ -75,6 +75,12 @@ fn names_in<M: Model>(c: Causality, std: Standard) -> Vec<&'static str> {
         .collect()
 }
 
+/// The rotor level of issue 20 (SPEC section 16), appended to the tables.
+const ROTOR_OUTPUTS: &str = "w_cmd_1 w_cmd_2 w_cmd_3 w_cmd_4 rotor_health_1 rotor_health_2 rotor_health_3 rotor_health_4 unallocated_T unallocated_tau_x unallocated_tau_y unallocated_tau_z";
+const ROTOR_FAULTS: &str = "rotor_fault_1 rotor_fault_2 rotor_fault_3 rotor_fault_4";
+const ROTOR_PARAMS: &str =
+    "arm_m k_f k_m w_min w_max tau_m k_d c_d_z health_memory_s health_confirm_s";
+
 #[test]
 fn controller_names_are_those_of_spec_section_9() {
     let state = "p_x p_y p_z v_x v_y v_z q_w q_x q_y q_z omega_x omega_y omega_z";
@@ -82,7 +88,7 @@ fn controller_names_are_those_of_spec_section_9() {
     assert_eq!(names::<Controller>(Causality::Input).join(" "), inputs);
     assert_eq!(
         names::<Controller>(Causality::Output).join(" "),
-        "T tau_x tau_y tau_z w_x w_y w_z theta delta_w delta_theta alpha_err_deg active_constraint"
+        format!("T tau_x tau_y tau_z w_x w_y w_z theta delta_w delta_theta alpha_err_deg {ROTOR_OUTPUTS} active_constraint {ROTOR_FAULTS}")
     );
     let mut params = String::from("m J_xx J_yy J_zz J_xy J_xz J_yz g kp kd hp hd T_max tau_max dalpha_deg epsilon eta kappa_w kappa_theta kappa_tau kappa_T kappa_wall kappa_obs dGamma_in dGamma_out eta_w eta_theta zeta delta circulation_a erg_step");
     for i in 1..=4 {
@@ -93,14 +99,16 @@ fn controller_names_are_those_of_spec_section_9() {
     }
     params += " disturbance_accel_max observer_bandwidth"; // issue 10, appended
     params += " horizon_s kappa_terminal"; // issue 11, appended
+    params += &format!(" {ROTOR_PARAMS}"); // issue 20, appended
     params += " n_walls n_spheres hold_until_measured dsm strict"; // strict: issue 18
+    params += " health_estimation mixer_priority"; // issue 20, appended
     assert_eq!(names::<Controller>(Causality::Parameter).join(" "), params);
     // FMI 3.0: the same, with arrays for the walls and spheres
     let fmi3 = names_in::<Controller>(Causality::Parameter, Standard::Fmi3).join(" ");
     let (head, _) = params.split_once(" wall1_c_x").unwrap();
     assert_eq!(
         fmi3,
-        format!("{head} wall_c wall_d sphere_center sphere_R disturbance_accel_max observer_bandwidth horizon_s kappa_terminal n_walls n_spheres hold_until_measured dsm strict")
+        format!("{head} wall_c wall_d sphere_center sphere_R disturbance_accel_max observer_bandwidth horizon_s kappa_terminal {ROTOR_PARAMS} n_walls n_spheres hold_until_measured dsm strict health_estimation mixer_priority")
     );
     assert_eq!(names::<Plant>(Causality::Output).join(" "), state);
     assert_eq!(
@@ -112,7 +120,7 @@ fn controller_names_are_those_of_spec_section_9() {
 #[test]
 fn model_descriptions_list_every_output_without_direct_feedthrough() {
     for (xml, n_out) in [
-        (model_description_of::<Controller>().unwrap(), 12),
+        (model_description_of::<Controller>().unwrap(), 28),
         (model_description_of::<Plant>().unwrap(), 13),
     ] {
         let outputs = xml
@@ -135,8 +143,8 @@ fn model_descriptions_list_every_output_without_direct_feedthrough() {
 fn fmi3_model_descriptions_have_arrays_sized_by_structural_parameters() {
     let xml = model_description3_of::<Controller>().unwrap();
     assert!(xml.contains(r#"fmiVersion="3.0""#));
-    assert_eq!(xml.matches("<Output ").count(), 12);
-    assert_eq!(xml.matches("<InitialUnknown ").count(), 12);
+    assert_eq!(xml.matches("<Output ").count(), 28);
+    assert_eq!(xml.matches("<InitialUnknown ").count(), 28);
     assert_eq!(xml.matches(r#"causality="structuralParameter""#).count(), 2);
     assert_eq!(xml.matches("<Dimension valueReference=").count(), 4);
     assert_eq!(xml.matches(r#"<Dimension start="3"/>"#).count(), 2);
@@ -191,4 +199,50 @@ fn active_constraint_codes_are_unique_up_to_the_largest_arrays() {
     codes.sort();
     codes.dedup();
     assert_eq!(codes.len(), all.len());
+}
+
+#[test]
+fn controller_rotor_defaults_are_the_harness_quadrotor() {
+    use uav_erg_fmu_models::controller::{health_config_from, rotors_from};
+    // `--plant quadrotor` flies scenarios/paper.toml's [rotors] (harness Rotors::spec_of);
+    // of its frame drag the FMU has c_D,z only (the one the health estimator uses)
+    let full = uav_erg::scenario::Scenario::paper().rotors.unwrap();
+    let paper = uav_erg::rotors::RotorsSpec {
+        c_d: [0.0, 0.0, full.c_d[2]],
+        ..full
+    };
+    for std in [Standard::Fmi2, Standard::Fmi3] {
+        let v = Values::start(Controller::REALS, Controller::INTEGERS, std);
+        assert_eq!(rotors_from(&v), paper, "{std:?}");
+        assert_eq!(
+            health_config_from(&v),
+            uav_erg::health::HealthConfig::for_rotors(&paper),
+            "{std:?}"
+        );
+        assert_eq!(v[I::HEALTH_ESTIMATION], 0);
+    }
+}
+
+#[test]
+fn rotor_parameters_are_validated_with_their_fmu_names() {
+    use uav_erg_fmu_common::Logger;
+    use uav_erg_fmu_models::controller::{rotor_layer, R};
+    let log = Logger::silent("test");
+    let ok = Values::start(Controller::REALS, Controller::INTEGERS, Standard::Fmi2);
+    assert!(rotor_layer(&ok, &log).is_ok());
+    for (r, x, name) in [
+        (R::K_F, 0.0, "`k_f` = 0"),
+        (R::W_MAX, 50.0, "`w_max` = 50 (w_min = 100)"),
+        (R::C_D_Z, -1.0, "`c_d_z` = -1"),
+        (R::ARM_M, -0.2, "`arm_m` = -0.2"),
+        (R::HEALTH_MEMORY_S, 0.0, "`health_memory_s` = 0"),
+    ] {
+        let mut v = ok.clone();
+        v[r] = x;
+        let e = rotor_layer(&v, &log).unwrap_err();
+        assert!(
+            e.starts_with("rotor parameters: invalid ") && e.contains(name),
+            "{e}"
+        );
+    }
 }
