@@ -134,4 +134,13 @@ def test_model_description_units_experiment_and_structure(version):
     assert all(u.dependencies == [] for u in md.outputs)
     spec = ("T tau_x tau_y tau_z w_x w_y w_z theta delta_w delta_theta alpha_err_deg "
             "active_constraint").split()
-    assert [v.name for v in outputs] == spec
+    # issue 20's rotor outputs are appended to the Real and the Integer rows (the Reals
+    # come first in the XML, so they sit before active_constraint); SPEC section 9's
+    # outputs keep their order and value references
+    rotor_reals = ([f"w_cmd_{i}" for i in range(1, 5)] + [f"rotor_health_{i}" for i in range(1, 5)]
+                   + ["unallocated_T", "unallocated_tau_x", "unallocated_tau_y", "unallocated_tau_z"])
+    rotor_ints = [f"rotor_fault_{i}" for i in range(1, 5)]
+    assert [v.name for v in outputs] == spec[:-1] + rotor_reals + spec[-1:] + rotor_ints
+    vrs = [by_name[n].valueReference for n in spec[:-1]]
+    first = 17 if version == "fmi2" else vrs[0]  # FMI 2.0: after the 17 inputs
+    assert vrs == list(range(first, first + 11))

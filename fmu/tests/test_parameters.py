@@ -29,6 +29,7 @@ import pytest
 from conftest import CONTROLLER, PAIRS, baseline, controller_samples
 
 import closed_loop as cl
+from test_rotors import NO_DRAG, ROTOR_OUTPUTS, effectiveness, fly_rotors
 
 H = 1e-3
 DEFAULTS = cl.start_values(CONTROLLER)
@@ -510,6 +511,159 @@ def check_strict():
     # a covered design is accepted with strict = 1
     first({"strict": 1})
 
+
+# ------------------------------------------------ rotor level (issue 20, test_rotors.py)
+
+#: the reference at the paper's start: sample 0 commands T = m g, tau = 0 (hover)
+AT_START = {"r_x": 0.0, "r_y": 0.0, "r_z": 0.0, "phi": 0.0}
+
+
+def rotor_sample(params=None, step_inputs=None):
+    """The outputs (rotor outputs included) of the controller's first sample, started
+    at rest at the paper's start with the reference there, and its warnings."""
+    c = cl.Fmu(controller(), "rotor-sample")
+    try:
+        c.start(for_version(params), AT_START)
+        if step_inputs:
+            c.set(step_inputs)
+        c.do_step(0.0, H)
+        out = dict(zip(cl.OUTPUTS, c.get(cl.OUTPUTS)))
+        out.update(zip(ROTOR_OUTPUTS, c.get(ROTOR_OUTPUTS)))
+        return out, c.log.warnings()
+    finally:
+        c.close()
+
+
+def rotor_forces(out, k_f):
+    return np.array([k_f * out[f"w_cmd_{i}"] ** 2 for i in range(1, 5)])
+
+
+def check_k_f():
+    # hover: each rotor at sqrt(m g / (4 k_f))
+    for k_f in (DEFAULTS["k_f"], 2.0 * DEFAULTS["k_f"]):
+        out, _ = rotor_sample({"k_f": k_f})
+        assert out["T"] == pytest.approx(M * G, rel=1e-12)
+        for i in range(1, 5):
+            assert out[f"w_cmd_{i}"] == pytest.approx(math.sqrt(M * G / (4.0 * k_f)), rel=1e-12)
+
+
+def check_arm_m():
+    # a roll torque: the rotor forces produce it through the quad-X of arm_m, so the
+    # left-right difference halves when the arm doubles
+    k_f, diffs = DEFAULTS["k_f"], []
+    for arm in (DEFAULTS["arm_m"], 2.0 * DEFAULTS["arm_m"]):
+        out, _ = rotor_sample({"arm_m": arm}, ROLL)
+        f = rotor_forces(out, k_f)
+        wrench = effectiveness(arm, k_f, DEFAULTS["k_m"]) @ f
+        np.testing.assert_allclose(wrench, [out[a] for a in cl.COMMAND], rtol=0, atol=1e-9)
+        assert abs(out["tau_x"]) > 1e-3
+        diffs.append(f[1] + f[2] - f[0] - f[3])
+    assert diffs[0] == pytest.approx(2.0 * diffs[1], rel=1e-9)
+
+
+def check_k_m():
+    # a yaw torque (yaw rate input): the spin pairs' difference is tau_z k_f / k_m
+    k_f, diffs = DEFAULTS["k_f"], []
+    for k_m in (DEFAULTS["k_m"], 2.0 * DEFAULTS["k_m"]):
+        out, _ = rotor_sample({"k_m": k_m}, {"omega_z": 0.01})
+        f = rotor_forces(out, k_f)
+        diffs.append(f[0] + f[1] - f[2] - f[3])
+        assert diffs[-1] == pytest.approx(out["tau_z"] * k_f / k_m, rel=1e-9)
+    assert diffs[0] == pytest.approx(2.0 * diffs[1], rel=1e-9)
+
+
+def check_w_min():
+    # idle above the hover speed (565.7 rad/s): every rotor at w_min, thrust left over
+    out, warnings = rotor_sample({"w_min": 600.0})
+    assert all(out[f"w_cmd_{i}"] == pytest.approx(600.0, rel=1e-12) for i in range(1, 5))
+    assert out["unallocated_T"] == pytest.approx(M * G - 4.0 * DEFAULTS["k_f"] * 600.0**2)
+    assert any("cannot hover" in w for w in warnings), warnings
+
+
+def check_w_max():
+    # top speed below the hover speed: every rotor at w_max, thrust missing
+    out, warnings = rotor_sample({"w_max": 500.0})
+    assert all(out[f"w_cmd_{i}"] == pytest.approx(500.0, rel=1e-12) for i in range(1, 5))
+    assert out["unallocated_T"] == pytest.approx(M * G - 4.0 * DEFAULTS["k_f"] * 500.0**2)
+    assert any("cannot hover" in w for w in warnings), warnings
+
+
+def check_mixer_priority():
+    # a yaw demand beyond the rotors (yaw rate 1 rad/s): yaw last keeps thrust and
+    # gives up yaw; clipping each rotor loses thrust balance as well
+    yaw_last, _ = rotor_sample({"mixer_priority": 0}, {"omega_z": 1.0})
+    clip, _ = rotor_sample({"mixer_priority": 1}, {"omega_z": 1.0})
+    assert yaw_last["T"] == clip["T"] and yaw_last["tau_z"] == clip["tau_z"]
+    assert abs(yaw_last["unallocated_T"]) < abs(clip["unallocated_T"]), (yaw_last, clip)
+    assert abs(yaw_last["unallocated_tau_z"]) > 0.1  # yaw gave way
+
+
+def rotor_flight(duration, params, **kw):
+    return fly_rotors(VERSION["current"], duration, params, **kw)
+
+
+def detection_time(params, t_fault=0.5, duration=1.5):
+    """When rotor 1 at 70 % from t_fault is detected (None: not)."""
+    eta = lambda t: np.array([0.7 if t >= t_fault else 1.0, 1.0, 1.0, 1.0])
+    rows, rotors, faults, _, _ = rotor_flight(duration, {**NO_DRAG, **params}, eta=eta)
+    k = np.nonzero(faults[:, 0])[0]
+    return (cl.col(rows, "t")[k[0]] - t_fault if len(k) else None), rotors, faults
+
+
+def check_health_estimation():
+    # rotor 1 at 70 %: detected and estimated with 1, invisible with 0
+    t_on, rotors, _ = detection_time({"health_estimation": 1})
+    assert t_on is not None and rotors[-1, 4] < 0.85
+    t_off, rotors, faults = detection_time({"health_estimation": 0})
+    assert t_off is None and np.all(rotors[:, 4:8] == 1.0) and not faults.any()
+
+
+def check_health_confirm_s():
+    # the detection waits confirm_s below the band: 0.2 s longer confirmation, 0.2 s later
+    a, _, _ = detection_time({"health_estimation": 1, "health_confirm_s": 0.1})
+    b, _, _ = detection_time({"health_estimation": 1, "health_confirm_s": 0.3}, duration=2.0)
+    assert b - a == pytest.approx(0.2, abs=0.01), (a, b)
+
+
+def check_health_memory_s():
+    # shorter memory: the estimate follows the fault sooner
+    a, _, _ = detection_time({"health_estimation": 1, "health_memory_s": 0.1})
+    b, _, _ = detection_time({"health_estimation": 1, "health_memory_s": 0.25})
+    assert a < b - 0.05, (a, b)
+
+
+def healthy_bias(params, duration=3.0, **kw):
+    """The largest |1 - rotor_health| of a healthy flight's start."""
+    _, rotors, _, _, _ = rotor_flight(duration, {"health_estimation": 1, **params}, **kw)
+    return np.abs(1.0 - rotors[:, 4:8]).max()
+
+
+def check_tau_m():
+    # 30 ms motors in the plant: the estimator's motor model must be theirs (the
+    # commands change while the paper flight turns and accelerates)
+    matched = healthy_bias({**NO_DRAG, "tau_m": 0.03}, plant_tau_m=0.03)
+    ideal = healthy_bias({**NO_DRAG, "tau_m": 0.0}, plant_tau_m=0.03)
+    assert matched < 1e-6 and ideal > 0.05, (matched, ideal)
+
+
+def check_k_d():
+    # a rotor drag the plant does not have: its yaw damping, modelled while the vehicle
+    # turns, biases the estimate of one spin pair
+    assert healthy_bias(NO_DRAG) < 1e-6
+    assert healthy_bias({**NO_DRAG, "k_d": DEFAULTS["k_d"]}) > 0.03
+
+
+def check_c_d_z():
+    # a frame drag along b3 the plant does not have, while descending: read as thrust
+    # the rotors did not deliver
+    down = {"reference": (0.0, 0.0, 5.0, 0.0)}
+    assert healthy_bias(NO_DRAG, **down) < 1e-6
+    assert healthy_bias({**NO_DRAG, "c_d_z": DEFAULTS["c_d_z"]}, **down) > 1e-3
+
+
+for _name in ("k_f", "arm_m", "k_m", "w_min", "w_max", "mixer_priority", "health_estimation",
+              "health_confirm_s", "health_memory_s", "tau_m", "k_d", "c_d_z"):
+    CHECKS[_name] = globals()[f"check_{_name}"]
 
 CHECKS["strict"] = check_strict
 CHECKS["dsm"] = check_dsm
