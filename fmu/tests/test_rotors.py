@@ -178,3 +178,47 @@ def test_a_rotor_at_70_percent_is_detected_and_the_flight_keeps_walls_and_sphere
     assert s["violations"]["wall"] == 0 and s["violations"]["obstacle"] == 0, s
     assert s["min_obstacle_distance_m"] > 0.0 and s["min_wall_distance_m"] > 0.0, s
     assert s["reached"], s
+
+
+@pytest.mark.parametrize("version", ["fmi2", "fmi3"])
+def test_a_serialized_fmu_state_carries_the_health_estimate(version):
+    """Serialize the controller mid-fault (estimator running, before and after the
+    detection), restore it and replay the same measurements: the rotor outputs and
+    detections repeat bit for bit."""
+    controller_fmu, plant_fmu = PAIRS[version]
+    params = {"health_estimation": 1, **NO_DRAG}
+    p = {**cl.start_values(controller_fmu), **params}
+    eta = lambda t: np.array([0.7 if t >= 0.2 else 1.0, 1.0, 1.0, 1.0])
+    plant = cl.Fmu(plant_fmu, "state-plant")
+    ctrl = cl.Fmu(controller_fmu, "state-controller")
+    try:
+        plant.start()
+        x = plant.get(cl.STATE)
+        ctrl.start(params, {**dict(zip(cl.STATE, x)), **dict(zip(cl.REFERENCE, cl.PAPER_REFERENCE))})
+        rp = RotorPlant(plant, p, eta)
+        rot_vr, int_vr = ctrl.refs(ROTOR_OUTPUTS), ctrl.refs(ROTOR_FAULTS)
+        h, k_save, n = 1e-3, 300, 700
+        xs, outs, saved = [], [], None
+        for k in range(n):
+            if k == k_save:
+                saved = ctrl.serialize_state(ctrl.get_state())
+            xs.append(list(x))
+            ctrl.set(dict(zip(cl.STATE, x)))
+            ctrl.do_step(k * h, h)
+            rot = ctrl.get_reals(rot_vr)
+            outs.append(rot + ctrl.get_ints(int_vr))
+            rp.step(k * h, h, np.array(rot[:4]))
+            x = plant.get(cl.STATE)
+        # saved while the estimate moves, before the detection
+        assert outs[k_save][4] < 0.95 and outs[k_save][12] == 0
+        assert outs[-1][12] == 1  # rotor 1 detected by the end
+        ctrl.set_state(ctrl.deserialize_state(saved))
+        again = []
+        for k in range(k_save, n):
+            ctrl.set(dict(zip(cl.STATE, xs[k])))
+            ctrl.do_step(k * h, h)
+            again.append(ctrl.get_reals(rot_vr) + ctrl.get_ints(int_vr))
+        assert again == outs[k_save:]
+    finally:
+        ctrl.close()
+        plant.close()
