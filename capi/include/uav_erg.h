@@ -36,6 +36,11 @@
 /**
  * The length of [`Self::to_array`].
  */
+#define HealthEstimator_WORDS 38
+
+/**
+ * The length of [`Self::to_array`].
+ */
 #define DisturbanceObserver_WORDS 15
 
 /**
