@@ -115,3 +115,37 @@ fn rerun_worst_picks_the_smallest_clearances_and_every_violating_case() {
     l.violations.wall = 1;
     assert!(campaign::worst_cases(&lines, 0) == vec![far]);
 }
+
+/// `campaign --governor`: the Lyapunov ERG through `compare`'s timed flight flies the
+/// campaign's own lines (the same draws, the same flight); the MPC and the CBF fly the
+/// same cases (same geometry and start) and the aggregate carries each one's cost per
+/// step, the QP governors' solves included; a plant other than the ideal one is refused.
+#[test]
+fn governor_campaigns_fly_the_same_cases_and_report_their_cost() {
+    use uav_erg_harness::mpc::compare::{CompareConfig, GovernorKind};
+    let cfg = CompareConfig::default();
+    let o = opts(2, 2, 11);
+    let (erg, _) = campaign::run(&o).unwrap();
+    let (timed, agg) = campaign::run_governor(&o, GovernorKind::ErgLyapunov, &cfg).unwrap();
+    assert_eq!(erg, timed);
+    let c = agg.governor.as_ref().expect("the governor's cost");
+    assert_eq!(c.name, "erg-lyapunov");
+    assert!(c.step_us_median > 0.0 && c.solve_us_median.is_none(), "{c:?}");
+    for kind in [GovernorKind::Mpc, GovernorKind::Cbf] {
+        let (lines, agg) = campaign::run_governor(&o, kind, &cfg).unwrap();
+        for (a, b) in erg.iter().zip(&lines) {
+            assert_eq!(
+                (a.case, a.seed, a.walls, a.spheres, a.start, a.r_star),
+                (b.case, b.seed, b.walls, b.spheres, b.start, b.r_star)
+            );
+        }
+        let c = agg.governor.expect("the governor's cost");
+        assert_eq!(c.name, kind.name());
+        let solve = c.solve_us_median.expect("a QP governor solves");
+        assert!(solve >= c.step_us_median, "{kind:?}: {c:?}");
+    }
+    let mut quad = opts(1, 1, 11);
+    quad.plant = PlantKind::Quadrotor;
+    let e = campaign::run_governor(&quad, GovernorKind::Mpc, &cfg).unwrap_err();
+    assert!(e.to_string().contains("ideal plant"), "{e}");
+}
