@@ -4,14 +4,17 @@
 # Usage: bash scripts/test.sh     (CI: .ci/run calls this)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-echo "== cargo fmt --check"
+START=$(date +%s)
+# each section with the time since the start, so that a CI log shows where the time goes
+section() { echo "== [$(( $(date +%s) - START )) s] $*"; }
+section "cargo fmt --check"
 cargo fmt --all -- --check
 cargo fmt --manifest-path nostd-check/Cargo.toml -- --check
-echo "== cargo clippy -D warnings"
+section "cargo clippy -D warnings"
 cargo clippy --workspace --all-targets --release -- -D warnings
-echo "== cargo test --workspace"
+section "cargo test --workspace"
 cargo test --workspace --release
-echo "== no_std core: a design blob from the CLI flown without std (nostd-check), bare-metal build"
+section "no_std core: a design blob from the CLI flown without std (nostd-check), bare-metal build"
 cargo build --release -p uav-erg --no-default-features
 cargo clippy --release -p uav-erg --no-default-features -- -D warnings
 cargo run --release -q --bin uav-erg -- design scenarios/paper.toml --emit bin --out target/paper.design.bin
@@ -23,18 +26,18 @@ if rustup target add thumbv7em-none-eabihf >/dev/null 2>&1; then
 else
   echo "(thumbv7em-none-eabihf not installable here: bare-metal build skipped)"
 fi
-echo "== cargo doc -D warnings"
+section "cargo doc -D warnings"
 RUSTDOCFLAGS="-D warnings" cargo doc --release --no-deps --workspace
 if [ -f scripts/test-fmu.sh ]; then
-  echo "== FMU tests (fmpy)"
+  section "FMU tests (fmpy)"
   bash scripts/test-fmu.sh
 fi
 if [ -f scripts/test-python.sh ]; then
-  echo "== Python package tests (uav_erg: PyO3, Ray, RotorPy; Rerun recordings: python/tests/test_rerun.py builds the rerun feature)"
+  section "Python package tests (uav_erg: PyO3, Ray, RotorPy; Rerun recordings: python/tests/test_rerun.py builds the rerun feature)"
   bash scripts/test-python.sh
 fi
 if [ -f scripts/test-quad.sh ]; then
-  echo "== quadrotor plant vs RotorPy"
+  section "quadrotor plant vs RotorPy"
   bash scripts/test-quad.sh
 fi
-echo "== all tests passed"
+section "all tests passed"
