@@ -137,6 +137,17 @@ impl<'a> Data<'a> {
         self.flight.samples.iter().map(f).collect()
     }
 
+    /// A solid line of `y` against the samples' times.
+    fn line(&self, label: &str, y: Vec<f64>, color: RGBColor) -> Series {
+        Series {
+            label: label.into(),
+            points: envelope(&self.t, &y),
+            color,
+            width: 2,
+            dash: Dash::Solid,
+        }
+    }
+
     fn duration(&self) -> f64 {
         self.t.last().copied().unwrap_or(0.0).max(1e-9)
     }
@@ -372,13 +383,7 @@ fn draw_panels(path: &Path, title: &str, panels: &[Panel], t_end: f64) -> DrawRe
 
 fn constraints(path: &Path, d: &Data) -> DrawResult<()> {
     let lim = &d.flight.design.params.limits;
-    let series = |label: &str, y: Vec<f64>, color| Series {
-        label: label.into(),
-        points: envelope(&d.t, &y),
-        color,
-        width: 2,
-        dash: Dash::Solid,
-    };
+    let series = |label: &str, y: Vec<f64>, color| d.line(label, y, color);
     // per wall and per sphere, the signed distance of the vehicle's shape (parry, as the
     // summary's minimum)
     let geometry = ParryGeometry::for_scenario(d.scenario);
@@ -621,13 +626,7 @@ fn limits(path: &Path, d: &Data) -> DrawResult<()> {
         .map_or("no fault detected".to_string(), |t| {
             format!("fault detected at {t:.3} s")
         });
-    let line = |label: &str, y: Vec<f64>, color| Series {
-        label: label.into(),
-        points: envelope(&d.t, &y),
-        color,
-        width: 2,
-        dash: Dash::Solid,
-    };
+    let line = |label: &str, y: Vec<f64>, color| d.line(label, y, color);
     let bound = |label: String, points| Series {
         label,
         points,

@@ -130,7 +130,10 @@ fn governor_campaigns_fly_the_same_cases_and_report_their_cost() {
     assert_eq!(erg, timed);
     let c = agg.governor.as_ref().expect("the governor's cost");
     assert_eq!(c.name, "erg-lyapunov");
-    assert!(c.step_us_median > 0.0 && c.solve_us_median.is_none(), "{c:?}");
+    assert!(
+        c.step_us_median > 0.0 && c.solve_us_median.is_none(),
+        "{c:?}"
+    );
     for kind in [GovernorKind::Mpc, GovernorKind::Cbf] {
         let (lines, agg) = campaign::run_governor(&o, kind, &cfg).unwrap();
         for (a, b) in erg.iter().zip(&lines) {
