@@ -80,8 +80,12 @@ impl Sphere {
 
 /// ERG tuning: gains of the dynamic safety margins, navigation field shape and the
 /// governor's integration step. The paper leaves all of these free.
+///
+/// Deserialized (scenario `[erg]`, Python `Scenario.from_dict`) through
+/// [`ErgTuningSpec`]: the kappas, `horizon_s` and `kappa_terminal` may be omitted and
+/// then take the chosen margin kind's defaults ([`MarginKappas`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(from = "ErgTuningSpec")]
 pub struct ErgTuning {
     /// kappa_w of eq. 33 [1/s per unit of V_Out].
     pub kappa_w: f64,
@@ -113,28 +117,93 @@ pub struct ErgTuning {
     pub erg_step: f64,
     /// Which dynamic safety margins the ERG uses (`crate::erg::lyapunov` or
     /// `crate::erg::trajectory`); the paper's Lyapunov margins by default.
-    #[serde(default)]
     pub dsm: Dsm,
     /// Horizon of the trajectory margins' prediction \[s\] (unused by the Lyapunov ones).
-    #[serde(default = "default_horizon_s")]
     pub horizon_s: f64,
     /// kappa of the trajectory margins' terminal condition [m/s per unit of the
     /// normalized Lyapunov margin at the horizon's end] (unused by the Lyapunov ones).
-    #[serde(default = "default_kappa_terminal")]
     pub kappa_terminal: f64,
     /// Robust margin: the bound d_max on an external acceleration [m/s^2] the walls and
     /// spheres are tightened for (`design::robust`; 0: off, the paper's ERG).
-    #[serde(default)]
     pub disturbance_accel_max: f64,
     /// Disturbance observer bandwidth L [rad/s] (`observer`; 0: off). Its estimate of the
     /// external acceleration is fed forward in u of eq. 10.
-    #[serde(default)]
     pub observer_bandwidth: f64,
     /// How the governor moves (w, theta) (`erg.step_rule`): the paper's Euler step of the
     /// navigation field scaled by Delta_w (default), or the verified jump
     /// (`crate::erg::fast`, trajectory margins only).
+    pub step_rule: StepRule,
+}
+
+/// [`ErgTuning`] as a scenario's `[erg]` table gives it: the kappas, `horizon_s` and
+/// `kappa_terminal` optional (omitted: [`Dsm::default_kappas`] of `dsm`; given: as
+/// given), `dsm`, the robust margin, the observer and `step_rule` with their defaults,
+/// the field's parameters required. Unknown keys are errors.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ErgTuningSpec {
+    #[serde(default)]
+    pub kappa_w: Option<f64>,
+    #[serde(default)]
+    pub kappa_theta: Option<f64>,
+    #[serde(default)]
+    pub kappa_tau: Option<f64>,
+    #[serde(default)]
+    pub kappa_t: Option<f64>,
+    #[serde(default)]
+    pub kappa_wall: Option<f64>,
+    #[serde(default)]
+    pub kappa_obs: Option<f64>,
+    pub dgamma_in: f64,
+    pub dgamma_out: f64,
+    pub eta_w: f64,
+    pub eta_theta: f64,
+    pub zeta: f64,
+    pub delta: f64,
+    pub circulation_a: f64,
+    pub erg_step: f64,
+    #[serde(default)]
+    pub dsm: Dsm,
+    #[serde(default)]
+    pub horizon_s: Option<f64>,
+    #[serde(default)]
+    pub kappa_terminal: Option<f64>,
+    #[serde(default)]
+    pub disturbance_accel_max: f64,
+    #[serde(default)]
+    pub observer_bandwidth: f64,
     #[serde(default)]
     pub step_rule: StepRule,
+}
+
+impl From<ErgTuningSpec> for ErgTuning {
+    fn from(s: ErgTuningSpec) -> ErgTuning {
+        let k = s.dsm.default_kappas().with_given(&GivenKappas {
+            kappa_w: s.kappa_w,
+            kappa_theta: s.kappa_theta,
+            kappa_tau: s.kappa_tau,
+            kappa_t: s.kappa_t,
+            kappa_wall: s.kappa_wall,
+            kappa_obs: s.kappa_obs,
+            horizon_s: s.horizon_s,
+            kappa_terminal: s.kappa_terminal,
+        });
+        ErgTuning {
+            dgamma_in: s.dgamma_in,
+            dgamma_out: s.dgamma_out,
+            eta_w: s.eta_w,
+            eta_theta: s.eta_theta,
+            zeta: s.zeta,
+            delta: s.delta,
+            circulation_a: s.circulation_a,
+            erg_step: s.erg_step,
+            dsm: s.dsm,
+            disturbance_accel_max: s.disturbance_accel_max,
+            observer_bandwidth: s.observer_bandwidth,
+            step_rule: s.step_rule,
+            ..ErgTuning::paper().with_kappas(k)
+        }
+    }
 }
 
 /// How the governor moves the applied reference (scenario `erg.step_rule`).
@@ -164,34 +233,154 @@ pub enum Dsm {
 }
 
 impl Dsm {
-    /// The FMU's integer code: 0 Lyapunov, 1 trajectory.
+    /// The FMU's integer code of the margin kind alone: 0 Lyapunov, 1 trajectory (the
+    /// field step rule; [`margins_code`] also names the verified jump).
     pub fn code(self) -> i32 {
-        match self {
-            Dsm::Lyapunov => 0,
-            Dsm::Trajectory => 1,
-        }
+        margins_code(self, StepRule::Field)
     }
 
-    /// The kind of an integer code; an error names the value and the rule.
+    /// The margin kind of an integer code 0 or 1; an error names the value and the rule
+    /// (code 2, the verified jump, is [`margins_from_code`]'s).
     pub fn from_code(code: i32) -> Result<Dsm, ParamError> {
-        match code {
-            0 => Ok(Dsm::Lyapunov),
-            1 => Ok(Dsm::Trajectory),
-            _ => Err(ParamError::invalid(
+        match margins_from_code(code)? {
+            (dsm, StepRule::Field) => Ok(dsm),
+            (_, StepRule::VerifiedJump) => Err(ParamError::invalid(
                 "dsm",
                 code,
-                "dsm must be 0 (lyapunov) or 1 (trajectory)",
+                "a margin kind alone is 0 (lyapunov) or 1 (trajectory); 2 also sets the step rule",
             )),
         }
     }
+
+    /// The kappas this kind flies well with when none are given ([`MarginKappas`]).
+    pub fn default_kappas(self) -> MarginKappas {
+        match self {
+            Dsm::Lyapunov => MarginKappas::LYAPUNOV,
+            Dsm::Trajectory => MarginKappas::TRAJECTORY,
+        }
+    }
 }
 
-fn default_horizon_s() -> f64 {
-    3.0
+/// The integer codes of the governor's margins (FMU `dsm`, C API `dsm`): the one table.
+pub const MARGIN_CODES: [(i32, Dsm, StepRule); 3] = [
+    (0, Dsm::Lyapunov, StepRule::Field),
+    (1, Dsm::Trajectory, StepRule::Field),
+    (2, Dsm::Trajectory, StepRule::VerifiedJump),
+];
+
+/// The code of a margin kind and step rule in [`MARGIN_CODES`] (the Lyapunov margins
+/// have only the field step rule: 0 whatever `rule`).
+pub fn margins_code(dsm: Dsm, rule: StepRule) -> i32 {
+    match (dsm, rule) {
+        (Dsm::Lyapunov, _) => 0,
+        (Dsm::Trajectory, StepRule::Field) => 1,
+        (Dsm::Trajectory, StepRule::VerifiedJump) => 2,
+    }
 }
 
-fn default_kappa_terminal() -> f64 {
-    10.0
+/// The margin kind and step rule of a code of [`MARGIN_CODES`]: 0 Lyapunov, 1
+/// trajectory, 2 trajectory with the verified jump; an error names the value.
+pub fn margins_from_code(code: i32) -> Result<(Dsm, StepRule), ParamError> {
+    MARGIN_CODES
+        .iter()
+        .find(|(c, _, _)| *c == code)
+        .map(|&(_, dsm, rule)| (dsm, rule))
+        .ok_or_else(|| {
+            ParamError::invalid(
+                "dsm",
+                code,
+                "dsm must be 0 (lyapunov), 1 (trajectory) or 2 (trajectory, verified jump)",
+            )
+        })
+}
+
+/// The margin gains, whose meaning depends on the margin kind, and the trajectory
+/// margins' horizon and terminal kappa: the defaults a front end applies for the
+/// chosen kind when the user gives none (scenario `[erg]` keys omitted, FMU start 0,
+/// Python and CLI through the scenario). Given values always win.
+///
+/// Units differ by kind: the Lyapunov margins scale level-set differences of Lyapunov
+/// functions (eq. 33-52: 1/s per unit of V, V in m^2/s^2 or rad^2), the trajectory
+/// margins scale physical slacks along a prediction (per rad, N m, N, m;
+/// `crate::erg::trajectory`). One set of numbers cannot serve both: the Lyapunov
+/// kappas on the trajectory margins move w ~30x slower than they allow.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MarginKappas {
+    pub kappa_w: f64,
+    pub kappa_theta: f64,
+    pub kappa_tau: f64,
+    pub kappa_t: f64,
+    pub kappa_wall: f64,
+    pub kappa_obs: f64,
+    pub horizon_s: f64,
+    pub kappa_terminal: f64,
+}
+
+impl MarginKappas {
+    /// The Lyapunov margins' kappas every scenario of `scenarios/` flies with (paper
+    /// example: reached in 34.2 s): kappa_tau = 20 lets the yaw reference turn while the
+    /// torque norm is well below tau_max, kappa_wall = kappa_obs = 5 let w approach the
+    /// sphere's influence region at the attraction's pace. Horizon and terminal kappa
+    /// are unused by these margins (the trajectory ones' values, so that switching
+    /// `dsm` alone changes nothing else).
+    pub const LYAPUNOV: MarginKappas = MarginKappas {
+        kappa_w: 0.5,
+        kappa_theta: 1.0,
+        kappa_tau: 20.0,
+        kappa_t: 0.5,
+        kappa_wall: 5.0,
+        kappa_obs: 5.0,
+        horizon_s: 3.0,
+        kappa_terminal: 10.0,
+    };
+
+    /// The trajectory margins' kappas (paper example: reached in 18.1 s with the field
+    /// step, 11.8 s with the verified jump; docs/trajectory.md): kappa_w = 30 /rad,
+    /// kappa_theta = 2, kappa_tau = 100 /(N m), kappa_T = 0.5 /N, kappa_wall = kappa_obs
+    /// = 5 /m, a 3 s horizon (the outer loop settles in ~4 s; the terminal condition
+    /// covers the rest) and kappa_terminal = 10 m/s.
+    pub const TRAJECTORY: MarginKappas = MarginKappas {
+        kappa_w: 30.0,
+        kappa_theta: 2.0,
+        kappa_tau: 100.0,
+        kappa_t: 0.5,
+        kappa_wall: 5.0,
+        kappa_obs: 5.0,
+        horizon_s: 3.0,
+        kappa_terminal: 10.0,
+    };
+
+    /// The defaults of the margin kind `dsm` ([`Dsm::default_kappas`]).
+    pub fn defaults_for(dsm: Dsm) -> MarginKappas {
+        dsm.default_kappas()
+    }
+
+    /// These kappas with each of `given` that is `Some` in its place (given values win).
+    pub fn with_given(self, given: &GivenKappas) -> MarginKappas {
+        MarginKappas {
+            kappa_w: given.kappa_w.unwrap_or(self.kappa_w),
+            kappa_theta: given.kappa_theta.unwrap_or(self.kappa_theta),
+            kappa_tau: given.kappa_tau.unwrap_or(self.kappa_tau),
+            kappa_t: given.kappa_t.unwrap_or(self.kappa_t),
+            kappa_wall: given.kappa_wall.unwrap_or(self.kappa_wall),
+            kappa_obs: given.kappa_obs.unwrap_or(self.kappa_obs),
+            horizon_s: given.horizon_s.unwrap_or(self.horizon_s),
+            kappa_terminal: given.kappa_terminal.unwrap_or(self.kappa_terminal),
+        }
+    }
+}
+
+/// The kappas a user gave (None: the margin kind's default, [`MarginKappas`]).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GivenKappas {
+    pub kappa_w: Option<f64>,
+    pub kappa_theta: Option<f64>,
+    pub kappa_tau: Option<f64>,
+    pub kappa_t: Option<f64>,
+    pub kappa_wall: Option<f64>,
+    pub kappa_obs: Option<f64>,
+    pub horizon_s: Option<f64>,
+    pub kappa_terminal: Option<f64>,
 }
 
 /// Largest accepted `horizon_s` \[s\] (the prediction's cost grows with it).
@@ -312,11 +501,58 @@ impl ErgTuning {
             circulation_a: 1.0,
             erg_step: 1e-3,
             dsm: Dsm::Lyapunov,
-            horizon_s: default_horizon_s(),
-            kappa_terminal: default_kappa_terminal(),
+            horizon_s: MarginKappas::LYAPUNOV.horizon_s,
+            kappa_terminal: MarginKappas::LYAPUNOV.kappa_terminal,
             disturbance_accel_max: 0.0,
             observer_bandwidth: 0.0,
             step_rule: StepRule::Field,
+        }
+    }
+}
+
+impl ErgTuning {
+    /// The kappas, horizon and terminal kappa of this tuning.
+    pub fn kappas(&self) -> MarginKappas {
+        MarginKappas {
+            kappa_w: self.kappa_w,
+            kappa_theta: self.kappa_theta,
+            kappa_tau: self.kappa_tau,
+            kappa_t: self.kappa_t,
+            kappa_wall: self.kappa_wall,
+            kappa_obs: self.kappa_obs,
+            horizon_s: self.horizon_s,
+            kappa_terminal: self.kappa_terminal,
+        }
+    }
+
+    /// This tuning with the kappas, horizon and terminal kappa `k`.
+    pub fn with_kappas(self, k: MarginKappas) -> ErgTuning {
+        ErgTuning {
+            kappa_w: k.kappa_w,
+            kappa_theta: k.kappa_theta,
+            kappa_tau: k.kappa_tau,
+            kappa_t: k.kappa_t,
+            kappa_wall: k.kappa_wall,
+            kappa_obs: k.kappa_obs,
+            horizon_s: k.horizon_s,
+            kappa_terminal: k.kappa_terminal,
+            ..self
+        }
+    }
+
+    /// This tuning flown with the margins `dsm` and step rule `rule`, with the kappas
+    /// (horizon, terminal kappa) of that kind's defaults ([`MarginKappas`]) unless this
+    /// tuning is already of kind `dsm` (then its own). The field's parameters stay.
+    pub fn for_margins(self, dsm: Dsm, rule: StepRule) -> ErgTuning {
+        let k = if self.dsm == dsm {
+            self.kappas()
+        } else {
+            dsm.default_kappas()
+        };
+        ErgTuning {
+            dsm,
+            step_rule: rule,
+            ..self.with_kappas(k)
         }
     }
 }

@@ -99,6 +99,77 @@ pub struct Jump {
     active: Option<Active>,
 }
 
+impl Jump {
+    /// Words of [`Jump::to_words`].
+    pub const WORDS: usize = 9;
+
+    /// The state as f64 words (FMU state serialization): carrot present (0/1) and
+    /// its x, y, z; k; tau; yaw; the active margin's kind (0 none, 1 attitude, 2
+    /// torque, 3 thrust, 4 terminal, 5 wall, 6 sphere) and index. Every value is exact.
+    pub fn to_words(&self) -> [f64; Jump::WORDS] {
+        let c = self.carrot.unwrap_or_else(Vector3::zeros);
+        let (kind, index) = match self.active {
+            None => (0.0, 0.0),
+            Some(Active::Attitude) => (1.0, 0.0),
+            Some(Active::Torque) => (2.0, 0.0),
+            Some(Active::Thrust) => (3.0, 0.0),
+            Some(Active::Terminal) => (4.0, 0.0),
+            Some(Active::Wall(i)) => (5.0, i as f64),
+            Some(Active::Sphere(j)) => (6.0, j as f64),
+        };
+        [
+            self.carrot.is_some() as u8 as f64,
+            c.x,
+            c.y,
+            c.z,
+            self.k as f64,
+            self.tau,
+            self.yaw,
+            kind,
+            index,
+        ]
+    }
+
+    /// The state of [`Jump::to_words`]; words no state has are an error naming them.
+    pub fn from_words(a: &[f64; Jump::WORDS]) -> Result<Jump, crate::error::ParamError> {
+        let whole = |x: f64, max: f64| x.fract() == 0.0 && (0.0..=max).contains(&x);
+        let bad = |what: &'static str, x: f64| {
+            Err(crate::error::ParamError::invalid(
+                "verified jump state",
+                x,
+                what,
+            ))
+        };
+        if !whole(a[0], 1.0) {
+            return bad("the carrot flag must be 0 or 1", a[0]);
+        }
+        if !whole(a[4], u32::MAX as f64) {
+            return bad("the sample count must be a whole number in u32", a[4]);
+        }
+        if !whole(a[8], u32::MAX as f64) {
+            return bad("the active margin's index must be a whole number", a[8]);
+        }
+        let i = a[8] as usize;
+        let active = match a[7] {
+            k if k == 0.0 => None,
+            k if k == 1.0 => Some(Active::Attitude),
+            k if k == 2.0 => Some(Active::Torque),
+            k if k == 3.0 => Some(Active::Thrust),
+            k if k == 4.0 => Some(Active::Terminal),
+            k if k == 5.0 => Some(Active::Wall(i)),
+            k if k == 6.0 => Some(Active::Sphere(i)),
+            k => return bad("the active margin's kind must be 0..=6", k),
+        };
+        Ok(Jump {
+            carrot: (a[0] == 1.0).then(|| Vector3::new(a[1], a[2], a[3])),
+            k: a[4] as u32,
+            tau: a[5],
+            yaw: a[6],
+            active,
+        })
+    }
+}
+
 /// The navigation field's flow from w for the pseudo-time `tau`: n = ceil(tau / step)
 /// equal explicit Euler steps of w' = rho_w(w, r) (step <= FLOW_STEP, <= eta_w / 2, so
 /// that the attraction's linear part near r* is integrated stably).

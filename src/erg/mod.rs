@@ -213,6 +213,33 @@ impl Governor {
         }
     }
 
+    /// Words of [`Governor::to_words`].
+    pub const WORDS: usize = 8 + fast::Jump::WORDS;
+
+    /// The whole governor state as f64 words, for saving and restoring it (the FMU's
+    /// serialized state): w, theta, the last verified (w, theta) of the trajectory
+    /// margins, the verified jump's state ([`fast::Jump::to_words`]). The yaw cache is
+    /// recomputed on restore (a pure function of theta).
+    pub fn to_words(&self) -> [f64; Governor::WORDS] {
+        let mut a = [0.0; Governor::WORDS];
+        let (vw, vt) = self.verified;
+        a[..8].copy_from_slice(&[
+            self.w.x, self.w.y, self.w.z, self.theta, vw.x, vw.y, vw.z, vt,
+        ]);
+        a[8..].copy_from_slice(&self.jump.to_words());
+        a
+    }
+
+    /// The governor of [`Governor::to_words`]; an error names a word no state has.
+    pub fn from_words(a: &[f64; Governor::WORDS]) -> Result<Governor, ParamError> {
+        let mut jump = [0.0; fast::Jump::WORDS];
+        jump.copy_from_slice(&a[8..]);
+        let mut g = Governor::at(Vector3::new(a[0], a[1], a[2]), a[3]);
+        g.verified = (Vector3::new(a[4], a[5], a[6]), a[7]);
+        g.jump = fast::Jump::from_words(&jump)?;
+        Ok(g)
+    }
+
     /// q_theta for the current theta: the cached one when theta has not been changed.
     #[inline(always)]
     fn q_theta(&self) -> UnitQuaternion<f64> {
