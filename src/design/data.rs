@@ -394,11 +394,7 @@ impl DesignData {
             noise_sigma_v: p.noise.sigma_v,
             noise_sigma_attitude: p.noise.sigma_attitude,
             noise_sigma_omega: p.noise.sigma_omega,
-            dsm: match (e.dsm, e.step_rule) {
-                (Dsm::Lyapunov, _) => 0.0,
-                (Dsm::Trajectory, StepRule::Field) => 1.0,
-                (Dsm::Trajectory, StepRule::VerifiedJump) => 2.0,
-            },
+            dsm: crate::params::margins_code(e.dsm, e.step_rule) as f64,
             horizon_s: e.horizon_s,
             kappa_terminal: e.kappa_terminal,
             walls,
@@ -460,17 +456,14 @@ impl DesignData {
                 "unused wall and sphere slots must be zero",
             ));
         }
-        let (dsm, step_rule) = if self.dsm == 0.0 {
-            (Dsm::Lyapunov, StepRule::Field)
-        } else if self.dsm == 1.0 {
-            (Dsm::Trajectory, StepRule::Field)
-        } else if self.dsm == 2.0 {
-            (Dsm::Trajectory, StepRule::VerifiedJump)
+        let whole = self.dsm.fract() == 0.0 && self.dsm.abs() <= i32::MAX as f64;
+        let (dsm, step_rule): (Dsm, StepRule) = if whole {
+            crate::params::margins_from_code(self.dsm as i32)?
         } else {
             return Err(ParamError::invalid(
                 "dsm",
                 self.dsm,
-                "must be 0 (Lyapunov), 1 (trajectory) or 2 (trajectory, verified jump)",
+                "dsm must be 0 (lyapunov), 1 (trajectory) or 2 (trajectory, verified jump)",
             ));
         };
         let m3 = |a: &[f64; 9]| Matrix3::from_fn(|i, k| a[3 * i + k]);

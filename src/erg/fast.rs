@@ -149,16 +149,18 @@ impl Jump {
         if !whole(a[8], u32::MAX as f64) {
             return bad("the active margin's index must be a whole number", a[8]);
         }
+        if !whole(a[7], 6.0) {
+            return bad("the active margin's kind must be 0..=6", a[7]);
+        }
         let i = a[8] as usize;
-        let active = match a[7] {
-            k if k == 0.0 => None,
-            k if k == 1.0 => Some(Active::Attitude),
-            k if k == 2.0 => Some(Active::Torque),
-            k if k == 3.0 => Some(Active::Thrust),
-            k if k == 4.0 => Some(Active::Terminal),
-            k if k == 5.0 => Some(Active::Wall(i)),
-            k if k == 6.0 => Some(Active::Sphere(i)),
-            k => return bad("the active margin's kind must be 0..=6", k),
+        let active = match a[7] as u8 {
+            0 => None,
+            1 => Some(Active::Attitude),
+            2 => Some(Active::Torque),
+            3 => Some(Active::Thrust),
+            4 => Some(Active::Terminal),
+            5 => Some(Active::Wall(i)),
+            _ => Some(Active::Sphere(i)),
         };
         Ok(Jump {
             carrot: (a[0] == 1.0).then(|| Vector3::new(a[1], a[2], a[3])),
