@@ -167,8 +167,9 @@ def check_tau_max():
     rows = fly(3.0, controller_params={"tau_max": 0.01})
     norm = lambda r: np.linalg.norm(r[:, [cl.COLUMNS.index(a) for a in ("tau_x", "tau_y", "tau_z")]], axis=1)
     assert norm(rows).max() <= 0.01 < norm(base).max(), (norm(rows).max(), norm(base).max())
-    # Delta_tau = kappa_tau (tau_max - |tau|) (eq. 38) at rest
-    assert first({"tau_max": 0.1})[0]["delta_w"] == pytest.approx(DEFAULTS["kappa_tau"] * 0.1, rel=1e-12)
+    # Delta_tau = kappa_tau (tau_max - |tau|) (eq. 38) at rest (kappa_tau set: its start
+    # 0 means the margin kind's default)
+    assert first({"tau_max": 0.1, "kappa_tau": 20.0})[0]["delta_w"] == pytest.approx(20.0 * 0.1, rel=1e-12)
 
 
 def check_dalpha_deg():

@@ -5,6 +5,11 @@
 //! - Parameters describe a *point* vehicle: walls and spheres are used as given (no
 //!   inflation by a collision shape; inflate them yourself if the vehicle has a size).
 //! - `epsilon = 0` and `eta = 0` mean "let the offline design choose".
+//! - `dsm`: 0 Lyapunov margins, 1 trajectory margins, 2 trajectory margins with the
+//!   verified jump (the core's `uav_erg::params::MARGIN_CODES`). The kappas,
+//!   `horizon_s` and `kappa_terminal` start at 0 = "the chosen kind's default"
+//!   (`uav_erg::params::MarginKappas`): the kinds' kappas have different units, so
+//!   setting `dsm` alone flies each kind with its own tuning; a value set wins.
 //! - Walls/spheres: the arrays `wall_c`, `wall_d`, `sphere_center`, `sphere_R`. FMI
 //!   3.0 shows them as array variables sized by the structural parameters `n_walls`,
 //!   `n_spheres` (at most [`MAX_CONSTRAINTS`]); FMI 2.0 shows their first four rows
@@ -45,7 +50,8 @@ use uav_erg::erg::{Active, Governor, Reference, StepOutput};
 use uav_erg::model::State;
 use uav_erg::observer::DisturbanceObserver;
 use uav_erg::params::{
-    DesignChoices, Dsm, ErgTuning, Gains, Limits, Params, Sphere, Vehicle, Wall,
+    margins_from_code, DesignChoices, Dsm, ErgTuning, Gains, GivenKappas, Limits, MarginKappas,
+    Params, Sphere, StepRule, Vehicle, Wall,
 };
 use uav_erg_fmu_common::bytes::{self, Reader};
 use uav_erg_fmu_common::logger::{DESIGN, EVENTS};
@@ -101,12 +107,12 @@ variables! {
         DALPHA_DEG = V::param("dalpha_deg", "deg", 35.0, "Delta-alpha: attitude-error limit of the ERG (eq. 19)"),
         EPSILON = V::param("epsilon", "", 0.0, "epsilon of V_Out (eq. 11) in (0,1); 0 = choose automatically (maximize the admissible Delta-alpha)"),
         ETA = V::param("eta", "", 0.0, "eta of V_In (eq. 15) in (0, eta_bar); 0 = choose automatically"),
-        KAPPA_W = V::param("kappa_w", "", 0.5, "kappa_w of Delta_alpha^w (eq. 33)"),
-        KAPPA_THETA = V::param("kappa_theta", "", 1.0, "kappa_theta of Delta_alpha^theta (eq. 34)"),
-        KAPPA_TAU = V::param("kappa_tau", "", 20.0, "kappa_tau of Delta_tau (eq. 38)"),
-        KAPPA_T = V::param("kappa_T", "", 0.5, "kappa_T of Delta_T (eq. 45)"),
-        KAPPA_WALL = V::param("kappa_wall", "", 5.0, "kappa_wall of Delta_wall (eq. 49)"),
-        KAPPA_OBS = V::param("kappa_obs", "", 5.0, "kappa_obs of Delta_obs (eq. 52)"),
+        KAPPA_W = V::param("kappa_w", "", 0.0, "kappa_w of Delta_alpha^w (eq. 33; trajectory margins: per rad of attitude slack); 0 = the default of the chosen margin kind dsm (Lyapunov 0.5, trajectory 30)"),
+        KAPPA_THETA = V::param("kappa_theta", "", 0.0, "kappa_theta of Delta_alpha^theta (eq. 34); 0 = the default of the chosen margin kind dsm (Lyapunov 1, trajectory 2)"),
+        KAPPA_TAU = V::param("kappa_tau", "", 0.0, "kappa_tau of Delta_tau (eq. 38; trajectory margins: per N.m of torque slack); 0 = the default of the chosen margin kind dsm (Lyapunov 20, trajectory 100)"),
+        KAPPA_T = V::param("kappa_T", "", 0.0, "kappa_T of Delta_T (eq. 45; trajectory margins: per N of thrust slack); 0 = the default of the chosen margin kind dsm (Lyapunov 0.5, trajectory 0.5)"),
+        KAPPA_WALL = V::param("kappa_wall", "", 0.0, "kappa_wall of Delta_wall (eq. 49; trajectory margins: per m of distance); 0 = the default of the chosen margin kind dsm (Lyapunov 5, trajectory 5)"),
+        KAPPA_OBS = V::param("kappa_obs", "", 0.0, "kappa_obs of Delta_obs (eq. 52; trajectory margins: per m of distance); 0 = the default of the chosen margin kind dsm (Lyapunov 5, trajectory 5)"),
         DGAMMA_IN = V::param("dGamma_in", "rad", 0.08726646259971647, "Delta Gamma_In of eq. 33 (5 deg)"),
         DGAMMA_OUT = V::param("dGamma_out", "", 1.0, "Delta Gamma_Out of eq. 34"),
         ETA_W = V::param("eta_w", "m", 1.0, "eta_w: attraction smoothing radius (eq. 31a)"),
@@ -156,19 +162,19 @@ variables! {
         SPHERE_R = V::param_array("sphere_R", "m", &[8.0], I::N_SPHERES as u32, 1, "Sphere radii R (n_spheres)"),
         DISTURBANCE_ACCEL_MAX = V::param("disturbance_accel_max", "m/s2", 0.0, "Robust margin: walls and spheres tightened for an external acceleration bounded by this (0 = off)"),
         OBSERVER_BANDWIDTH = V::param("observer_bandwidth", "rad/s", 0.0, "Disturbance observer bandwidth; its estimate is fed forward in u of eq. 10 (0 = off)"),
-        HORIZON_S = V::param("horizon_s", "s", 3.0, "Prediction horizon of the trajectory margins (dsm = 1), at most 20 s"),
-        KAPPA_TERMINAL = V::param("kappa_terminal", "m/s", 10.0, "kappa of the trajectory margins' terminal condition (dsm = 1)"),
+        HORIZON_S = V::param("horizon_s", "s", 0.0, "Prediction horizon of the trajectory margins (dsm = 1, 2), at most 20 s; 0 = the default (3 s)"),
+        KAPPA_TERMINAL = V::param("kappa_terminal", "m/s", 0.0, "kappa of the trajectory margins' terminal condition (dsm = 1, 2); 0 = the default (10)"),
     }
 }
 
 variables! {
     /// The Integer variables of the controller.
     pub enum I: Int32 {
-        ACTIVE = V::int_output("active_constraint", "Which margin is the minimum in Delta_w (0: no measurement yet, hold_until_measured): 1 attitude (eq. 33), 2 torque (eq. 38), 3 thrust (eq. 45), 4 terminal condition (dsm = 1), 10 + k wall k = 1..9 (eq. 49), 20 + k sphere k = 1..9 (eq. 52); FMI 3.0 beyond 9: 1000 + k wall k, 2000 + k sphere k"),
+        ACTIVE = V::int_output("active_constraint", "Which margin is the minimum in Delta_w (0: no measurement yet, hold_until_measured): 1 attitude (eq. 33), 2 torque (eq. 38), 3 thrust (eq. 45), 4 terminal condition (dsm = 1, 2), 10 + k wall k = 1..9 (eq. 49), 20 + k sphere k = 1..9 (eq. 52); FMI 3.0 beyond 9: 1000 + k wall k, 2000 + k sphere k"),
         N_WALLS = V::int_param("n_walls", 1, "Number of walls (FMI 2.0: wall1..wall4 used; FMI 3.0: the length of wall_c, wall_d)").range(0.0, 4.0).structural(MAX_CONSTRAINTS),
         N_SPHERES = V::int_param("n_spheres", 1, "Number of spheres (FMI 2.0: sphere1..sphere4 used; FMI 3.0: the length of sphere_center, sphere_R)").range(0.0, 4.0).structural(MAX_CONSTRAINTS),
         HOLD_UNTIL_MEASURED = V::int_param("hold_until_measured", 0, "1: before the first valid measurement, a step whose measured state (p, v, q, omega) is all zero (no measurement yet: q = 0 is not a rotation) holds the governor and outputs a zero command (active_constraint = 0) instead of failing, for masters without initial value propagation (fmpy simulate_ssp); 0: such a step is an error").range(0.0, 1.0),
-        DSM = V::int_param("dsm", 0, "Dynamic safety margins: 0 Lyapunov (the paper's, section 5), 1 trajectory (predicted closed loop with (w, theta) held + Lyapunov terminal set)").range(0.0, 1.0),
+        DSM = V::int_param("dsm", 0, "Dynamic safety margins: 0 Lyapunov (the paper's, section 5), 1 trajectory (predicted closed loop with (w, theta) held + Lyapunov terminal set), 2 trajectory with the verified jump (step_rule verified_jump, the fastest governor); the kappas, horizon_s and kappa_terminal left at 0 take this kind's defaults").range(0.0, 2.0),
         STRICT = V::int_param("strict", 0, "1: a design whose guarantee table (logDesign) has a row not covered is an error in exitInitializationMode; 0: such rows are logged as warnings").range(0.0, 1.0),
     }
 }
@@ -207,9 +213,33 @@ fn auto(x: f64) -> Option<f64> {
     (x != 0.0).then_some(x)
 }
 
+/// The margin kind and step rule of the `dsm` code ([`margins_from_code`]); an
+/// out-of-range code (refused by the variable's range when set, and by
+/// [`Controller::design_for`] before a design) reads as 0.
+fn margins_of(v: &Values) -> (Dsm, StepRule) {
+    margins_from_code(v[I::DSM]).unwrap_or((Dsm::Lyapunov, StepRule::Field))
+}
+
+/// The kappas, horizon and terminal kappa: each parameter as set, 0 = the default of
+/// the margin kind `dsm` ([`uav_erg::params::MarginKappas`], the core's one table).
+fn kappas_of(v: &Values, dsm: Dsm) -> MarginKappas {
+    dsm.default_kappas().with_given(&GivenKappas {
+        kappa_w: auto(v[R::KAPPA_W]),
+        kappa_theta: auto(v[R::KAPPA_THETA]),
+        kappa_tau: auto(v[R::KAPPA_TAU]),
+        kappa_t: auto(v[R::KAPPA_T]),
+        kappa_wall: auto(v[R::KAPPA_WALL]),
+        kappa_obs: auto(v[R::KAPPA_OBS]),
+        horizon_s: auto(v[R::HORIZON_S]),
+        kappa_terminal: auto(v[R::KAPPA_TERMINAL]),
+    })
+}
+
 /// The core parameters given by the FMU parameters (point vehicle, `n_walls` walls,
 /// `n_spheres` spheres). Not yet validated: [`Design::new`] does that.
 pub fn params_from(v: &Values) -> Params {
+    let (dsm, step_rule) = margins_of(v);
+    let k = kappas_of(v, dsm);
     let n_walls = v[I::N_WALLS].max(0) as usize;
     let n_spheres = v[I::N_SPHERES].max(0) as usize;
     Params {
@@ -241,12 +271,14 @@ pub fn params_from(v: &Values) -> Params {
             eta: auto(v[R::ETA]),
         },
         erg: ErgTuning {
-            kappa_w: v[R::KAPPA_W],
-            kappa_theta: v[R::KAPPA_THETA],
-            kappa_tau: v[R::KAPPA_TAU],
-            kappa_t: v[R::KAPPA_T],
-            kappa_wall: v[R::KAPPA_WALL],
-            kappa_obs: v[R::KAPPA_OBS],
+            kappa_w: k.kappa_w,
+            kappa_theta: k.kappa_theta,
+            kappa_tau: k.kappa_tau,
+            kappa_t: k.kappa_t,
+            kappa_wall: k.kappa_wall,
+            kappa_obs: k.kappa_obs,
+            horizon_s: k.horizon_s,
+            kappa_terminal: k.kappa_terminal,
             dgamma_in: v[R::DGAMMA_IN],
             dgamma_out: v[R::DGAMMA_OUT],
             eta_w: v[R::ETA_W],
@@ -257,15 +289,8 @@ pub fn params_from(v: &Values) -> Params {
             erg_step: v[R::ERG_STEP],
             disturbance_accel_max: v[R::DISTURBANCE_ACCEL_MAX],
             observer_bandwidth: v[R::OBSERVER_BANDWIDTH],
-            // an out-of-range code is refused by the variable's range when set
-            dsm: if v[I::DSM] == 1 {
-                Dsm::Trajectory
-            } else {
-                Dsm::Lyapunov
-            },
-            horizon_s: v[R::HORIZON_S],
-            kappa_terminal: v[R::KAPPA_TERMINAL],
-            step_rule: Default::default(),
+            dsm,
+            step_rule,
         },
         walls: (0..n_walls)
             .map(|k| Wall {
@@ -465,6 +490,7 @@ pub struct Controller {
 
 impl Controller {
     fn design_for(values: &Values, log: &Logger) -> Result<Design, String> {
+        margins_from_code(values[I::DSM]).map_err(|e| format!("offline design: {e}"))?;
         let d = Design::new(&params_from(values)).map_err(|e| format!("offline design: {e}"))?;
         log_design(&d, log);
         if values[I::STRICT] == 1 {
@@ -565,15 +591,12 @@ impl Model for Controller {
     }
 
     fn save(&self, out: &mut Vec<u8>) {
-        for x in [
-            self.gov.w.x,
-            self.gov.w.y,
-            self.gov.w.z,
-            self.gov.theta,
-            self.t0,
-        ] {
+        // the whole governor (the trajectory margins' last verified reference and the
+        // verified jump's state too), then the clock
+        for x in self.gov.to_words() {
             bytes::put_f64(out, x);
         }
+        bytes::put_f64(out, self.t0);
         bytes::put_u64(out, self.next);
         bytes::put_u64(out, self.measured as u64);
         if let Some(o) = &self.obs {
@@ -590,8 +613,11 @@ impl Model for Controller {
         log: &Logger,
     ) -> Result<Self, String> {
         let mut r = Reader::new(data);
-        let w = Vector3::new(r.f64()?, r.f64()?, r.f64()?);
-        let theta = r.f64()?;
+        let mut words = [0.0; Governor::WORDS];
+        for x in &mut words {
+            *x = r.f64()?;
+        }
+        let gov = Governor::from_words(&words).map_err(|e| format!("FMU state: {e}"))?;
         let t0 = r.f64()?;
         let next = r.u64()?;
         let measured = r.u64()? != 0;
@@ -614,7 +640,7 @@ impl Model for Controller {
         Ok(Controller {
             obs,
             design,
-            gov: Governor::at(w, theta),
+            gov,
             next,
             t0,
             measured,

@@ -192,3 +192,81 @@ fn active_constraint_codes_are_unique_up_to_the_largest_arrays() {
     codes.dedup();
     assert_eq!(codes.len(), all.len());
 }
+
+#[test]
+fn kappas_at_their_start_take_the_margin_kinds_defaults_and_a_set_one_wins() {
+    use uav_erg::params::{Dsm, MarginKappas, StepRule};
+    let by = |n: &str| Controller::REALS.iter().find(|x| x.name == n).unwrap();
+    for std in [Standard::Fmi2, Standard::Fmi3] {
+        for (code, dsm, rule) in uav_erg::params::MARGIN_CODES {
+            let mut v = Values::start(Controller::REALS, Controller::INTEGERS, std);
+            v[I::DSM] = code;
+            let e = params_from(&v).erg;
+            assert_eq!((e.dsm, e.step_rule), (dsm, rule), "{std:?} dsm = {code}");
+            assert_eq!(
+                e.kappas(),
+                MarginKappas::defaults_for(dsm),
+                "{std:?} dsm = {code}"
+            );
+            v.set_real(by("kappa_w"), 0.7);
+            v.set_real(by("horizon_s"), 2.0);
+            let k = params_from(&v).erg.kappas();
+            assert_eq!((k.kappa_w, k.horizon_s), (0.7, 2.0), "{std:?} dsm = {code}");
+            assert_eq!(k.kappa_tau, MarginKappas::defaults_for(dsm).kappa_tau);
+        }
+    }
+    // the trajectory defaults are not the Lyapunov ones (their units differ)
+    assert_ne!(MarginKappas::LYAPUNOV, MarginKappas::TRAJECTORY);
+    assert_eq!(
+        uav_erg::params::margins_from_code(2).unwrap(),
+        (Dsm::Trajectory, StepRule::VerifiedJump)
+    );
+}
+
+#[test]
+fn kappa_descriptions_name_the_cores_defaults_of_both_kinds() {
+    use uav_erg::params::MarginKappas;
+    let (l, t) = (MarginKappas::LYAPUNOV, MarginKappas::TRAJECTORY);
+    for (name, a, b) in [
+        ("kappa_w", l.kappa_w, t.kappa_w),
+        ("kappa_theta", l.kappa_theta, t.kappa_theta),
+        ("kappa_tau", l.kappa_tau, t.kappa_tau),
+        ("kappa_T", l.kappa_t, t.kappa_t),
+        ("kappa_wall", l.kappa_wall, t.kappa_wall),
+        ("kappa_obs", l.kappa_obs, t.kappa_obs),
+    ] {
+        let v = Controller::REALS.iter().find(|x| x.name == name).unwrap();
+        assert_eq!(v.start, Some(0.0), "{name}");
+        let want =
+            format!("0 = the default of the chosen margin kind dsm (Lyapunov {a}, trajectory {b})");
+        assert!(
+            v.description.ends_with(&want),
+            "{name}: {:?} lacks {want:?}",
+            v.description
+        );
+    }
+    for (name, x) in [
+        ("horizon_s", format!("({} s)", t.horizon_s)),
+        ("kappa_terminal", format!("({})", t.kappa_terminal)),
+    ] {
+        let v = Controller::REALS.iter().find(|r| r.name == name).unwrap();
+        assert_eq!(v.start, Some(0.0), "{name}");
+        assert!(
+            v.description.ends_with(&format!("0 = the default {x}")),
+            "{name}: {:?}",
+            v.description
+        );
+        assert_eq!(l.horizon_s, t.horizon_s);
+        assert_eq!(l.kappa_terminal, t.kappa_terminal);
+    }
+    let dsm = Controller::INTEGERS
+        .iter()
+        .find(|x| x.name == "dsm")
+        .unwrap();
+    assert!(
+        dsm.description
+            .contains("2 trajectory with the verified jump"),
+        "{}",
+        dsm.description
+    );
+}
