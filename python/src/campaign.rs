@@ -146,14 +146,16 @@ impl Campaign {
     }
 }
 
-/// An `[erg]` table (all keys, as in a scenario file) as the core's `ErgTuning`.
+/// An `[erg]` table (as in a scenario file) as the core's `ErgTuning`: the kappas,
+/// `horizon_s` and `kappa_terminal` may be omitted (the margin kind's defaults,
+/// `default_kappas`), every other key is required.
 fn erg_tuning(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<ErgTuning> {
     let text: String = py.import("json")?.call_method1("dumps", (d,))?.extract()?;
     serde_json::from_str(&text).map_err(|e| {
         error::invalid(
             "erg",
             e,
-            "must be a complete [erg] table (every key of ErgTuning)",
+            "must be an [erg] table (every key of ErgTuning; the kappas, horizon_s and kappa_terminal may be omitted: the margin kind's defaults)",
         )
     })
 }
@@ -161,7 +163,8 @@ fn erg_tuning(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<ErgTuning> {
 /// Run cases `first_case .. first_case + cases` of the campaign with seed `seed`, as
 /// `uav-erg campaign` runs them (threads = 0: all cores), with the GIL released.
 /// `erg`: an `[erg]` table (dict) used in every case instead of the paper's tuning (a
-/// validation campaign of a tuning; the CLI's campaign has no such option).
+/// validation campaign of a tuning; `{..., "dsm": "trajectory"}` without kappas is the
+/// tuning `uav-erg campaign --dsm trajectory` draws with).
 #[pyfunction]
 #[pyo3(name = "campaign", signature = (cases, seed=1, first_case=0, plant="ideal", threads=0, progress=false, erg=None))]
 #[allow(clippy::too_many_arguments)]

@@ -71,6 +71,30 @@ impl Scenario {
         }
     }
 
+    /// This scenario flown with the margins `dsm` ("lyapunov" or "trajectory") and the
+    /// step rule `step_rule` ("field", the default, or "verified_jump", trajectory
+    /// margins only): the kappas, horizon_s and kappa_terminal are this scenario's if
+    /// it already uses `dsm`, else that kind's defaults (`default_kappas(dsm)`; the
+    /// kinds' kappas have different units). Everything else is kept.
+    #[pyo3(signature = (dsm, step_rule="field"))]
+    fn with_margins(&self, dsm: &str, step_rule: &str) -> PyResult<Scenario> {
+        let dsm = crate::governors::dsm_of(dsm)?;
+        let rule: uav_erg::params::StepRule = serde_json::from_value(serde_json::Value::String(
+            step_rule.to_string(),
+        ))
+        .map_err(|_| {
+            error::invalid(
+                "step_rule",
+                format!("{step_rule:?}"),
+                "must be \"field\" or \"verified_jump\" (erg.step_rule)",
+            )
+        })?;
+        let mut inner = self.inner.clone();
+        inner.erg = inner.erg.for_margins(dsm, rule);
+        inner.params().validated().map_err(error::param)?;
+        Ok(Scenario { inner })
+    }
+
     /// The scenario as a dict (the TOML file's keys).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         json_loads(py, &serde_json::to_string(&self.inner).map_err(json_err)?)

@@ -2,7 +2,7 @@
 //!
 //! A thin layer over the core (`uav-erg`: `Scenario`,
 //! `Design`, `Governor`) and the harness
-//! (`uav-erg-harness`: `fly_scenario`, `campaign::run_range`, `robustness::run_range`, `experiments::falsify`): no algorithm here,
+//! (`uav-erg-harness`: `fly_scenario`, `mpc::compare`, `campaign::run_range`, `robustness::run_range`, `experiments::falsify`): no algorithm here,
 //! only conversions. Errors become the Python exceptions of `error` with the CLI's
 //! messages; no panic crosses into Python (PyO3 turns one into `PanicException`, and
 //! nothing here unwraps user input). Flights and campaigns release the GIL.
@@ -13,6 +13,7 @@ mod classes;
 mod error;
 mod falsify;
 mod flight;
+mod governors;
 mod robustness;
 
 use pyo3::prelude::*;
@@ -27,6 +28,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(flight::fly, m)?)?;
     m.add_function(wrap_pyfunction!(flight::plant_names, m)?)?;
     m.add_function(wrap_pyfunction!(flight::trajectory_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(governors::compare, m)?)?;
+    m.add_function(wrap_pyfunction!(governors::governor_names, m)?)?;
+    m.add_function(wrap_pyfunction!(governors::default_kappas, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::run, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::case_seed, m)?)?;
     m.add_function(wrap_pyfunction!(robustness::robustness_classes, m)?)?;
