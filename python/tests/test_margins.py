@@ -113,3 +113,21 @@ def test_compare_erg_fast_flies_the_paper_as_the_cli(tmp_path):
     assert row["path_length_m"] == cli_rows[0]["path_length_m"]
     assert row["summary"]["reached"] and row["summary"]["violations"] == NO_VIOLATION
     print(f"erg-fast, paper: time to goal {row['summary']['time_to_goal_s']} s")
+
+
+def test_cli_fly_of_a_scenario_with_only_the_margin_kind_set(tmp_path):
+    # `uav-erg fly` of scenarios/paper.toml with its kappas removed and only
+    # erg.dsm = "trajectory" added flies the trajectory defaults: the same flight as
+    # Scenario.paper().with_margins("trajectory")
+    lines = [l for l in PAPER.read_text().splitlines()
+             if l.split("=")[0].strip() not in KAPPAS]
+    text = "\n".join(l + ('\ndsm = "trajectory"' if l.strip() == "[erg]" else "") for l in lines)
+    path = tmp_path / "only_dsm.toml"
+    path.write_text(text + "\n")
+    run_cli("fly", path, "--out", tmp_path / "out", "--no-figures")
+    cli = json.loads((tmp_path / "out" / "summary.json").read_text())
+    py = uav_erg.fly(uav_erg.Scenario.paper().with_margins("trajectory"), record=False)["summary"]
+    strip = lambda s: {k: v for k, v in s.items() if k not in WALL_CLOCK_KEYS}
+    assert strip(cli) == strip(py)
+    assert cli["reached"] and cli["violations"] == NO_VIOLATION
+    assert cli["time_to_goal_s"] < uav_erg.fly(uav_erg.Scenario.paper(), record=False)["summary"]["time_to_goal_s"]
