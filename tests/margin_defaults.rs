@@ -84,9 +84,8 @@ fn margin_codes_are_one_table_and_a_bad_code_is_named() {
 fn only_the_margin_kind_set_reaches_the_paper_goal_no_later_than_the_lyapunov_margins() {
     let lyap = flown(&Scenario::from_toml(&paper_with_only("lyapunov", None)).unwrap());
     let traj = flown(&Scenario::from_toml(&paper_with_only("trajectory", None)).unwrap());
-    let fast = flown(
-        &Scenario::from_toml(&paper_with_only("trajectory", Some("verified_jump"))).unwrap(),
-    );
+    let fast =
+        flown(&Scenario::from_toml(&paper_with_only("trajectory", Some("verified_jump"))).unwrap());
     let t = |s: &Summary| s.time_to_goal_s.unwrap_or(f64::INFINITY);
     eprintln!(
         "time to goal: lyapunov {} s, trajectory {} s, verified jump {} s",
