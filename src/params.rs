@@ -484,6 +484,11 @@ impl ErgTuning {
     ///   (natural frequency 1.05 rad/s) follows closely.
     /// - zeta = 3 m, delta = 0.5 m: the sphere's influence region starts 3 m from its
     ///   surface; w stays at least 0.5 m outside the (inflated) constraint.
+    ///
+    /// This is the core's fixture ([`Params::paper`], and a scenario without `[erg]`):
+    /// `scenarios/*.toml` fly the Lyapunov margins with [`MarginKappas::LYAPUNOV`]
+    /// (kappa_tau 20, kappa_wall = kappa_obs 5) and zeta 5 m, delta 1 m, and an `[erg]`
+    /// table that omits the kappas gets [`MarginKappas`]'s of its `dsm`.
     pub fn paper() -> Self {
         ErgTuning {
             kappa_w: 0.5,

@@ -34,6 +34,11 @@
 #define NoiseReserve_WORDS 6
 
 /**
+ * Words of [`Jump::to_words`].
+ */
+#define Jump_WORDS 9
+
+/**
  * The length of [`Self::to_array`].
  */
 #define DisturbanceObserver_WORDS 15
@@ -269,6 +274,10 @@ typedef struct UavErgStepOutput {
   double v_t;
   double v_w;
 } UavErgStepOutput;
+
+
+
+
 
 #ifdef __cplusplus
 extern "C" {
