@@ -39,7 +39,6 @@ cp out/paper_wind_no_margin-quadrotor/top_view.png docs/figures/paper_wind_no_ma
 # a silent rotor fault with the fault-tolerant controller (docs/robustness.md "Fault tolerance")
 "$BIN" fly scenarios/paper_rotor_fault.toml --plant quadrotor --out out/paper_rotor_fault-quadrotor
 cp out/paper_rotor_fault-quadrotor/limits.png docs/figures/paper_rotor_fault_limits.png
-cp out/paper_rotor_fault-quadrotor/top_view.png docs/figures/paper_rotor_fault_top_view.png
 # every scenario's summary line: on every plant, the disturbed ones (wind, faults: the
 # rotors are the quadrotor's) on the quadrotor only; robustness.toml is a class file
 for s in scenarios/*.toml; do
