@@ -183,13 +183,12 @@ fn trajectory_margins_with_the_observer_or_the_robust_margin_are_refused() {
         ("observer_bandwidth", "observer_bandwidth = 2.0"),
         ("disturbance_accel_max", "disturbance_accel_max = 0.5"),
     ] {
+        let anchor = "\ndsm = \"trajectory\"";
+        assert!(t.contains(anchor), "paper_trajectory.toml sets {anchor}");
         let p = write(
             &dir,
             &format!("{field}.toml"),
-            &t.replace(
-                "kappa_terminal = 10.0",
-                &format!("kappa_terminal = 10.0\n{extra}"),
-            ),
+            &t.replace(anchor, &format!("{anchor}\n{extra}")),
         );
         let out = bin().arg("design").arg(&p).output().unwrap();
         assert_eq!(out.status.code(), Some(2));
