@@ -57,8 +57,20 @@
 use crate::error::ParamError;
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
-use crate::rotors::MixerPriority;
 use nalgebra::{Matrix4, Vector3, Vector4};
+use serde::{Deserialize, Serialize};
+
+/// How the mixer resolves a demand the rotors cannot produce.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum MixerPriority {
+    /// PX4's sequential desaturation with air-mode off: thrust and roll/pitch first
+    /// (thrust is only ever reduced to make room for roll/pitch), yaw last.
+    #[default]
+    YawLast,
+    /// Each rotor's command clipped on its own (no priority; for comparison).
+    Clip,
+}
 
 /// Below this health a rotor is out (the conditioning check: the command's gain 1/eta
 /// on it is capped at 20).

@@ -35,6 +35,7 @@ pub trait Float: Sized {
     fn floor(self) -> Self;
     fn ceil(self) -> Self;
     fn rem_euclid(self, rhs: Self) -> Self;
+    fn fract(self) -> Self;
 }
 
 impl Float for f64 {
@@ -119,5 +120,10 @@ impl Float for f64 {
         } else {
             r
         }
+    }
+    /// As std: `self - self.trunc()`.
+    #[inline]
+    fn fract(self) -> f64 {
+        self - libm::trunc(self)
     }
 }

@@ -19,22 +19,11 @@
 //! ```
 
 use crate::allocation::Allocator;
+pub use crate::allocation::MixerPriority;
 use crate::error::ParamError;
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
 use serde::{Deserialize, Serialize};
-
-/// How the mixer resolves a demand the rotors cannot produce.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum MixerPriority {
-    /// PX4's sequential desaturation with air-mode off: thrust and roll/pitch first
-    /// (thrust is only ever reduced to make room for roll/pitch), yaw last.
-    #[default]
-    YawLast,
-    /// Each rotor's command clipped on its own (no priority; for comparison).
-    Clip,
-}
 
 /// One row of the rotor table.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -78,7 +78,7 @@ impl Scenario {
     /// kinds' kappas have different units). Everything else is kept.
     #[pyo3(signature = (dsm, step_rule="field"))]
     fn with_margins(&self, dsm: &str, step_rule: &str) -> PyResult<Scenario> {
-        let dsm = crate::governors::dsm_of(dsm)?;
+        let dsm = dsm_of(dsm)?;
         let rule: uav_erg::params::StepRule = serde_json::from_value(serde_json::Value::String(
             step_rule.to_string(),
         ))
@@ -463,4 +463,15 @@ impl Governor {
 pub fn dict_of<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyDict>> {
     let obj = json_loads(py, &serde_json::to_string(v).map_err(json_err)?)?;
     Ok(obj.cast_into::<PyDict>()?)
+}
+
+/// The kind of margins of a name (`erg.dsm`'s values).
+pub fn dsm_of(name: &str) -> PyResult<uav_erg::params::Dsm> {
+    serde_json::from_value(serde_json::Value::String(name.to_string())).map_err(|_| {
+        error::invalid(
+            "dsm",
+            format!("{name:?}"),
+            "must be \"lyapunov\" or \"trajectory\" (erg.dsm)",
+        )
+    })
 }

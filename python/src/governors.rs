@@ -2,11 +2,11 @@
 //! harness's `mpc::compare::row`, ideal plant), and the per-kind margin defaults
 //! (`default_kappas`, the core's `MarginKappas`).
 
-use crate::classes::{json_loads, Scenario};
+use crate::classes::{dsm_of, json_loads, Scenario};
 use crate::error;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
-use uav_erg::params::{Dsm, MarginKappas};
+use uav_erg::params::MarginKappas;
 use uav_erg_harness::mpc::compare::{self as harness, CompareConfig, GovernorKind, Governors};
 
 /// The governor names `compare` accepts (those of `uav-erg compare --governors`).
@@ -52,17 +52,6 @@ pub fn compare<'py>(
         .map_err(error::harness)?;
     let text = serde_json::to_string(&rows).map_err(|e| error::harness(e.into()))?;
     Ok(json_loads(py, &text)?.cast_into::<PyList>()?)
-}
-
-/// The kind of margins of a name (`erg.dsm`'s values).
-pub fn dsm_of(name: &str) -> PyResult<Dsm> {
-    serde_json::from_value(serde_json::Value::String(name.to_string())).map_err(|_| {
-        error::invalid(
-            "dsm",
-            format!("{name:?}"),
-            "must be \"lyapunov\" or \"trajectory\" (erg.dsm)",
-        )
-    })
 }
 
 /// The kappas, `horizon_s` and `kappa_terminal` the margin kind `dsm` ("lyapunov" or
