@@ -1098,3 +1098,164 @@ fn one_step_moves_w_towards_r_and_theta_towards_phi() {
         }
     }
 }
+
+/// The paper's Lyapunov margins (`src/erg/lyapunov.rs`, eq. 30-56) by their formulas:
+/// Delta_w and Delta_theta recomputed from the design's thresholds and the sample's
+/// Lyapunov values, the minimum named; and eq. 56's start check refusing exactly the
+/// starts with a negative margin, naming the first.
+mod lyapunov_margins {
+    use super::*;
+    use uav_erg::erg::Active;
+    use uav_erg::ParamError;
+
+    /// A random state near w in the paper's arena (wall x + y = 60, sphere at (0, 23, 0)
+    /// of radius 8; some w beyond them): position error and speed up to 8 m and 8 m/s,
+    /// the attitude on the commanded q_C (`moving_state`) turned by up to 0.002 rad with
+    /// body rates up to 0.005 rad/s in half of the samples, up to 0.5 rad and 1 rad/s in
+    /// the others (the paper's hp = 22.5 makes every larger error a torque margin).
+    fn sample(d: &Design, rng: &mut SplitMix64) -> (Vector3<f64>, f64, State) {
+        let mut w = Vector3::new(
+            rng.range(-12.0, 48.0),
+            rng.range(-5.0, 62.0),
+            rng.range(-4.0, 4.0),
+        );
+        if rng.uniform() < 0.3 {
+            // onto the wall's plane, then up to 1 m behind it or 3 m in front
+            let wl = &d.params.walls[0];
+            w -= wl.c * (wl.distance(&w) - rng.range(-1.0, 3.0));
+        }
+        let theta = rng.range(-3.0, 3.0);
+        let scale = rng.range(0.0, 1.0).powi(2) * if rng.uniform() < 0.2 { 5.0 } else { 1.0 };
+        let e = Vector3::from(rng.unit3()) * 8.0 * scale * rng.uniform();
+        let v = Vector3::from(rng.unit3()) * 8.0 * scale * rng.uniform();
+        let mut x = moving_state(d, w + e, v, &w, &yaw_quaternion(theta));
+        let (turn, rate) = if rng.uniform() < 0.5 {
+            (0.002, 0.005)
+        } else {
+            (0.5, 1.0)
+        };
+        let axis = nalgebra::Unit::new_normalize(Vector3::from(rng.unit3()));
+        x.q *= UnitQuaternion::from_axis_angle(&axis, turn * rng.uniform());
+        x.omega = Vector3::from(rng.unit3()) * rate * rng.uniform();
+        (w, theta, x)
+    }
+
+    /// (Delta_w, Delta_theta, the active margin) of eq. 30, 33, 34, 38, 45, 49, 52 (E4,
+    /// E9), the ties resolved in the order attitude, torque, thrust, walls, spheres.
+    fn expected(d: &Design, w: &Vector3<f64>, o: &StepOutput) -> (f64, f64, Active) {
+        let (p, e, l) = (&d.params, &d.params.erg, &o.lyapunov);
+        let out = (d.gamma_dalpha - l.v_out).max(0.0);
+        let inn = (d.dalpha_enforced() - l.phi_in).max(0.0);
+        let a_w = e.kappa_w * out * (inn / e.dgamma_in).min(1.0);
+        let a_theta = e.kappa_theta * inn * (out / e.dgamma_out).min(1.0);
+        let tau = e.kappa_tau * (p.limits.tau_max - o.cascade.torque.norm()).max(0.0);
+        let thrust = e.kappa_t * (d.gamma_t - l.v_t).max(0.0);
+        let mut all = vec![
+            (a_w, Active::Attitude),
+            (tau, Active::Torque),
+            (thrust, Active::Thrust),
+        ];
+        for (i, wl) in p.walls.iter().enumerate() {
+            let g = wl.distance(w).max(0.0).powi(2) / d.cw_pinv_cw; // eq. 48
+            all.push((e.kappa_wall * (g - l.v_w).max(0.0), Active::Wall(i)));
+        }
+        for (j, s) in p.spheres.iter().enumerate() {
+            let g = s.distance(w).max(0.0).powi(2) / d.cw_pinv_cw; // eq. 51
+            all.push((e.kappa_obs * (g - l.v_w).max(0.0), Active::Sphere(j)));
+        }
+        let mut best = all[0];
+        for m in &all[1..] {
+            if m.0 < best.0 {
+                best = *m;
+            }
+        }
+        (best.0, a_theta.min(tau), best.1)
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
+    }
+
+    #[test]
+    fn delta_w_and_delta_theta_are_the_papers_margins_and_name_the_smallest() {
+        let d = Design::new(&Params::paper()).unwrap();
+        let mut rng = SplitMix64::new(33);
+        let mut seen = std::collections::BTreeSet::new();
+        for k in 0..4000 {
+            let (w, theta, x) = sample(&d, &mut rng);
+            let o = Governor::at(w, theta).output(&d, &x);
+            let (dw, dth, active) = expected(&d, &w, &o);
+            assert!(
+                close(o.delta_w, dw),
+                "sample {k}: Delta_w {} against {dw}",
+                o.delta_w
+            );
+            assert!(
+                close(o.delta_theta, dth),
+                "sample {k}: Delta_theta {} against {dth}",
+                o.delta_theta
+            );
+            if dw > 1e-9 {
+                assert_eq!(o.active, active, "sample {k}: {o:?}");
+            }
+            seen.insert(format!("{active:?}"));
+        }
+        // every margin was the smallest somewhere, so each formula decided some samples
+        for a in ["Attitude", "Torque", "Thrust", "Wall(0)", "Sphere(0)"] {
+            assert!(seen.contains(a), "{a} never the smallest: {seen:?}");
+        }
+    }
+
+    #[test]
+    fn eq_56_refuses_exactly_the_starts_with_a_negative_margin_and_names_the_first() {
+        let d = Design::new(&Params::paper()).unwrap();
+        let mut rng = SplitMix64::new(34);
+        let (mut refused, mut accepted) = (std::collections::BTreeMap::new(), 0);
+        for k in 0..4000 {
+            let (w, theta, x) = sample(&d, &mut rng);
+            let o = Governor::at(w, theta).output(&d, &x);
+            let (l, lim) = (&o.lyapunov, &d.params.limits);
+            let mut raw = vec![
+                ("Delta_alpha^w", d.gamma_dalpha - l.v_out),
+                ("Delta_alpha^theta", d.dalpha_enforced() - l.phi_in),
+                ("Delta_tau", lim.tau_max - o.cascade.torque.norm()),
+                ("Delta_T", d.gamma_t - l.v_t),
+            ];
+            let signed = |dist: f64| dist.signum() * dist * dist / d.cw_pinv_cw - l.v_w;
+            for wl in &d.params.walls {
+                raw.push(("Delta_wall1", signed(wl.distance(&w))));
+            }
+            for s in &d.params.spheres {
+                raw.push(("Delta_obs1", signed(s.distance(&w))));
+            }
+            let first = raw.iter().find(|(_, m)| *m < 0.0);
+            match (Governor::new(&d, &x, Some((w, theta))), first) {
+                (Ok(_), None) => accepted += 1,
+                (Err(ParamError::InitialCondition { margin, value, .. }), Some((name, m))) => {
+                    assert!(
+                        margin.starts_with(name),
+                        "sample {k}: {margin} where {name} was first"
+                    );
+                    assert!(close(value, *m), "sample {k}: {value} against {m}");
+                    *refused.entry(*name).or_insert(0) += 1;
+                }
+                (r, f) => panic!("sample {k}: {r:?} where the first negative margin is {f:?}"),
+            }
+        }
+        println!("accepted {accepted}, refused {refused:?}");
+        assert!(accepted > 100, "accepted {accepted}");
+        for name in [
+            "Delta_alpha^w",
+            "Delta_alpha^theta",
+            "Delta_tau",
+            "Delta_T",
+            "Delta_wall1",
+            "Delta_obs1",
+        ] {
+            assert!(
+                refused.contains_key(name),
+                "no start refused by {name}: {refused:?}"
+            );
+        }
+    }
+}
