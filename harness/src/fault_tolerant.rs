@@ -603,7 +603,7 @@ pub fn guarantee_rows(s: &Scenario, rows: &mut Vec<Guarantee>) {
                 "health_estimation",
                 "none",
                 Status::NotCovered,
-                "[fault_tolerance] the online rotor-health estimate hands the allocation a health that is right only after detection and convergence (uav_erg::health): until then a fault acts as an unbounded inner-loop disturbance, and no margin covers the estimate's error; measured in the robustness campaign (detection time, false detections)",
+                "[fault_tolerance] the online rotor-health estimate hands the allocation a health that is right only after detection and convergence (uav_erg::health): until then a fault acts as an unbounded inner-loop disturbance, and no margin covers the estimate's error; with a degraded health the yaw release moves theta to the measured yaw whenever the yaw torque is unallocated (the attitude margin then sees a smaller error than the un-released flight would; no margin covers the switch); measured in the robustness campaign (detection time, false detections, attitude violations)",
             ),
         );
     }
