@@ -1105,7 +1105,7 @@ fn one_step_moves_w_towards_r_and_theta_towards_phi() {
 /// starts with a negative margin, naming the first.
 mod lyapunov_margins {
     use super::*;
-    use uav_erg::erg::Active;
+    use uav_erg::erg::{lyapunov, Active};
     use uav_erg::ParamError;
 
     /// A random state near w in the paper's arena (wall x + y = 60, sphere at (0, 23, 0)
@@ -1172,6 +1172,32 @@ mod lyapunov_margins {
         (best.0, a_theta.min(tau), best.1)
     }
 
+    /// Whether the smallest margin is named unambiguously: no other margin within 1e-9 of
+    /// it, or the near ones exactly equal to it (an exact tie, e.g. two margins clamped to
+    /// 0, which the documented order resolves).
+    fn named_clearly(d: &Design, w: &Vector3<f64>, o: &StepOutput) -> bool {
+        let (p, e, l) = (&d.params, &d.params.erg, &o.lyapunov);
+        let out = (d.gamma_dalpha - l.v_out).max(0.0);
+        let inn = (d.dalpha_enforced() - l.phi_in).max(0.0);
+        let mut all = vec![
+            e.kappa_w * out * (inn / e.dgamma_in).min(1.0),
+            e.kappa_tau * (p.limits.tau_max - o.cascade.torque.norm()).max(0.0),
+            e.kappa_t * (d.gamma_t - l.v_t).max(0.0),
+        ];
+        for wl in &p.walls {
+            all.push(
+                e.kappa_wall * (wl.distance(w).max(0.0).powi(2) / d.cw_pinv_cw - l.v_w).max(0.0),
+            );
+        }
+        for s in &p.spheres {
+            all.push(
+                e.kappa_obs * (s.distance(w).max(0.0).powi(2) / d.cw_pinv_cw - l.v_w).max(0.0),
+            );
+        }
+        let best = all.iter().copied().fold(f64::INFINITY, f64::min);
+        all.iter().all(|&m| m == best || !close(m, best))
+    }
+
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
     }
@@ -1180,7 +1206,7 @@ mod lyapunov_margins {
     fn delta_w_and_delta_theta_are_the_papers_margins_and_name_the_smallest() {
         let d = Design::new(&Params::paper()).unwrap();
         let mut rng = SplitMix64::new(33);
-        let mut seen = std::collections::BTreeSet::new();
+        let (mut seen, mut ties) = (std::collections::BTreeSet::new(), 0);
         for k in 0..4000 {
             let (w, theta, x) = sample(&d, &mut rng);
             let o = Governor::at(w, theta).output(&d, &x);
@@ -1195,11 +1221,15 @@ mod lyapunov_margins {
                 "sample {k}: Delta_theta {} against {dth}",
                 o.delta_theta
             );
-            if dw > 1e-9 {
+            if named_clearly(&d, &w, &o) {
                 assert_eq!(o.active, active, "sample {k}: {o:?}");
+                ties += usize::from(dw == 0.0);
             }
             seen.insert(format!("{active:?}"));
         }
+        // exact ties (margins clamped to 0 together) named in the documented order
+        println!("exact ties: {ties}");
+        assert!(ties > 100, "only {ties} exact ties");
         // every margin was the smallest somewhere, so each formula decided some samples
         for a in ["Attitude", "Torque", "Thrust", "Wall(0)", "Sphere(0)"] {
             assert!(seen.contains(a), "{a} never the smallest: {seen:?}");
@@ -1256,6 +1286,178 @@ mod lyapunov_margins {
                 refused.contains_key(name),
                 "no start refused by {name}: {refused:?}"
             );
+        }
+    }
+
+    /// Eq. 48 and 51 (E9): Gamma_W = max(c^T w + d, 0)^2 / (c_W^T P_W^-1 c_W) and
+    /// Gamma_obs = max(|w - p0| - R, 0)^2 / (c_W^T P_W^-1 c_W), to the last bits (the
+    /// LMI makes c_W^T P_W^-1 c_W = 1 - 1e-10 for the paper, so only a tight comparison
+    /// tells dividing by it from multiplying), for the paper's design and the robust
+    /// margin's (its own P_W).
+    #[test]
+    fn gamma_wall_and_gamma_obs_are_eq_48_and_51() {
+        let mut robust = Params::paper();
+        robust.erg.disturbance_accel_max = 1.0;
+        let mut rng = SplitMix64::new(36);
+        for p in [Params::paper(), robust] {
+            let d = Design::new(&p).unwrap();
+            assert!(d.cw_pinv_cw != 1.0, "{}", d.cw_pinv_cw);
+            let (wl, s) = (&d.params.walls[0], &d.params.spheres[0]);
+            for k in 0..500 {
+                let w = Vector3::new(
+                    rng.range(-20.0, 60.0),
+                    rng.range(-20.0, 60.0),
+                    rng.range(-5.0, 5.0),
+                );
+                let gw = wl.distance(&w).max(0.0).powi(2) / d.cw_pinv_cw;
+                let gs = s.distance(&w).max(0.0).powi(2) / d.cw_pinv_cw;
+                let (aw, as_) = (
+                    lyapunov::gamma_wall(&d, wl, &w),
+                    lyapunov::gamma_obs(&d, s, &w),
+                );
+                assert!(
+                    (aw - gw).abs() <= 1e-14 * gw,
+                    "sample {k}: Gamma_W {aw} against {gw}"
+                );
+                assert!(
+                    (as_ - gs).abs() <= 1e-14 * gs,
+                    "sample {k}: Gamma_obs {as_} against {gs}"
+                );
+            }
+        }
+    }
+
+    /// Eq. 33-34 with E4 inside their boundary layers: Delta_alpha^w = kappa_w
+    /// (Gamma_dalpha - V_Out) min(1, (Delta-alpha - phi_In) / dgamma_in) and
+    /// Delta_alpha^theta = kappa_theta (Delta-alpha - phi_In) min(1, (Gamma_dalpha -
+    /// V_Out) / dgamma_out). States are built with V_Out within 2 dgamma_out of
+    /// Gamma_dalpha and phi_In within 2 dgamma_in of Delta-alpha (the position error
+    /// scaled and the attitude turned by bisection), on the paper's design with
+    /// tau_max = 100 N m, no walls or spheres and kappa_tau = kappa_T = 1e6, so that the
+    /// attitude margins are the smallest (the paper's own tau_max makes the torque margin
+    /// 0 long before phi_In nears Delta-alpha). Half the samples lie inside each layer,
+    /// where the factor is below 1.
+    #[test]
+    fn the_attitude_margins_shrink_inside_their_e4_boundary_layers() {
+        let mut p = Params::paper();
+        p.limits.tau_max = 100.0;
+        p.walls.clear();
+        p.spheres.clear();
+        p.erg.kappa_tau = 1e6;
+        p.erg.kappa_t = 1e6;
+        let d = Design::new(&p).unwrap();
+        let (dgi, dgo) = (d.params.erg.dgamma_in, d.params.erg.dgamma_out);
+        let mut rng = SplitMix64::new(37);
+        let (mut layer_in, mut layer_out, mut flown) = (0, 0, 0);
+        let bisect = |f: &dyn Fn(f64) -> f64, target: f64, hi: f64| {
+            let (mut a, mut b) = (0.0, hi);
+            for _ in 0..80 {
+                let m = 0.5 * (a + b);
+                if f(m) < target {
+                    a = m;
+                } else {
+                    b = m;
+                }
+            }
+            0.5 * (a + b)
+        };
+        for k in 0..1500 {
+            let w = Vector3::new(
+                rng.range(-10.0, 10.0),
+                rng.range(-10.0, 10.0),
+                rng.range(-3.0, 3.0),
+            );
+            let theta = rng.range(-3.0, 3.0);
+            let q_theta = yaw_quaternion(theta);
+            let de = Vector3::from(rng.unit3());
+            let dv = Vector3::from(rng.unit3()) * rng.uniform();
+            let axis = nalgebra::Unit::new_normalize(Vector3::from(rng.unit3()));
+            let (uo, ui) = (rng.range(0.0, 2.0), rng.range(0.0, 2.0));
+            let at = |s: f64, a: f64| {
+                let mut x = moving_state(&d, w + de * s, dv * s, &w, &q_theta);
+                x.q *= UnitQuaternion::from_axis_angle(&axis, a);
+                Governor::at(w, theta).output(&d, &x)
+            };
+            // V_Out = Gamma_dalpha - uo dgamma_out (V_Out grows with the scale s)
+            let s = bisect(
+                &|s| at(s, 0.0).lyapunov.v_out,
+                d.gamma_dalpha - uo * dgo,
+                1e3,
+            );
+            // phi_In = Delta-alpha - ui dgamma_in (phi_In grows with the turn a)
+            let target = d.dalpha_enforced() - ui * dgi;
+            if at(s, 3.1).lyapunov.phi_in < target {
+                continue;
+            }
+            let a = bisect(&|a| at(s, a).lyapunov.phi_in, target, 3.1);
+            let o = at(s, a);
+            let (dw, dth, active) = expected(&d, &w, &o);
+            assert!(
+                close(o.delta_w, dw),
+                "sample {k}: Delta_w {} against {dw}",
+                o.delta_w
+            );
+            assert!(
+                close(o.delta_theta, dth),
+                "sample {k}: Delta_theta {} against {dth}",
+                o.delta_theta
+            );
+            let l = &o.lyapunov;
+            let (out, inn) = (d.gamma_dalpha - l.v_out, d.dalpha_enforced() - l.phi_in);
+            flown += 1;
+            if active == Active::Attitude && out > 0.0 && inn > 0.0 && inn < 0.9 * dgi {
+                layer_in += 1;
+            }
+            let tau_left = d.params.limits.tau_max - o.cascade.torque.norm();
+            if tau_left > 0.0 && out > 0.0 && inn > 0.0 && out < 0.9 * dgo {
+                layer_out += 1;
+            }
+        }
+        println!("inside the layers: {layer_in} (dgamma_in), {layer_out} (dgamma_out) of {flown}");
+        assert!(
+            layer_in > 200 && layer_out > 200,
+            "in the layers: {layer_in}, {layer_out} of {flown}"
+        );
+    }
+
+    /// Eq. 56 asks every margin to be non-negative: a start at rest on its reference w
+    /// with w exactly on a wall's plane, or exactly on a sphere's surface (Gamma - V_W =
+    /// 0 - 0), is admissible, and the governor holds w there (Delta_w = 0).
+    #[test]
+    fn a_start_at_rest_on_a_wall_or_a_sphere_is_admissible_and_held() {
+        let mut p = Params::paper();
+        p.walls = vec![Wall {
+            c: Vector3::new(-1.0, 0.0, 0.0),
+            d: 20.0,
+        }];
+        p.spheres = vec![Sphere {
+            center: Vector3::new(0.0, 23.0, 0.0),
+            radius: 8.0,
+        }];
+        let d = Design::new(&p).unwrap();
+        for (what, w) in [
+            ("wall", Vector3::new(20.0, 0.0, 0.0)),
+            ("sphere", Vector3::new(0.0, 15.0, 0.0)),
+        ] {
+            let dist = if what == "wall" {
+                d.params.walls[0].distance(&w)
+            } else {
+                d.params.spheres[0].distance(&w)
+            };
+            assert_eq!(dist, 0.0, "{what}");
+            let x = State::at_rest(w, 0.4);
+            let mut g = Governor::new(&d, &x, Some((w, 0.4))).unwrap_or_else(|e| {
+                panic!("a start on the {what} must be admissible (eq. 56 >= 0): {e}")
+            });
+            let o = g.step(
+                &d,
+                &x,
+                &Reference {
+                    r: Vector3::new(-30.0, -30.0, 0.0),
+                    phi: 0.0,
+                },
+            );
+            assert_eq!(o.delta_w, 0.0, "{what}: {o:?}");
         }
     }
 }
