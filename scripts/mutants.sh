@@ -11,8 +11,9 @@
 #   --seed S         the order in which the shards are run (default 1); with --ci, which
 #                    shard (default: the number of commits on HEAD, so each commit samples
 #                    another one, deterministically)
-#   --ci             one seeded shard of ~8 mutants over the default files (the shard size
-#                    is 8); exits 1 if a missed mutant is not listed as equivalent
+#   --ci             one seeded shard of ~8 mutants over CI_FILES (the files whose survivors
+#                    are all killed or explained; the shard size is 8); exits 1 if a missed
+#                    mutant is not listed as equivalent
 #   --max-shards K   stop after K shards in this run (a later run resumes)
 #   --retest         rerun the finished shards' missed and timed-out mutants by name (after
 #                    a new test), into shard-K/retest-TIME; the latest outcome counts
@@ -54,6 +55,13 @@ FILES=(
   src/design/noise.rs
   src/control.rs
 )
+# the files --ci samples from: those whose every survivor is killed or listed as
+# equivalent (docs/mutants.md), so that a missed mutant in the sample is a new blind spot
+CI_FILES=(
+  src/erg/trajectory.rs
+  src/erg/mod.rs
+  src/erg/lyapunov.rs
+)
 TESTS=(--test=safety_logic)
 EXCLUDE_RE='with \(?(Vector[23]|UnitQuaternion|Quaternion|Matrix[234])::'
 EQUIVALENT="$ROOT/scripts/mutants-equivalent.txt"
@@ -82,7 +90,9 @@ while [ $# -gt 0 ]; do
     *) echo "scripts/mutants.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
 done
-[ ${#files[@]} -gt 0 ] || files=("${FILES[@]}")
+if [ ${#files[@]} -eq 0 ]; then
+  if [ "$ci" = 1 ]; then files=("${CI_FILES[@]}"); else files=("${FILES[@]}"); fi
+fi
 if [ "$ci" = 1 ]; then
   shard_size=8
   [ -n "$seed" ] || seed="$(git rev-list --count HEAD 2>/dev/null || echo 1)"

@@ -40,4 +40,6 @@ if [ -f scripts/test-quad.sh ]; then
   section "quadrotor plant vs RotorPy"
   bash scripts/test-quad.sh
 fi
+section "mutation sample: 8 seeded mutants of the ERG's safety logic against tests/safety_logic.rs (scripts/mutants.sh --ci, docs/mutants.md)"
+bash scripts/mutants.sh --ci
 section "all tests passed"

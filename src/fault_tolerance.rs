@@ -13,6 +13,9 @@
 //! - `adaptive_limits = true`: the ERG's T_max and tau_max follow the authority the
 //!   handled health leaves (designs precomputed for a grid of health levels, the harness's
 //!   `fault_tolerant` module).
+//! - `yaw_detour_s`: with a degraded rotor the harness's fault-tolerant controller limits
+//!   the yaw reference to the yaw torque the rotors have left, and turns the yaw the long
+//!   way round to phi when the short way stalls this long (default 1 s; 0: never).
 //!
 //! Every option defaults to off, and off is the controller without this module, bit for
 //! bit.
@@ -72,6 +75,11 @@ pub struct FaultToleranceSpec {
     /// (default: `HealthConfig`'s, 0.1 s).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub health_confirm_s: Option<f64>,
+    /// Seconds of the yaw reference coming no closer to phi, held back by the degraded
+    /// rotors' yaw authority, before the yaw turns the long way round (the harness's
+    /// `fault_tolerant::YAW_DETOUR_S` by default, 1 s; 0: never).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub yaw_detour_s: Option<f64>,
 }
 
 impl FaultToleranceSpec {
@@ -92,6 +100,13 @@ impl FaultToleranceSpec {
                     "must be finite and > 0 [s]",
                 ));
             }
+        }
+        if let Some(x) = self.yaw_detour_s.filter(|x| !(x.is_finite() && *x >= 0.0)) {
+            return Err(crate::ParamError::invalid(
+                "fault_tolerance.yaw_detour_s",
+                x,
+                "must be finite and >= 0 [s] (0: never)",
+            ));
         }
         if let Some(i) = &self.integral {
             for (field, x) in [

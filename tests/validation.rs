@@ -155,6 +155,10 @@ fn scenario_errors_name_the_key() {
             format!("{good}\n[sim]\nrapier_substeps = 0\n"),
             "sim.rapier_substeps",
         ),
+        (
+            format!("{good}\n[fault_tolerance]\nhealth_estimation = true\nyaw_detour_s = -1.0\n"),
+            "fault_tolerance.yaw_detour_s",
+        ),
     ];
     for (text, key) in cases {
         let e = Scenario::from_toml(&text).expect_err(key);

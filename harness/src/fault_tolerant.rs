@@ -56,9 +56,23 @@ use uav_erg::params::{Limits, Params};
 use uav_erg::scenario::Scenario;
 use uav_erg::sim::{self, Geometry, Sample, Summary};
 
-/// Unallocated yaw torque above which the yaw reference is released \[N m\] (a
+/// Unallocated yaw torque above which the yaw reference is limited \[N m\] (a
 /// thousandth of the paper's tau_max: the allocation's rounding is ~1e-15).
 pub const YAW_RELEASE_NM: f64 = 2e-4;
+
+/// Seconds of theta coming no closer to phi (by [`YAW_PROGRESS_RAD`]), the yaw limit
+/// acting in a tenth of them, before the yaw turns the long way round. Chosen on the
+/// robustness campaign's "all together, fault-tolerant" (200 cases, margin off / on,
+/// reached): 1 s 82 % / 80 %, 2 s 82 % / 79 %, 4 s 80 % / 78 %, 8 s 79 % / 77 %, no
+/// detour 78 % / 77 % (the sooner, the more time is left to turn; docs/robustness.md).
+pub const YAW_DETOUR_S: f64 = 1.0;
+
+/// What counts as progress towards phi \[rad\] (0.5 deg).
+pub const YAW_PROGRESS_RAD: f64 = 0.0087;
+
+/// No detour for a phi closer than this to theta \[rad\] (10 deg: held a few degrees
+/// short of phi by a gust, the short way is still the way).
+pub const YAW_DETOUR_MIN_RAD: f64 = 0.1745;
 
 /// The health levels of the adaptive limits' grid (the worst rotor's health).
 pub const LEVELS: [f64; 4] = [0.9, 0.8, 0.7, 0.6];
@@ -214,15 +228,17 @@ pub struct ToleranceReport {
     /// The estimate at the end (None: no estimation).
     pub final_estimate: Option<[f64; 4]>,
     /// Samples whose yaw torque the degraded rotors could not produce, where the yaw
-    /// reference was released to the measured yaw ([`Tolerant`]'s `release_yaw`).
-    pub yaw_released_samples: u64,
+    /// reference was limited towards the measured yaw ([`Tolerant`]'s `limit_yaw`).
+    pub yaw_limited_samples: u64,
+    /// Yaw detours taken (the long way round to phi, [`Tolerant`]'s `limit_yaw`).
+    pub yaw_detours: u64,
 }
 
 /// A navigator's estimate of the external acceleration (world frame [m/s^2]), if it has
 /// one: the disturbance observer's.
 pub trait AccelEstimate {
     fn accel_estimate(&self) -> Option<Vector3<f64>>;
-    /// The ERG inside (for the yaw release of [`Tolerant`]).
+    /// The ERG inside (for the yaw limit of [`Tolerant`]).
     fn governor_mut(&mut self) -> &mut Governor;
 }
 
@@ -263,6 +279,16 @@ pub struct Tolerant<'a, N> {
     k: u64,
     /// The wind the estimator's drag model assumes (world frame [m/s]).
     wind: Vector3<f64>,
+    /// The yaw's progress towards phi: the closest theta has come (the short way
+    /// \[rad\]), the seconds since it last came 0.5 deg closer and the seconds of those the
+    /// yaw limit acted; the way round of a yaw detour (+-1; 0: none).
+    yaw_closest: f64,
+    yaw_stalled_s: f64,
+    yaw_limited_s: f64,
+    yaw_detour: f64,
+    /// The phi these figures are about, and whether it has had its detour.
+    yaw_phi: f64,
+    yaw_detoured: bool,
     pub report: ToleranceReport,
 }
 
@@ -304,6 +330,12 @@ impl<'a, N: Navigator + AccelEstimate> Tolerant<'a, N> {
             level: None,
             k: 0,
             wind: Vector3::zeros(),
+            yaw_closest: f64::INFINITY,
+            yaw_stalled_s: 0.0,
+            yaw_limited_s: 0.0,
+            yaw_detour: 0.0,
+            yaw_phi: f64::NAN,
+            yaw_detoured: false,
             report: ToleranceReport {
                 limits_in_force: vec![(0.0, lim.t_max, lim.tau_max)],
                 final_health: [1.0; 4],
@@ -428,13 +460,14 @@ impl<N: Navigator + AccelEstimate> Navigator for Tolerant<'_, N> {
             (Some(g), Some(i)) => &g.levels[i].1,
             _ => design,
         };
-        let mut out = self.inner.step(d, x, reference);
+        let r = self.yaw_detour_reference(reference);
+        let mut out = self.inner.step(d, x, &r);
         if let Some(i) = &mut self.integral {
             let frozen = self.link.borrow().saturated;
             out.torque += i.step(&out.cascade.q_err, dt, frozen);
         }
         if health.iter().any(|&h| h < 1.0) {
-            self.release_yaw(&out, x, &health);
+            self.limit_yaw(&out, x, &health, d.params.gains.hp, reference.phi, dt);
         }
         self.k += 1;
         out
@@ -447,22 +480,102 @@ impl<N: Navigator + AccelEstimate> Tolerant<'_, N> {
     /// without bound: the attitude error alpha~ (which includes yaw) then reaches
     /// Delta-alpha, the ERG's attitude margin holds w for good and the vehicle never gets
     /// to its goal (measured: most of the "all together" cases that did not arrive). When
-    /// this sample's command leaves more than [`YAW_RELEASE_NM`] of yaw torque unallocated
-    /// at the handled health, the governor's yaw reference theta is moved to the measured
-    /// yaw (PX4 likewise stops controlling yaw after a motor failure). That only shrinks
-    /// the attitude error (q_C turns about e3 towards the vehicle; w and the translational
-    /// loop are untouched); the ERG then moves theta back towards phi at its own rate
-    /// Delta_theta, and yaw is released again while it stays out of reach. Healthy rotors
-    /// (every health 1) never release it.
-    fn release_yaw(&mut self, out: &StepOutput, x: &State, health: &[f64; 4]) {
-        let a = self.alloc.allocate(out.thrust, &out.torque, health);
-        if a.unallocated[3].abs() > YAW_RELEASE_NM {
-            let gov = self.inner.governor_mut();
-            let err = uav_erg::model::yaw_of(&x.q) - gov.theta;
-            let wrapped = (err + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-                - std::f64::consts::PI;
-            gov.theta += wrapped;
-            self.report.yaw_released_samples += 1;
+    /// this sample's command leaves more than [`YAW_RELEASE_NM`] of yaw torque u
+    /// unallocated at the handled health, in the direction in which the yaw error pulls,
+    /// the governor's yaw reference theta is moved towards the measured yaw by the yaw
+    /// error whose proportional torque the rotors cannot produce: 2 |u| / hp (eq. 14's
+    /// tau_z = -hp q~_z with q~_z ~ sin(e/2), so d tau_z / d e ~ hp / 2), at most the
+    /// whole error. The yaw reference is thus limited to what the degraded rotors can
+    /// still turn the vehicle towards, as PX4 limits its yaw setpoint when yaw saturates;
+    /// the rotors keep pushing towards phi at full authority (a first version moved theta
+    /// to the measured yaw outright, leaving only the damping: 74 % of "all together"
+    /// reached against 78 % with this limit, docs/robustness.md). It only shrinks the
+    /// attitude error (q_C turns about e3 towards the vehicle; w and the translational
+    /// loop are untouched); the ERG moves theta back towards phi at its own rate
+    /// Delta_theta. A yaw torque unallocated against the error's pull (the damping
+    /// braking a turn) leaves theta alone. Healthy rotors (every health 1) never limit it.
+    ///
+    /// When theta has come no closer to phi for [`YAW_DETOUR_S`], the limit acting in at
+    /// least a tenth of it (the yaw torque towards phi is out of reach: in the wind the
+    /// faulty rotor's drag turns the vehicle back harder than the degraded rotors can turn
+    /// it on, ~1/3 of the headings in "all together", docs/robustness.md), the yaw turns
+    /// the long way round instead ([`Self::yaw_detour_reference`]), once per reference:
+    /// that way the drag helps, and the rotor that limits the short way only has to slow
+    /// down. Measured on "all together, fault-tolerant": 78 % / 77 % reached with the
+    /// limit alone, 82 % / 80 % with the detour ([`YAW_DETOUR_S`]).
+    fn limit_yaw(
+        &mut self,
+        out: &StepOutput,
+        x: &State,
+        health: &[f64; 4],
+        hp: f64,
+        phi: f64,
+        dt: f64,
+    ) {
+        use uav_erg::model::{wrap_angle, yaw_of};
+        if phi.to_bits() != self.yaw_phi.to_bits() {
+            // a new reference: its own progress, its own detour
+            self.yaw_phi = phi;
+            self.yaw_closest = f64::INFINITY;
+            self.yaw_detoured = false;
+        }
+        let u = self
+            .alloc
+            .allocate(out.thrust, &out.torque, health)
+            .unallocated[3];
+        let gov = self.inner.governor_mut();
+        // e = yaw - theta: the proportional term pushes yaw towards theta, tau_z ~ -e
+        let e = wrap_angle(yaw_of(&x.q) - gov.theta);
+        let short_way = wrap_angle(phi - gov.theta);
+        let limited = u.abs() > YAW_RELEASE_NM && u * e < 0.0;
+        if limited {
+            gov.theta += e.signum() * (2.0 * u.abs() / hp).min(e.abs());
+            self.report.yaw_limited_samples += 1;
+        }
+        // stalled: theta has come no closer to phi for YAW_DETOUR_S, the limit acting
+        // in at least a tenth of it, with phi further than YAW_DETOUR_MIN_RAD
+        if short_way.abs() < self.yaw_closest - YAW_PROGRESS_RAD {
+            self.yaw_closest = short_way.abs();
+            self.yaw_stalled_s = 0.0;
+            self.yaw_limited_s = 0.0;
+        } else {
+            self.yaw_stalled_s += dt;
+            if limited {
+                self.yaw_limited_s += dt;
+            }
+        }
+        let wait = self.spec.yaw_detour_s.unwrap_or(YAW_DETOUR_S);
+        if wait > 0.0
+            && self.yaw_stalled_s >= wait
+            && self.yaw_limited_s >= 0.1 * wait
+            && short_way.abs() > YAW_DETOUR_MIN_RAD
+            && !self.yaw_detoured
+        {
+            self.yaw_detour = -short_way.signum();
+            self.yaw_detoured = true;
+            self.report.yaw_detours += 1;
+        }
+    }
+
+    /// The reference the governor is given: the user's, or during a yaw detour the
+    /// user's position with the yaw a quarter turn ahead of theta the long way round,
+    /// until phi lies the short way in the detour's direction.
+    fn yaw_detour_reference(&mut self, reference: &Reference) -> Reference {
+        if self.yaw_detour == 0.0 {
+            return *reference;
+        }
+        if reference.phi.to_bits() != self.yaw_phi.to_bits() {
+            self.yaw_detour = 0.0; // a new reference ends the detour
+            return *reference;
+        }
+        let theta = self.inner.governor_mut().theta;
+        if uav_erg::model::wrap_angle(reference.phi - theta) * self.yaw_detour > 0.0 {
+            self.yaw_detour = 0.0;
+            return *reference;
+        }
+        Reference {
+            r: reference.r,
+            phi: uav_erg::model::wrap_angle(theta + self.yaw_detour * std::f64::consts::FRAC_PI_2),
         }
     }
 }
@@ -603,7 +716,7 @@ pub fn guarantee_rows(s: &Scenario, rows: &mut Vec<Guarantee>) {
                 "health_estimation",
                 "none",
                 Status::NotCovered,
-                "[fault_tolerance] the online rotor-health estimate hands the allocation a health that is right only after detection and convergence (uav_erg::health): until then a fault acts as an unbounded inner-loop disturbance, and no margin covers the estimate's error; with a degraded health the yaw release moves theta to the measured yaw whenever the yaw torque is unallocated (the attitude margin then sees a smaller error than the un-released flight would; no margin covers the switch); measured in the robustness campaign (detection time, false detections, attitude violations)",
+                "[fault_tolerance] the online rotor-health estimate hands the allocation a health that is right only after detection and convergence (uav_erg::health): until then a fault acts as an unbounded inner-loop disturbance, and no margin covers the estimate's error; with a degraded health the yaw limit moves theta towards the measured yaw whenever the yaw torque towards it is unallocated, and the yaw turns the long way round when held back for 1 s (the attitude margin then sees a smaller error than the unlimited flight would; no margin covers the switch); measured in the robustness campaign (detection time, false detections, attitude violations)",
             ),
         );
     }

@@ -240,6 +240,12 @@ pub struct Run {
     /// A detection before any fault or of a rotor without a fault.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub false_detection: bool,
+    /// The yaw reference was limited to the degraded rotors' authority in some sample,
+    /// and the yaw turned the long way round (`fault_tolerant::Tolerant`'s `limit_yaw`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub yaw_limited: bool,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub yaw_detour: bool,
 }
 
 /// Fly scenario `s` (already with the class applied) with `design` on `plant`.
@@ -252,6 +258,7 @@ fn fly_case(s: &Scenario, design: &Design, plant: PlantKind) -> Result<Run, Harn
     }
     let mut geo = BallGeometry::for_scenario(s);
     let mut detection = (None, false);
+    let mut yaw = (false, false);
     let (sum, p): (Summary, AnyPlant) = if !s.fault_tolerance.is_off() {
         if plant != PlantKind::Quadrotor {
             return Err(HarnessError::Plant {
@@ -288,6 +295,7 @@ fn fly_case(s: &Scenario, design: &Design, plant: PlantKind) -> Result<Run, Harn
             |_| {},
         )?;
         detection = detection_of(s, &rep);
+        yaw = (rep.yaw_limited_samples > 0, rep.yaw_detours > 0);
         (sum, p)
     } else if disturbance::is_nominal(s) {
         let sum = sim::fly(s, design, &mut p, &mut geo, true, plant.name(), |_| {})?;
@@ -308,6 +316,8 @@ fn fly_case(s: &Scenario, design: &Design, plant: PlantKind) -> Result<Run, Harn
         rotor_saturated_samples,
         detection_delay_s: detection.0,
         false_detection: detection.1,
+        yaw_limited: yaw.0,
+        yaw_detour: yaw.1,
     })
 }
 
@@ -499,6 +509,10 @@ pub struct Detection {
     pub delay_p50_s: Option<f64>,
     pub delay_p90_s: Option<f64>,
     pub false_detection_cases: u64,
+    /// Cases whose yaw reference was limited to the rotors' authority, and those that
+    /// turned the long way round.
+    pub yaw_limited_cases: u64,
+    pub yaw_detour_cases: u64,
 }
 
 /// The p-quantile (nearest rank) of sorted values.
@@ -513,9 +527,12 @@ fn stats<'a>(runs: impl Iterator<Item = &'a Run>, tolerant: bool) -> Stats {
     let (mut n, mut reached, mut sat) = (0u64, 0u64, 0u64);
     let mut ttg = Vec::new();
     let (mut delays, mut false_det) = (Vec::new(), 0u64);
+    let (mut limited, mut detour) = (0u64, 0u64);
     for r in runs {
         delays.extend(r.detection_delay_s);
         false_det += u64::from(r.false_detection);
+        limited += u64::from(r.yaw_limited);
+        detour += u64::from(r.yaw_detour);
         n += 1;
         let v = &r.violations;
         for (s, c, x) in [
@@ -554,6 +571,8 @@ fn stats<'a>(runs: impl Iterator<Item = &'a Run>, tolerant: bool) -> Stats {
             delay_p50_s: quantile(&delays, 0.5),
             delay_p90_s: quantile(&delays, 0.9),
             false_detection_cases: false_det,
+            yaw_limited_cases: limited,
+            yaw_detour_cases: detour,
         }),
     }
 }
@@ -830,19 +849,21 @@ pub fn table(r: &Report) -> String {
         .filter(|c| c.class.fault_tolerance.is_some())
         .collect();
     if !tolerant.is_empty() {
-        s += "\nFault detection (fault-tolerant classes: time from the fault to its detection or report):\n\n| class | margin | cases with a fault detected | detection p50 / p90 [s] | false detections |\n|---|---|---|---|---|\n";
+        s += "\nFault detection (fault-tolerant classes: time from the fault to its detection or report):\n\n| class | margin | cases with a fault detected | detection p50 / p90 [s] | false detections | yaw limited / detour cases |\n|---|---|---|---|---|---|\n";
         for c in tolerant {
             for (label, st) in [("off", &c.without_margin), ("on", &c.with_margin)] {
                 if let Some(d) = &st.detection {
                     s += &format!(
-                        "| {} | {} | {} of {} | {} / {} | {} |\n",
+                        "| {} | {} | {} of {} | {} / {} | {} | {} / {} |\n",
                         c.name,
                         label,
                         d.detected_cases,
                         st.cases,
                         d.delay_p50_s.map_or("-".to_string(), |v| format!("{v:.3}")),
                         d.delay_p90_s.map_or("-".to_string(), |v| format!("{v:.3}")),
-                        d.false_detection_cases
+                        d.false_detection_cases,
+                        d.yaw_limited_cases,
+                        d.yaw_detour_cases
                     );
                 }
             }

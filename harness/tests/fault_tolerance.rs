@@ -111,11 +111,11 @@ fn a_silent_fault_is_detected_and_handled_a_reported_one_at_once() {
 /// "all together, fault-tolerant" cases 1, 3 and 7 of seed 1: after the silent fault the
 /// yaw torque the vehicle needs (the faulty rotor spins faster, and its rotor drag in the
 /// 8 m/s wind turns the vehicle: k_d dw |r| |v_air| ~ 0.08 N m) is at or beyond what the
-/// degraded rotors can produce. Before the yaw release the yaw error grew to 70 deg, the
+/// degraded rotors can produce. Without the yaw limit the yaw error grew to 70 deg, the
 /// attitude error passed Delta-alpha for 8 608 / 23 098 / 14 604 samples and the ERG held w
 /// for the rest of the flight; with it the attitude limit holds.
 #[test]
-fn a_yaw_torque_out_of_reach_releases_yaw_and_keeps_the_attitude_limit() {
+fn a_yaw_torque_out_of_reach_limits_the_yaw_reference_and_keeps_the_attitude_limit() {
     let f = class_file();
     let (i, c) = f
         .classes
@@ -269,4 +269,57 @@ fn the_rotor_fault_scenario_flies_and_draws_the_limits_in_force() {
         (v["wall"].as_u64(), v["obstacle"].as_u64()),
         (Some(0), Some(0))
     );
+}
+
+/// "all together, fault-tolerant", seed 1, cases 0-19: where the yaw torque towards phi is
+/// out of the degraded rotors' reach the short way (the faulty rotor's drag in the wind
+/// turns the vehicle back), theta stops coming closer to phi and the yaw turns the long
+/// way round, where the drag helps. Against the same cases with the detour off
+/// (`yaw_detour_s = 0`): some reach the goal (yaw at phi to the class's 3 deg) only with
+/// it, none only without it, and the detours cross no wall or sphere.
+#[test]
+fn a_yaw_blocked_the_short_way_turns_the_long_way_round_and_reaches_phi() {
+    let f = class_file();
+    let (i, c) = f
+        .classes
+        .iter()
+        .enumerate()
+        .find(|(_, c)| c.name == "all together, fault-tolerant")
+        .unwrap();
+    let mut off = c.clone();
+    off.fault_tolerance.as_mut().unwrap().yaw_detour_s = Some(0.0);
+    let (mut only_with, mut only_without, mut detours) = (Vec::new(), Vec::new(), 0);
+    for case in 0..20 {
+        let r = run_case(&f, c, i, 1, case, PlantKind::Quadrotor)
+            .unwrap()
+            .without;
+        let r0 = run_case(&f, &off, i, 1, case, PlantKind::Quadrotor)
+            .unwrap()
+            .without;
+        assert!(
+            !r0.yaw_detour,
+            "case {case}: a detour with yaw_detour_s = 0"
+        );
+        if r.yaw_detour {
+            detours += 1;
+            assert!(
+                r.yaw_limited,
+                "case {case}: a detour without the limit acting"
+            );
+            assert_eq!(r.violations.wall + r.violations.obstacle, 0, "case {case}");
+        }
+        match (r.reached, r0.reached) {
+            (true, false) => only_with.push(case),
+            (false, true) => only_without.push(case),
+            _ => {}
+        }
+    }
+    println!(
+        "{detours} detours; reached only with them: {only_with:?}, only without: {only_without:?}"
+    );
+    assert!(
+        !only_with.is_empty(),
+        "the detour reached no goal the limit alone misses"
+    );
+    assert!(only_without.is_empty(), "the detour lost {only_without:?}");
 }
