@@ -1335,8 +1335,8 @@ mod lyapunov_margins {
     /// scaled and the attitude turned by bisection), on the paper's design with
     /// tau_max = 100 N m, no walls or spheres and kappa_tau = kappa_T = 1e6, so that the
     /// attitude margins are the smallest (the paper's own tau_max makes the torque margin
-    /// 0 long before phi_In nears Delta-alpha). Half the samples lie inside each layer,
-    /// where the factor is below 1.
+    /// 0 long before phi_In nears Delta-alpha), and dgamma_out = 2.5. Half the samples
+    /// lie inside each layer, where the factor is below 1.
     #[test]
     fn the_attitude_margins_shrink_inside_their_e4_boundary_layers() {
         let mut p = Params::paper();
@@ -1345,6 +1345,7 @@ mod lyapunov_margins {
         p.spheres.clear();
         p.erg.kappa_tau = 1e6;
         p.erg.kappa_t = 1e6;
+        p.erg.dgamma_out = 2.5; // not the paper's 1, where dividing and multiplying agree
         let d = Design::new(&p).unwrap();
         let (dgi, dgo) = (d.params.erg.dgamma_in, d.params.erg.dgamma_out);
         let mut rng = SplitMix64::new(37);
