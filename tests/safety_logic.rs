@@ -1018,6 +1018,17 @@ mod start_and_boundary {
         let ws = Vector3::new(-20.0, -20.0, 0.0) + n * (d.params.spheres[0].radius + 0.5);
         let e = at(ws, moving_state(&d, ws, -n * 3.0, &ws, &q0)).unwrap_err();
         assert!(e.to_string().contains("sphere1"), "{e}");
+        // attitude: at rest on w, tilted 0.8 rad (beyond Delta-alpha), on a design whose
+        // tau_max = 100 N m leaves the torque row clear (the paper's 0.2 N m names the
+        // torque first for any such tilt)
+        let mut p = trajectory_params(0.5);
+        p.limits.tau_max = 100.0;
+        let d = Design::new(&p).unwrap();
+        let mut x = moving_state(&d, o, o, &o, &q0);
+        x.q = UnitQuaternion::from_scaled_axis(Vector3::new(0.8, 0.0, 0.0)) * x.q;
+        assert!(0.8 > d.dalpha_enforced());
+        let e = Governor::at(o, 0.0).check_initial(&d, &x).unwrap_err();
+        assert!(e.to_string().contains("attitude"), "{e}");
     }
 
     /// E9: a reference on or beyond a wall or a sphere's surface leaves no Lyapunov set
