@@ -1473,3 +1473,256 @@ mod lyapunov_margins {
         }
     }
 }
+
+/// The cascade of Problem 1 (`src/control.rs`) by its equations: the thrust vector
+/// (eq. 10), thrust vectoring (App. A), the body-frame attitude error (eq. 12, E8), the
+/// attitude PD (eq. 14), V_Out (eq. 11) and V_In (eq. 15) recomputed from their matrix
+/// forms, and the acos every attitude-error angle goes through. Every margin and slack
+/// above is computed from these: a wrong one shifts every constraint the ERG checks.
+mod cascade_laws {
+    use super::*;
+    use nalgebra::{Matrix3, Matrix6, Quaternion, Vector6};
+    use uav_erg::control::{
+        acos, attitude_error, attitude_pd, cascade, cascade_yaw_ff, error_angle, error_angle_of,
+        thrust_vectoring, v_in, v_out,
+    };
+    use uav_erg::model::{rotation, E3};
+    use uav_erg::params::Gains;
+
+    fn random_q(rng: &mut SplitMix64) -> UnitQuaternion<f64> {
+        let axis = nalgebra::Unit::new_normalize(Vector3::from(rng.unit3()));
+        UnitQuaternion::from_axis_angle(&axis, rng.range(0.0, std::f64::consts::PI))
+    }
+
+    fn random_gains(rng: &mut SplitMix64) -> Gains {
+        Gains {
+            kp: rng.range(0.2, 5.0),
+            kd: rng.range(0.2, 5.0),
+            hp: rng.range(0.1, 30.0),
+            hd: rng.range(0.05, 5.0),
+        }
+    }
+
+    /// App. A: T = |u|, R(q_C) e3 = u / |u|, q_C = q_beta (x) q_theta with q_beta the
+    /// minimal rotation from e3 (its axis horizontal, its angle in [0, pi]); u = 0 gives
+    /// q_C = q_theta, u along -e3 the half turn about x. Directions over the whole
+    /// sphere, so that both of the implementation's branches (b_z > -0.9 and below) and
+    /// the vertical cases are flown.
+    #[test]
+    fn thrust_vectoring_points_b3_along_u_with_the_minimal_tilt_and_keeps_the_yaw() {
+        let mut rng = SplitMix64::new(41);
+        let mut below = 0;
+        for k in 0..20_000 {
+            let mut u = Vector3::from(rng.unit3()) * rng.range(0.01, 60.0);
+            if k % 10 == 0 {
+                u.x *= 1e-3; // near the vertical, up or down
+                u.y *= 1e-3;
+            }
+            let theta = rng.range(-std::f64::consts::PI, std::f64::consts::PI);
+            let (t, q_c) = thrust_vectoring(&u, theta);
+            assert!((t - u.norm()).abs() <= 1e-12 * t, "{k}: T {t} for {u}");
+            assert!((q_c.quaternion().norm() - 1.0).abs() < 1e-12, "{k}");
+            let b3 = rotation(q_c.quaternion()) * E3;
+            assert!((b3 - u / t).norm() < 1e-9, "{k}: b3 {b3} for {u}");
+            let q_beta = q_c.quaternion() * yaw_quaternion(theta).quaternion().conjugate();
+            let q_beta = if q_beta.w < 0.0 { -q_beta } else { q_beta };
+            assert!(
+                q_beta.k.abs() < 1e-9,
+                "{k}: q_beta {q_beta:?} not horizontal"
+            );
+            // its angle is the tilt between e3 and b3
+            let tilt = (u.z / t).clamp(-1.0, 1.0).acos();
+            assert!(
+                (2.0 * q_beta.w.clamp(-1.0, 1.0).acos() - tilt).abs() < 1e-6,
+                "{k}: {q_beta:?} for a tilt of {tilt}"
+            );
+            below += usize::from(u.z <= -0.9 * t);
+        }
+        assert!(below > 500, "only {below} directions below b_z = -0.9");
+        let (t, q) = thrust_vectoring(&Vector3::zeros(), 0.7);
+        assert_eq!(t, 0.0);
+        assert!((q.quaternion() - yaw_quaternion(0.7).quaternion()).norm() < 1e-15);
+        let (_, q) = thrust_vectoring(&Vector3::new(0.0, 0.0, -9.0), 0.0);
+        assert!(
+            (q.quaternion() - Quaternion::new(0.0, 1.0, 0.0, 0.0)).norm() < 1e-15,
+            "{q:?}"
+        );
+        let (_, q) = thrust_vectoring(&Vector3::new(0.0, 0.0, 9.0), 0.0);
+        assert!(
+            (q.quaternion() - Quaternion::identity()).norm() < 1e-15,
+            "{q:?}"
+        );
+    }
+
+    /// Eq. 10, 12 (E8), 14 and alpha~ = 2 acos(q~_R): the cascade's thrust, q_C, error
+    /// and torque for random states, references, gains and feed-forward accelerations,
+    /// against the formulas composed from the public pieces.
+    #[test]
+    fn the_cascade_is_eq_10_12_14_composed() {
+        let mut rng = SplitMix64::new(42);
+        let p = Params::paper();
+        for k in 0..5000 {
+            let gains = random_gains(&mut rng);
+            let mut veh = p.vehicle.clone();
+            veh.m = rng.range(0.2, 5.0);
+            let mut x = State::at_rest(Vector3::from(rng.unit3()) * rng.range(0.0, 20.0), 0.0);
+            x.v = Vector3::from(rng.unit3()) * rng.range(0.0, 8.0);
+            x.q = random_q(&mut rng);
+            x.omega = Vector3::from(rng.unit3()) * rng.range(0.0, 3.0);
+            let w = Vector3::from(rng.unit3()) * rng.range(0.0, 20.0);
+            let theta = rng.range(-3.0, 3.0);
+            let a_ff = Vector3::from(rng.unit3()) * rng.range(0.0, 3.0);
+            let u = veh.m * (gains.kp * (x.p - w) + gains.kd * x.v + veh.g * E3); // eq. 10
+            for (c, u) in [
+                (cascade(&veh, &gains, &x, &w, theta), u),
+                (
+                    cascade_yaw_ff(&veh, &gains, &x, &w, &yaw_quaternion(theta), &a_ff),
+                    u + veh.m * a_ff,
+                ),
+            ] {
+                let (t, q_c) = thrust_vectoring(&u, theta);
+                assert!(
+                    (c.thrust - t).abs() <= 1e-12 * t,
+                    "{k}: T {} against {t}",
+                    c.thrust
+                );
+                assert!(
+                    (c.q_c.quaternion() - q_c.quaternion()).norm() < 1e-12,
+                    "{k}"
+                );
+                // q = q_C (x) q~ with q~_R >= 0 (body frame, the short way)
+                let e = c.q_err;
+                assert!(e.w >= 0.0, "{k}: {e:?}");
+                let back = q_c.quaternion() * e;
+                assert!(
+                    (back - x.q.quaternion()).norm() < 1e-12
+                        || (back + x.q.quaternion()).norm() < 1e-12,
+                    "{k}: q_C (x) q~ is not q"
+                );
+                let tau = -gains.hp * e.imag() - gains.hd * x.omega; // eq. 14
+                assert!((c.torque - tau).norm() < 1e-12 * (1.0 + tau.norm()), "{k}");
+                assert!(
+                    (c.alpha_err - 2.0 * e.w.min(1.0).acos()).abs() < 1e-12,
+                    "{k}"
+                );
+            }
+        }
+    }
+
+    /// E8's sign and eq. 14 on their own: the error of q and of -q (the same attitude) is
+    /// the same quaternion, with q~_R >= 0, and the PD torque is -hp q~_I - hd omega.
+    #[test]
+    fn the_attitude_error_is_the_short_body_frame_one_and_the_pd_is_eq_14() {
+        let mut rng = SplitMix64::new(43);
+        for k in 0..5000 {
+            let (q_c, q) = (random_q(&mut rng), random_q(&mut rng));
+            let e = attitude_error(&q_c, &q);
+            let neg = UnitQuaternion::new_unchecked(-q.into_inner());
+            assert_eq!(attitude_error(&q_c, &neg), e, "{k}");
+            assert!(e.w >= 0.0, "{k}");
+            let want = q_c.quaternion().conjugate() * q.quaternion();
+            let want = if want.w < 0.0 { -want } else { want };
+            assert!((e - want).norm() < 1e-15, "{k}");
+            let gains = random_gains(&mut rng);
+            let omega = Vector3::from(rng.unit3()) * rng.range(0.0, 3.0);
+            let tau = attitude_pd(&gains, &e, &omega);
+            assert!(
+                (tau - (-gains.hp * e.imag() - gains.hd * omega)).norm() < 1e-13,
+                "{k}"
+            );
+            assert!((error_angle(&e) - 2.0 * e.w.acos()).abs() < 1e-12, "{k}");
+        }
+        // error_angle_of clamps: a q~_R a rounding above 1 is no error, below -1 a half turn
+        assert_eq!(error_angle_of(1.0 + 1e-15), 0.0);
+        assert_eq!(error_angle_of(-1.0 - 1e-15), 2.0 * std::f64::consts::PI);
+    }
+
+    /// Eq. 11 and 15 from their matrix forms: V_Out = 1/2 z^T M z with z = [e; v] and
+    /// M = [[(kp + eps kd^2) I, eps kd I], [eps kd I, I]]; V_In = 2 hp (1 - q~_R) +
+    /// 1/2 y^T N y with y = [q~_I; omega] and N = [[4 eta hd I, 2 eta J], [2 eta J, J]].
+    #[test]
+    fn v_out_and_v_in_are_eq_11_and_15() {
+        let mut rng = SplitMix64::new(44);
+        for k in 0..5000 {
+            let g = random_gains(&mut rng);
+            let (eps, eta) = (rng.range(0.0, 1.0), rng.range(0.0, 1.0));
+            let e = Vector3::from(rng.unit3()) * rng.range(0.0, 10.0);
+            let v = Vector3::from(rng.unit3()) * rng.range(0.0, 10.0);
+            let i3 = Matrix3::identity();
+            let mut m = Matrix6::zeros();
+            m.fixed_view_mut::<3, 3>(0, 0)
+                .copy_from(&(i3 * (g.kp + eps * g.kd * g.kd)));
+            m.fixed_view_mut::<3, 3>(0, 3)
+                .copy_from(&(i3 * (eps * g.kd)));
+            m.fixed_view_mut::<3, 3>(3, 0)
+                .copy_from(&(i3 * (eps * g.kd)));
+            m.fixed_view_mut::<3, 3>(3, 3).copy_from(&i3);
+            let z = Vector6::new(e.x, e.y, e.z, v.x, v.y, v.z);
+            let want = 0.5 * z.dot(&(m * z));
+            let got = v_out(&g, eps, &e, &v);
+            assert!(
+                (got - want).abs() <= 1e-12 * (1.0 + want),
+                "{k}: V_Out {got} against {want}"
+            );
+
+            let a = Matrix3::from_fn(|_, _| rng.range(-0.01, 0.01));
+            let j = a * a.transpose() + Matrix3::from_diagonal(&Vector3::new(0.01, 0.02, 0.03));
+            let q = random_q(&mut rng);
+            let q_err = if q.w < 0.0 {
+                -*q.quaternion()
+            } else {
+                *q.quaternion()
+            };
+            let omega = Vector3::from(rng.unit3()) * rng.range(0.0, 3.0);
+            let mut n = Matrix6::zeros();
+            n.fixed_view_mut::<3, 3>(0, 0)
+                .copy_from(&(i3 * (4.0 * eta * g.hd)));
+            n.fixed_view_mut::<3, 3>(0, 3).copy_from(&(j * (2.0 * eta)));
+            n.fixed_view_mut::<3, 3>(3, 0).copy_from(&(j * (2.0 * eta)));
+            n.fixed_view_mut::<3, 3>(3, 3).copy_from(&j);
+            let qi = q_err.imag();
+            let y = Vector6::new(qi.x, qi.y, qi.z, omega.x, omega.y, omega.z);
+            let want = 2.0 * g.hp * (1.0 - q_err.w) + 0.5 * y.dot(&(n * y));
+            let got = v_in(&g, eta, &j, &q_err, &omega);
+            assert!(
+                (got - want).abs() <= 1e-12 * (1.0 + want),
+                "{k}: V_In {got} against {want}"
+            );
+        }
+    }
+
+    /// The attitude error's acos (fdlibm's algorithm): within one ulp of the platform's
+    /// over [-1, 1], densely near 1 (small errors) and near -1, at the branch points
+    /// 1/2 and 2^-57, exact at -1, 0 and 1, NaN outside.
+    #[test]
+    fn acos_is_the_platforms_to_one_ulp() {
+        let mut rng = SplitMix64::new(45);
+        let ulp = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).abs();
+        let mut xs: Vec<f64> = (0..200_000).map(|_| rng.range(-1.0, 1.0)).collect();
+        xs.extend((0..50_000).map(|_| 1.0 - rng.uniform() * 1e-6));
+        xs.extend((0..50_000).map(|_| -1.0 + rng.uniform() * 1e-6));
+        xs.extend((0..20_000).map(|_| rng.range(-1e-16, 1e-16)));
+        xs.extend((0..20_000).map(|_| rng.range(0.49, 0.51)));
+        xs.extend((0..20_000).map(|_| -rng.range(0.49, 0.51)));
+        let tiny = f64::from_bits(0x3c60_0000_0000_0000);
+        xs.extend([
+            -1.0,
+            -0.5,
+            -0.0,
+            0.0,
+            0.5,
+            1.0,
+            tiny,
+            -tiny,
+            2.0 * tiny,
+            0.999_999_999_999,
+        ]);
+        for x in xs {
+            let (a, b) = (acos(x), x.acos());
+            assert!(ulp(a, b) <= 1, "acos({x:e}) = {a:e}, platform {b:e}");
+        }
+        assert_eq!(acos(1.0), 0.0);
+        assert_eq!(acos(-1.0), std::f64::consts::PI);
+        assert!(acos(1.5).is_nan() && acos(-1.5).is_nan() && acos(f64::NAN).is_nan());
+    }
+}
