@@ -1517,6 +1517,11 @@ mod cascade_laws {
             if k % 10 == 0 {
                 u.x *= 1e-3; // near the vertical, up or down
                 u.y *= 1e-3;
+            } else if k % 10 == 1 {
+                // within 1e-7 rad of it: below b_z = -0.9 the half-way formula would lose
+                // ~eps / (1 + b_z) of its accuracy, which the branch avoids
+                u.x *= 1e-7;
+                u.y *= 1e-7;
             }
             let theta = rng.range(-std::f64::consts::PI, std::f64::consts::PI);
             let (t, q_c) = thrust_vectoring(&u, theta);
@@ -1538,7 +1543,7 @@ mod cascade_laws {
             );
             below += usize::from(u.z <= -0.9 * t);
         }
-        assert!(below > 500, "only {below} directions below b_z = -0.9");
+        assert!(below > 1500, "only {below} directions below b_z = -0.9");
         let (t, q) = thrust_vectoring(&Vector3::zeros(), 0.7);
         assert_eq!(t, 0.0);
         assert!((q.quaternion() - yaw_quaternion(0.7).quaternion()).norm() < 1e-15);
