@@ -1547,11 +1547,14 @@ mod cascade_laws {
         let (t, q) = thrust_vectoring(&Vector3::zeros(), 0.7);
         assert_eq!(t, 0.0);
         assert!((q.quaternion() - yaw_quaternion(0.7).quaternion()).norm() < 1e-15);
-        let (_, q) = thrust_vectoring(&Vector3::new(0.0, 0.0, -9.0), 0.0);
-        assert!(
-            (q.quaternion() - Quaternion::new(0.0, 1.0, 0.0, 0.0)).norm() < 1e-15,
-            "{q:?}"
-        );
+        for t in [9.0, 1.0, 0.5] {
+            // straight down (|u| = 1 and 1/2 too: the direction, not the size, decides)
+            let (_, q) = thrust_vectoring(&Vector3::new(0.0, 0.0, -t), 0.0);
+            assert!(
+                (q.quaternion() - Quaternion::new(0.0, 1.0, 0.0, 0.0)).norm() < 1e-15,
+                "{t}: {q:?}"
+            );
+        }
         let (_, q) = thrust_vectoring(&Vector3::new(0.0, 0.0, 9.0), 0.0);
         assert!(
             (q.quaternion() - Quaternion::identity()).norm() < 1e-15,
