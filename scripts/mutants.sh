@@ -61,6 +61,7 @@ CI_FILES=(
   src/erg/trajectory.rs
   src/erg/mod.rs
   src/erg/lyapunov.rs
+  src/control.rs
 )
 TESTS=(--test=safety_logic)
 EXCLUDE_RE='with \(?(Vector[23]|UnitQuaternion|Quaternion|Matrix[234])::'
