@@ -1213,6 +1213,20 @@ mod lyapunov_margins {
         (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()))
     }
 
+    /// Sample k's Delta_w and Delta_theta are the expected ones.
+    fn assert_margins(k: usize, o: &StepOutput, dw: f64, dth: f64) {
+        assert!(
+            close(o.delta_w, dw),
+            "sample {k}: Delta_w {} against {dw}",
+            o.delta_w
+        );
+        assert!(
+            close(o.delta_theta, dth),
+            "sample {k}: Delta_theta {} against {dth}",
+            o.delta_theta
+        );
+    }
+
     #[test]
     fn delta_w_and_delta_theta_are_the_papers_margins_and_name_the_smallest() {
         let d = Design::new(&Params::paper()).unwrap();
@@ -1222,16 +1236,7 @@ mod lyapunov_margins {
             let (w, theta, x) = sample(&d, &mut rng);
             let o = Governor::at(w, theta).output(&d, &x);
             let (dw, dth, active) = expected(&d, &w, &o);
-            assert!(
-                close(o.delta_w, dw),
-                "sample {k}: Delta_w {} against {dw}",
-                o.delta_w
-            );
-            assert!(
-                close(o.delta_theta, dth),
-                "sample {k}: Delta_theta {} against {dth}",
-                o.delta_theta
-            );
+            assert_margins(k, &o, dw, dth);
             if named_clearly(&d, &w, &o) {
                 assert_eq!(o.active, active, "sample {k}: {o:?}");
                 ties += usize::from(dw == 0.0);
@@ -1404,16 +1409,7 @@ mod lyapunov_margins {
             let a = bisect(&|a| at(s, a).lyapunov.phi_in, target, 3.1);
             let o = at(s, a);
             let (dw, dth, active) = expected(&d, &w, &o);
-            assert!(
-                close(o.delta_w, dw),
-                "sample {k}: Delta_w {} against {dw}",
-                o.delta_w
-            );
-            assert!(
-                close(o.delta_theta, dth),
-                "sample {k}: Delta_theta {} against {dth}",
-                o.delta_theta
-            );
+            assert_margins(k, &o, dw, dth);
             let l = &o.lyapunov;
             let (out, inn) = (d.gamma_dalpha - l.v_out, d.dalpha_enforced() - l.phi_in);
             flown += 1;

@@ -21,7 +21,7 @@ use uav_erg_harness::fault_tolerant::{
 use uav_erg_harness::flight::{fly_scenario, FlyOptions};
 use uav_erg_harness::plant::{AnyPlant, PlantKind};
 use uav_erg_harness::quad::analysis::crossover_and_margin;
-use uav_erg_harness::robustness::{run_case, RobustnessFile};
+use uav_erg_harness::robustness::{run_case, Class, RobustnessFile};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -29,6 +29,15 @@ fn root() -> PathBuf {
 
 fn class_file() -> RobustnessFile {
     RobustnessFile::from_file(&root().join("scenarios/robustness.toml")).unwrap()
+}
+
+/// The class of that name and its index in the file (which seeds its cases).
+fn class_named<'a>(f: &'a RobustnessFile, name: &str) -> (usize, &'a Class) {
+    f.classes
+        .iter()
+        .enumerate()
+        .find(|(_, c)| c.name == name)
+        .unwrap_or_else(|| panic!("no class {name:?}"))
 }
 
 /// The paper flight, `duration_s` long, rotor 1 at 70 % from t = 2 s.
@@ -73,12 +82,7 @@ fn a_silent_fault_is_detected_and_handled_a_reported_one_at_once() {
         ("rotor 1 at 70 % reported, fault-tolerant", 0.002),
         ("all together, fault-tolerant", 0.2),
     ] {
-        let (i, c) = f
-            .classes
-            .iter()
-            .enumerate()
-            .find(|(_, c)| c.name == name)
-            .unwrap();
+        let (i, c) = class_named(&f, name);
         for case in 0..2 {
             let r = run_case(&f, c, i, 1, case, PlantKind::Quadrotor)
                 .unwrap()
@@ -95,12 +99,7 @@ fn a_silent_fault_is_detected_and_handled_a_reported_one_at_once() {
         }
     }
     // the nominal class: nothing detected
-    let (i, c) = f
-        .classes
-        .iter()
-        .enumerate()
-        .find(|(_, c)| c.name == "nominal, fault-tolerant")
-        .unwrap();
+    let (i, c) = class_named(&f, "nominal, fault-tolerant");
     let r = run_case(&f, c, i, 1, 0, PlantKind::Quadrotor)
         .unwrap()
         .without;
@@ -117,12 +116,7 @@ fn a_silent_fault_is_detected_and_handled_a_reported_one_at_once() {
 #[test]
 fn a_yaw_torque_out_of_reach_limits_the_yaw_reference_and_keeps_the_attitude_limit() {
     let f = class_file();
-    let (i, c) = f
-        .classes
-        .iter()
-        .enumerate()
-        .find(|(_, c)| c.name == "all together, fault-tolerant")
-        .unwrap();
+    let (i, c) = class_named(&f, "all together, fault-tolerant");
     for case in [1, 3, 7] {
         let r = run_case(&f, c, i, 1, case, PlantKind::Quadrotor)
             .unwrap()
@@ -280,12 +274,7 @@ fn the_rotor_fault_scenario_flies_and_draws_the_limits_in_force() {
 #[test]
 fn a_yaw_blocked_the_short_way_turns_the_long_way_round_and_reaches_phi() {
     let f = class_file();
-    let (i, c) = f
-        .classes
-        .iter()
-        .enumerate()
-        .find(|(_, c)| c.name == "all together, fault-tolerant")
-        .unwrap();
+    let (i, c) = class_named(&f, "all together, fault-tolerant");
     let mut off = c.clone();
     off.fault_tolerance.as_mut().unwrap().yaw_detour_s = Some(0.0);
     let (mut only_with, mut only_without, mut detours) = (Vec::new(), Vec::new(), 0);
