@@ -317,29 +317,8 @@ mod tests {
         assert!((crate::model::yaw_of(&qc) - 0.7).abs() < 1e-12);
     }
 
-    #[test]
-    fn acos_matches_the_platform_to_one_ulp() {
-        let mut rng = crate::rng::SplitMix64::new(11);
-        let ulp = |a: f64, b: f64| (a.to_bits() as i64 - b.to_bits() as i64).abs();
-        let mut xs: Vec<f64> = (0..200_000).map(|_| rng.range(-1.0, 1.0)).collect();
-        xs.extend((0..100_000).map(|_| 1.0 - rng.uniform() * 1e-6)); // near q~_R = 1
-        xs.extend([
-            -1.0,
-            -0.5,
-            -0.0,
-            0.0,
-            0.5,
-            1.0,
-            1e-20,
-            -1e-20,
-            0.999_999_999_999,
-        ]);
-        for x in xs {
-            let (a, b) = (acos(x), x.acos());
-            assert!(ulp(a, b) <= 1, "acos({x:e}) = {a:e}, platform {b:e}");
-        }
-        assert!(acos(1.5).is_nan() && acos(f64::NAN).is_nan());
-    }
+    // acos against the platform's: tests/safety_logic.rs, `cascade_laws` (the target
+    // scripts/mutants.sh runs against every mutant of this file)
 
     #[test]
     fn attitude_error_is_body_frame_and_short() {
