@@ -849,6 +849,41 @@ mod navigation {
         }
     }
 
+    /// A governor saved mid-flight with `to_words` and restored with `from_words` (the
+    /// FMU's serialized state) flies on bit for bit like the one never saved, with each
+    /// kind of margins (the trajectory ones carry the last verified reference too).
+    #[test]
+    fn a_saved_and_restored_governor_flies_on_bit_for_bit() {
+        for dsm in [Dsm::Lyapunov, Dsm::Trajectory] {
+            let mut p = Params::paper();
+            p.erg.dsm = dsm;
+            let d = Design::new(&p).unwrap();
+            let x0 = State::at_rest(Vector3::zeros(), 0.0);
+            let r = Reference::new([30.0, 20.0, -3.0], 1.0);
+            let mut gov = Governor::new(&d, &x0, None).unwrap();
+            let mut plant = IdealPlant::new(&p.vehicle, x0, DT);
+            let fly = |gov: &mut Governor, plant: &mut IdealPlant, n: usize| {
+                (0..n)
+                    .map(|_| {
+                        let o = gov.step(&d, &plant.state(), &r);
+                        plant.advance(
+                            &saturate(o.thrust, o.torque, p.limits.t_max, p.limits.tau_max),
+                            DT,
+                        );
+                        (o.w, o.theta, o.delta_w, o.thrust, o.torque)
+                    })
+                    .collect::<Vec<_>>()
+            };
+            fly(&mut gov, &mut plant, 700);
+            let mut restored = Governor::from_words(&gov.to_words()).unwrap();
+            let mut plant2 = plant.clone();
+            let a = fly(&mut gov, &mut plant, 700);
+            let b = fly(&mut restored, &mut plant2, 700);
+            assert!(a[0].0 != Vector3::zeros(), "{dsm:?}: w has moved");
+            assert_eq!(a, b, "{dsm:?}");
+        }
+    }
+
     /// Governors are equal exactly when their applied references (w, theta) are.
     #[test]
     fn governors_are_equal_when_their_references_are() {
