@@ -1188,7 +1188,7 @@ mod lyapunov_margins {
 
     /// (Delta_w, Delta_theta, the active margin) of eq. 30, 33, 34, 38, 45, 49, 52 (E4,
     /// E9), the ties resolved in the order attitude, torque, thrust, walls, spheres.
-    fn expected(d: &Design, w: &Vector3<f64>, o: &StepOutput) -> (f64, f64, Active) {
+    fn expected(d: &Design, w: &Vector3<f64>, o: &StepOutput) -> (f64, f64, Active, bool) {
         let (p, e, l) = (&d.params, &d.params.erg, &o.lyapunov);
         let out = (d.gamma_dalpha - l.v_out).max(0.0);
         let inn = (d.dalpha_enforced() - l.phi_in).max(0.0);
@@ -1215,33 +1215,19 @@ mod lyapunov_margins {
                 best = *m;
             }
         }
-        (best.0, a_theta.min(tau), best.1)
+        (
+            best.0,
+            a_theta.min(tau),
+            best.1,
+            named_clearly(&all, best.0),
+        )
     }
 
     /// Whether the smallest margin is named unambiguously: no other margin within 1e-9 of
     /// it, or the near ones exactly equal to it (an exact tie, e.g. two margins clamped to
     /// 0, which the documented order resolves).
-    fn named_clearly(d: &Design, w: &Vector3<f64>, o: &StepOutput) -> bool {
-        let (p, e, l) = (&d.params, &d.params.erg, &o.lyapunov);
-        let out = (d.gamma_dalpha - l.v_out).max(0.0);
-        let inn = (d.dalpha_enforced() - l.phi_in).max(0.0);
-        let mut all = vec![
-            e.kappa_w * out * (inn / e.dgamma_in).min(1.0),
-            e.kappa_tau * (p.limits.tau_max - o.cascade.torque.norm()).max(0.0),
-            e.kappa_t * (d.gamma_t - l.v_t).max(0.0),
-        ];
-        for wl in &p.walls {
-            all.push(
-                e.kappa_wall * (wl.distance(w).max(0.0).powi(2) / d.cw_pinv_cw - l.v_w).max(0.0),
-            );
-        }
-        for s in &p.spheres {
-            all.push(
-                e.kappa_obs * (s.distance(w).max(0.0).powi(2) / d.cw_pinv_cw - l.v_w).max(0.0),
-            );
-        }
-        let best = all.iter().copied().fold(f64::INFINITY, f64::min);
-        all.iter().all(|&m| m == best || !close(m, best))
+    fn named_clearly(all: &[(f64, Active)], best: f64) -> bool {
+        all.iter().all(|&(m, _)| m == best || !close(m, best))
     }
 
     fn close(a: f64, b: f64) -> bool {
@@ -1270,9 +1256,9 @@ mod lyapunov_margins {
         for k in 0..4000 {
             let (w, theta, x) = sample(&d, &mut rng);
             let o = Governor::at(w, theta).output(&d, &x);
-            let (dw, dth, active) = expected(&d, &w, &o);
+            let (dw, dth, active, clear) = expected(&d, &w, &o);
             assert_margins(k, &o, dw, dth);
-            if named_clearly(&d, &w, &o) {
+            if clear {
                 assert_eq!(o.active, active, "sample {k}: {o:?}");
                 ties += usize::from(dw == 0.0);
             }
@@ -1443,7 +1429,7 @@ mod lyapunov_margins {
             }
             let a = bisect(&|a| at(s, a).lyapunov.phi_in, target, 3.1);
             let o = at(s, a);
-            let (dw, dth, active) = expected(&d, &w, &o);
+            let (dw, dth, active, _) = expected(&d, &w, &o);
             assert_margins(k, &o, dw, dth);
             let l = &o.lyapunov;
             let (out, inn) = (d.gamma_dalpha - l.v_out, d.dalpha_enforced() - l.phi_in);
