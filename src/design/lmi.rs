@@ -165,13 +165,24 @@ pub fn solve_with_decay(
     }
     let x = &sol.x;
     let q = Matrix2::new(x[0], x[1], x[1], x[2]);
-    let p = q
-        .try_inverse()
-        .filter(|_| q.determinant() > 0.0)
-        .ok_or_else(|| ParamError::Solver {
+    // The LMIs are homogeneous in Q and det Q grows as its square, so at the optimum
+    // c^T Q c = 1. Without a common Lyapunov function Q = 0 is the only feasible point
+    // and the solver reports it solved, Q ~ 1e-12 with either sign of det Q: refused
+    // unless Q is positive definite with c^T Q c near 1.
+    let cqc = c.dot(&(q * c));
+    if !(q[(0, 0)] > 0.0 && q.determinant() > 0.0 && cqc > 0.5) {
+        return Err(ParamError::Solver {
             problem,
-            reason: format!("Q = {q:?} is singular"),
-        })?;
+            reason: format!(
+                "Q = {q:?} is not positive definite with c^T Q c = 1 (c^T Q c = {cqc:e}): no common Lyapunov function for Delta-alpha = {:.3} deg",
+                dalpha.to_degrees()
+            ),
+        });
+    }
+    let p = q.try_inverse().ok_or_else(|| ParamError::Solver {
+        problem,
+        reason: format!("Q = {q:?} is singular"),
+    })?;
     Ok(LyapunovMatrix {
         p,
         q,
