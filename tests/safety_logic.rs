@@ -27,6 +27,16 @@ use uav_erg::sim::saturate;
 mod common;
 use common::{held_loop_violation, DT};
 
+// the offline design's equations, each by its property (issue 23)
+#[path = "safety_logic/design_certificate.rs"]
+mod design_certificate;
+#[path = "safety_logic/design_certify.rs"]
+mod design_certify;
+#[path = "safety_logic/design_lmi_robust_noise.rs"]
+mod design_lmi_robust_noise;
+#[path = "safety_logic/design_outer_inner.rs"]
+mod design_outer_inner;
+
 /// The paper's vehicle, gains and limits with the trajectory margins over `horizon_s`.
 fn trajectory_params(horizon_s: f64) -> Params {
     let mut p = Params::paper();
@@ -1464,9 +1474,15 @@ mod lyapunov_margins {
             radius: 8.0,
         }];
         let d = Design::new(&p).unwrap();
+        // on the constraints the ERG enforces: the design's walls and spheres, tightened
+        // by its certificate (x = d on the wall -x + d >= 0, the sphere's near pole)
+        let (wall, sphere) = (&d.params.walls[0], &d.params.spheres[0]);
         for (what, w) in [
-            ("wall", Vector3::new(20.0, 0.0, 0.0)),
-            ("sphere", Vector3::new(0.0, 15.0, 0.0)),
+            ("wall", Vector3::new(wall.d, 0.0, 0.0)),
+            (
+                "sphere",
+                sphere.center - Vector3::new(0.0, sphere.radius, 0.0),
+            ),
         ] {
             let dist = if what == "wall" {
                 d.params.walls[0].distance(&w)
@@ -1749,5 +1765,405 @@ mod cascade_laws {
         assert_eq!(acos(1.0), 0.0);
         assert_eq!(acos(-1.0), std::f64::consts::PI);
         assert!(acos(1.5).is_nan() && acos(-1.5).is_nan() && acos(f64::NAN).is_nan());
+    }
+}
+
+/// The verified jump (`erg.step_rule = "verified_jump"`, `src/erg/fast.rs`) is the
+/// step rule a design with it flies: the applied reference changes only on jump samples
+/// (every `JUMP_EVERY`-th, the first included) and is held in between, every change is
+/// verified at the state it is first applied from (its prediction recomputed here), the
+/// flight keeps every constraint, and the reported margins are the distance moved this
+/// sample over erg_step.
+mod verified_jump {
+    use super::*;
+    use uav_erg::erg::fast::JUMP_EVERY;
+    use uav_erg::model::wrap_angle;
+    use uav_erg::params::StepRule;
+    use uav_erg::scenario::Scenario;
+
+    /// Flies the paper's flight (r = (0, 80, 0), phi = pi) for 3 s with the verified
+    /// jump on paper_trajectory's margins.
+    #[test]
+    fn a_verified_jump_design_moves_its_reference_only_on_jump_samples_and_only_to_verified_ones() {
+        let mut p = Scenario::paper_trajectory().params();
+        p.erg.step_rule = StepRule::VerifiedJump;
+        let d = Design::new(&p).unwrap();
+        let r = Reference::new([0.0, 80.0, 0.0], std::f64::consts::PI);
+        let x0 = State::at_rest(Vector3::zeros(), 0.0);
+        let mut gov = Governor::new(&d, &x0, None).unwrap();
+        let mut plant = IdealPlant::new(&p.vehicle, x0, DT);
+        let h = p.erg.erg_step;
+        let (mut jumps, mut breaks) = (0, Vec::new());
+        for k in 0..3000u32 {
+            let x = plant.state();
+            let pre = (gov.w, gov.theta);
+            let out = gov.step(&d, &x, &r);
+            let now = (out.w, out.theta);
+            assert_eq!(
+                now,
+                (gov.w, gov.theta),
+                "the output is the governor's reference"
+            );
+            assert_eq!(
+                (out.delta_w, out.delta_theta),
+                (
+                    (now.0 - pre.0).norm() / h,
+                    wrap_angle(now.1 - pre.1).abs() / h
+                ),
+                "k = {k}: the margins report the move over erg_step"
+            );
+            if now != pre {
+                jumps += 1;
+                assert_eq!(
+                    k % JUMP_EVERY,
+                    0,
+                    "k = {k}: the reference moved between jump samples: {pre:?} -> {now:?}"
+                );
+                assert!(
+                    margins(&d, &slacks_at(&d, &x, &now.0, &yaw_quaternion(now.1))).1,
+                    "k = {k}: {now:?} applied unverified at {x:?}"
+                );
+            }
+            if common::broken(&d, &x, &out.w, &yaw_quaternion(out.theta)) && breaks.len() < 5 {
+                breaks.push(k);
+            }
+            plant.advance(
+                &saturate(out.thrust, out.torque, p.limits.t_max, p.limits.tau_max),
+                DT,
+            );
+        }
+        assert!(
+            breaks.is_empty(),
+            "samples that break a constraint: {breaks:?}"
+        );
+        assert!(
+            jumps >= 100,
+            "the reference must move on most jump samples: {jumps}"
+        );
+        assert!(gov.w.y > 2.0, "the reference must advance: {:?}", gov.w);
+    }
+
+    /// The jump's state from the governor's words (`Jump::to_words`): carrot, k, tau, yaw.
+    fn jump_state(g: &Governor) -> (Option<Vector3<f64>>, f64, f64, f64) {
+        let a = g.to_words();
+        let c = (a[8] == 1.0).then(|| Vector3::new(a[9], a[10], a[11]));
+        (c, a[12], a[13], a[14])
+    }
+
+    /// The field's flow for `tau` (`fast::flow`'s docs): n = ceil(tau / step) equal
+    /// explicit Euler steps of w' = rho_w, step = min(FLOW_STEP, eta_w / 2).
+    #[test]
+    fn the_flow_is_equal_euler_steps_of_the_navigation_field() {
+        use uav_erg::erg::fast::{flow, FLOW_STEP};
+        use uav_erg::erg::rho_w;
+        let base = Design::new(&Scenario::paper_trajectory().params()).unwrap();
+        let r = Vector3::new(0.0, 80.0, 0.0);
+        let mut rng = SplitMix64::new(23);
+        for k in 0..60 {
+            // eta_w 1 (FLOW_STEP decides the step), 0.04 and 0.01 (eta_w / 2 does)
+            let mut d = base.clone();
+            d.params.erg.eta_w = [1.0, 0.04, 0.01][k % 3];
+            let w = Vector3::new(
+                rng.range(-5.0, 5.0),
+                rng.range(-5.0, 60.0),
+                rng.range(-3.0, 3.0),
+            );
+            let tau = rng.range(0.001, 3.0);
+            let step = FLOW_STEP.min(0.5 * d.params.erg.eta_w);
+            let n = (tau / step).ceil() as usize;
+            let mut want = w;
+            for _ in 0..n {
+                want += (tau / n as f64) * rho_w(&d, &want, &r);
+            }
+            let got = flow(&d, &w, &r, tau);
+            assert!(
+                (got - want).norm() <= 1e-12 * (1.0 + want.norm()),
+                "eta_w {} tau {tau}: {got:?} != {want:?}",
+                d.params.erg.eta_w
+            );
+        }
+    }
+
+    /// `fast::placed`: the reference for which the PD's acceleration kp (w - p) - kd v
+    /// equals the virtual loop's K' (c - p) - D' v, K' = VIRTUAL_STIFFNESS kp,
+    /// D' = 2 VIRTUAL_DAMPING sqrt(K').
+    #[test]
+    fn the_placed_reference_gives_the_virtual_loops_acceleration() {
+        use uav_erg::erg::fast::{placed, VIRTUAL_DAMPING, VIRTUAL_STIFFNESS};
+        let base = Design::new(&Scenario::paper_trajectory().params()).unwrap();
+        let mut rng = SplitMix64::new(24);
+        for _ in 0..50 {
+            // (placed reads the gains only)
+            let mut d = base.clone();
+            d.params.gains.kp = rng.range(0.5, 4.0);
+            d.params.gains.kd = rng.range(0.8, 4.0);
+            let p = &d.params;
+            let mut x = State::at_rest(Vector3::from(rng.unit3()) * 3.0, 0.0);
+            x.v = Vector3::from(rng.unit3()) * rng.range(0.0, 4.0);
+            let c = Vector3::from(rng.unit3()) * 5.0;
+            let w = placed(&d, &x, &c);
+            let (kp, kd) = (p.gains.kp, p.gains.kd);
+            let k = VIRTUAL_STIFFNESS * kp;
+            let dd = 2.0 * VIRTUAL_DAMPING * k.sqrt();
+            let pd = kp * (w - x.p) - kd * x.v;
+            let virt = k * (c - x.p) - dd * x.v;
+            assert!(
+                (pd - virt).norm() <= 1e-12 * (1.0 + virt.norm()),
+                "{pd:?} != {virt:?}"
+            );
+        }
+    }
+
+    /// One jump (the module docs of `src/erg/fast.rs`): the first verified candidate in
+    /// the documented order is applied: (placed(c_hi), theta + yaw_hi), (c_hi, theta +
+    /// yaw_hi), then (c(lambda tau_hi), theta) for lambda = 1 and bisection, the largest
+    /// verified; tau_hi = GROWTH tau clamped to [FLOW_MIN, FLOW_MAX], yaw_hi = GROWTH yaw
+    /// at least YAW_MIN and at most the remaining yaw; the step lengths then shrink to
+    /// what was accepted (or 2^-(BISECTIONS+1) of the try, with the carrot reset, when
+    /// nothing is). Checked against that description, recomputed here, at every jump
+    /// sample of the paper's flight and of a flight with 10 times the kappas (where the
+    /// later candidates and the bisection are taken).
+    #[test]
+    fn each_jump_applies_the_first_verified_candidate_in_the_documented_order() {
+        use uav_erg::erg::fast::*;
+        let mut p = Scenario::paper_trajectory().params();
+        p.erg.step_rule = StepRule::VerifiedJump;
+        let d = Design::new(&p).unwrap();
+        for (r, seconds) in [
+            (Reference::new([0.0, 80.0, 0.0], std::f64::consts::PI), 2.0),
+            (Reference::new([0.0, 0.5, 0.0], 0.2), 12.0),
+        ] {
+            let x0 = State::at_rest(Vector3::zeros(), 0.0);
+            let mut gov = Governor::new(&d, &x0, None).unwrap();
+            let mut plant = IdealPlant::new(&p.vehicle, x0, DT);
+            let ok = |x: &State, w: &Vector3<f64>, th: f64| {
+                margins(&d, &slacks_at(&d, x, w, &yaw_quaternion(th))).1
+            };
+            let mut taken = [0usize; 5];
+            for k in 0..(seconds / DT) as u32 {
+                let x = plant.state();
+                let (w0, th0) = (gov.w, gov.theta);
+                let (carrot, _, tau, yaw) = jump_state(&gov);
+                let out = gov.step(&d, &x, &r);
+                // (the checks below read x and the governor only)
+                plant.advance(
+                    &saturate(out.thrust, out.torque, p.limits.t_max, p.limits.tau_max),
+                    DT,
+                );
+                if k % JUMP_EVERY != 0 {
+                    continue;
+                }
+                let c0 = carrot.unwrap_or(w0);
+                let dyaw = wrap_angle(r.phi - th0);
+                let tau_hi = (GROWTH * tau).clamp(FLOW_MIN, FLOW_MAX);
+                let yaw_hi = (GROWTH * yaw).max(YAW_MIN).min(dyaw.abs()) * dyaw.signum();
+                let c_hi = flow(&d, &c0, &r.r, tau_hi);
+                let w_hi = placed(&d, &x, &c_hi);
+                let th_hi = wrap_angle(th0 + yaw_hi);
+                // (lambda, carrot, w, theta, which) of the first verified candidate
+                let mut want = None;
+                if (w_hi - w0).norm() < SETTLED_M && (c_hi - w0).norm() < SETTLED_M && yaw_hi == 0.0
+                {
+                    taken[4] += 1;
+                    assert_eq!(
+                        (gov.w, gov.theta),
+                        (w0, th0),
+                        "k = {k}: settled, nothing moves"
+                    );
+                    continue;
+                } else if ok(&x, &w_hi, th_hi) {
+                    want = Some((1.0, c_hi, w_hi, th_hi, 0));
+                } else if ok(&x, &c_hi, th_hi) {
+                    want = Some((1.0, c_hi, c_hi, th_hi, 1));
+                } else {
+                    let (mut lo, mut hi, mut lam) = (0.0, 1.0, 1.0);
+                    for _ in 0..=BISECTIONS {
+                        let c = if lam == 1.0 {
+                            c_hi
+                        } else {
+                            flow(&d, &c0, &r.r, lam * tau_hi)
+                        };
+                        if ok(&x, &c, th0) {
+                            want = Some((lam, c, c, th0, 2));
+                            if lam == 1.0 {
+                                break;
+                            }
+                            lo = lam;
+                        } else {
+                            hi = lam;
+                        }
+                        lam = 0.5 * (lo + hi);
+                    }
+                }
+                let (c2, _, tau2, yaw2) = jump_state(&gov);
+                let none = 0.5f64.powi(BISECTIONS as i32 + 1);
+                match want {
+                    Some((lam, c, w, th, which)) => {
+                        taken[which] += 1;
+                        assert_eq!(
+                            (gov.w, gov.theta),
+                            (w, th),
+                            "k = {k}: candidate {which}, lambda {lam}"
+                        );
+                        assert_eq!(c2, Some(c), "k = {k}: the carrot moves to the candidate's");
+                        assert_eq!(
+                            tau2,
+                            lam * tau_hi,
+                            "k = {k}: tau shrinks to the accepted step"
+                        );
+                        let yaw_want = if th.to_bits() == th0.to_bits() {
+                            0.5 * yaw
+                        } else {
+                            (lam * yaw_hi).abs()
+                        };
+                        assert_eq!(yaw2, yaw_want, "k = {k}: the yaw step");
+                    }
+                    None => {
+                        taken[3] += 1;
+                        assert_eq!(
+                            (gov.w, gov.theta),
+                            (w0, th0),
+                            "k = {k}: nothing verified, nothing moves"
+                        );
+                        assert_eq!(c2, Some(w0), "k = {k}: the carrot restarts from w");
+                        assert_eq!(
+                            (tau2, yaw2),
+                            (none * tau_hi, none * yaw_hi.abs()),
+                            "k = {k}"
+                        );
+                    }
+                }
+            }
+            println!(
+                "r {r:?}: candidates taken (placed, carrot, bisection, none, settled) {taken:?}"
+            );
+        }
+    }
+
+    /// A governor at (w, theta), verified there, with the jump's carrot c, sample count
+    /// 0 (a jump sample) and last steps (tau, yaw).
+    fn jumping_at(w: Vector3<f64>, theta: f64, c: Vector3<f64>, tau: f64, yaw: f64) -> Governor {
+        let a = [
+            w.x, w.y, w.z, theta, w.x, w.y, w.z, theta, 1.0, c.x, c.y, c.z, 0.0, tau, yaw, 0.0, 0.0,
+        ];
+        Governor::from_words(&a).unwrap()
+    }
+
+    /// The jump's two edge cases: at rest on the goal (the flow from w moves it less
+    /// than SETTLED_M, theta at phi) nothing is tried and the jump's state is left as it
+    /// is; and when no candidate is verified (a carrot beyond a wall) the reference is
+    /// kept, the carrot restarts from it and the steps shrink to 2^-(BISECTIONS+1) of
+    /// the try.
+    #[test]
+    fn at_rest_on_the_goal_nothing_is_tried_and_with_nothing_verified_nothing_moves() {
+        use uav_erg::erg::fast::{BISECTIONS, GROWTH};
+        let mut p = Scenario::paper_trajectory().params();
+        p.erg.step_rule = StepRule::VerifiedJump;
+        p.spheres.clear();
+        p.walls = vec![Wall {
+            c: Vector3::new(0.0, -1.0, 0.0),
+            d: 2.0,
+        }];
+        let d = Design::new(&p).unwrap();
+        let goal = Vector3::new(0.0, -6.0, 0.0); // beyond the wall's zeta = 5 m
+        let x = State::at_rest(goal, 0.2);
+        let mut gov = jumping_at(goal, 0.2, goal, 0.1, 0.1);
+        let before = gov.to_words();
+        gov.step(&d, &x, &Reference::new([0.0, -6.0, 0.0], 0.2));
+        let after = gov.to_words();
+        assert_eq!(
+            after[..12],
+            before[..12],
+            "settled: w, theta and the carrot stay"
+        );
+        assert_eq!(after[12], 1.0, "the sample is counted");
+        assert_eq!(after[13..15], before[13..15], "settled: the steps stay");
+        // a carrot 3 m beyond the wall at y = 2: every candidate of the flow from it
+        // crosses the wall
+        let x = State::at_rest(Vector3::zeros(), 0.0);
+        let beyond = Vector3::new(0.0, 5.0, 0.0);
+        let mut gov = jumping_at(Vector3::zeros(), 0.0, beyond, 0.4, 0.0);
+        gov.step(&d, &x, &Reference::new([0.0, 10.0, 0.0], 0.0));
+        let a = gov.to_words();
+        let none = 0.5f64.powi(BISECTIONS as i32 + 1);
+        assert_eq!(
+            (gov.w, gov.theta),
+            (Vector3::zeros(), 0.0),
+            "nothing verified: w stays"
+        );
+        assert_eq!(a[8..12], [1.0, 0.0, 0.0, 0.0], "the carrot restarts from w");
+        assert_eq!(a[13], none * GROWTH * 0.4, "the flow step shrinks");
+        assert_eq!(a[14], 0.0, "no yaw to turn");
+    }
+
+    /// `Jump::to_words` / `from_words` (inside `Governor::to_words`): every state round
+    /// trips exactly, and words no state has are refused naming the rule.
+    #[test]
+    fn the_jump_state_round_trips_and_impossible_words_are_refused() {
+        let mut p = Scenario::paper_trajectory().params();
+        p.erg.step_rule = StepRule::VerifiedJump;
+        let d = Design::new(&p).unwrap();
+        let r = Reference::new([0.0, 80.0, 0.0], 2.0);
+        let x0 = State::at_rest(Vector3::zeros(), 0.0);
+        let mut gov = Governor::new(&d, &x0, None).unwrap();
+        let fresh = gov.to_words();
+        assert_eq!(
+            fresh[8..],
+            [0.0; 9],
+            "a new governor: no carrot, k 0, no steps, no margin"
+        );
+        let x = State::at_rest(Vector3::zeros(), 0.0);
+        for k in 0..25 {
+            gov.step(&d, &x, &r);
+            let a = gov.to_words();
+            assert_eq!(a[8], 1.0, "k = {k}: a carrot after the first jump");
+            assert_eq!(a[12], (k + 1) as f64, "k = {k}: the sample count");
+            assert!(
+                a[13] > 0.0 && a[15] >= 1.0,
+                "k = {k}: a step length and a margin kind: {a:?}"
+            );
+            let back = Governor::from_words(&a).unwrap();
+            assert_eq!(
+                back.to_words().map(f64::to_bits),
+                a.map(f64::to_bits),
+                "k = {k}"
+            );
+        }
+        let a = gov.to_words();
+        for (i, bad) in [
+            (8, 0.5),
+            (8, 2.0),
+            (12, -1.0),
+            (12, 1.5),
+            (15, 7.0),
+            (15, 2.5),
+            (16, -1.0),
+            (16, 0.5),
+        ] {
+            let mut b = a;
+            b[i] = bad;
+            let e = Governor::from_words(&b).expect_err(&format!("word {i} = {bad}"));
+            assert!(e.to_string().contains("verified jump state"), "{e}");
+        }
+        for kind in 0..=6 {
+            let mut b = a;
+            b[15] = kind as f64;
+            b[16] = 3.0;
+            let g = Governor::from_words(&b).unwrap();
+            let back = g.to_words();
+            assert_eq!(back[15], kind as f64, "kind {kind}");
+            assert_eq!(
+                back[16],
+                if kind >= 5 { 3.0 } else { 0.0 },
+                "kind {kind}: the index"
+            );
+        }
+        let mut b = a;
+        b[8] = 0.0;
+        assert_eq!(
+            Governor::from_words(&b).unwrap().to_words()[8..12],
+            [0.0; 4],
+            "no carrot"
+        );
     }
 }

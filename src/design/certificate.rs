@@ -664,29 +664,8 @@ mod tests {
         assert!(radius2(&zoh_matrix(j, hp, hd, 0.0045)) > 1.0);
     }
 
-    #[test]
-    fn the_cascade_is_refused_where_the_inner_loop_is_too_slow_for_the_outer_one() {
-        use crate::params::{Gains, Params};
-        let mut p = Params::paper();
-        let d = crate::design::Design::new(&p).unwrap();
-        assert!(d.certificate.zoh_radius < 1.0);
-        // the falsifier's counterexample (README "The falsifier"): hp / (2 hd) ~ 1.1 rad/s
-        p.gains = Gains {
-            kp: 1.1920746820587427,
-            kd: 0.9637449005190165,
-            hp: 12.23109282675551,
-            hd: 5.493394193575596,
-        };
-        p.limits.dalpha = 22.10380040749007f64.to_radians();
-        let err = crate::design::Design::new(&p).unwrap_err().to_string();
-        assert!(
-            err.contains("erg_step") && err.contains("spectral radius"),
-            "{err}"
-        );
-        // the same cascade in continuous time: its 4x4 generator has a root in the RHP
-        let m = cascade_zoh_matrix(0.0082, &p.gains, 9.81, 1e-4);
-        assert!(radius4(&m) > 1.0);
-    }
+    // (the slow inner loop's refusal: tests/safety_logic/design_certificate.rs,
+    // the_papers_design_is_stable_as_sampled_and_a_ringing_or_slow_inner_loop_is_refused)
 
     #[test]
     fn the_certificate_round_trips_through_its_words() {
