@@ -46,12 +46,14 @@ FILES=(
   src/erg/trajectory.rs
   src/erg/mod.rs
   src/erg/lyapunov.rs
+  src/erg/fast.rs
   src/design/robust.rs
   src/design/inner.rs
   src/design/outer.rs
   src/design/lmi.rs
   src/design/mod.rs
   src/design/certificate.rs
+  src/design/certify.rs
   src/design/noise.rs
   src/control.rs
 )
@@ -61,6 +63,11 @@ CI_FILES=(
   src/erg/trajectory.rs
   src/erg/mod.rs
   src/erg/lyapunov.rs
+  src/erg/fast.rs
+  src/design/lmi.rs
+  src/design/robust.rs
+  src/design/mod.rs
+  src/design/inner.rs
   src/control.rs
 )
 TESTS=(--test=safety_logic)
