@@ -241,6 +241,41 @@ fn best_epsilon_maximizes_the_admissible_delta_alpha() {
     }
 }
 
+/// best_epsilon over the whole range the validator accepts (kp, kd > 0: here 1e-3..1e3,
+/// log-uniform): no epsilon of an independent log-spaced grid over [1e-14, 0.999] (and
+/// a finer one around its best) gives a larger Delta-alpha max. A third of these
+/// designs (kd^2 >> kp) have their best epsilon below 0.005, where a linear grid over
+/// (0, 1) does not look (kp 0.2, kd 33: 60 deg at 2e-4 against 22 deg at 0.005).
+#[test]
+fn best_epsilon_maximizes_the_admissible_delta_alpha_for_any_gains() {
+    let mut rng = SplitMix64::new(0xE1_0015);
+    let mut small = 0;
+    for k in 0..40 {
+        let (kp, kd) = (log_range(&mut rng, 1e-3, 1e3), log_range(&mut rng, 1e-3, 1e3));
+        let (eps, m) = best_epsilon(kp, kd);
+        assert!(eps > 0.0 && eps < 1.0, "{k}: kp {kp} kd {kd}: eps {eps}");
+        assert_eq!(m, dalpha_max(kp, kd, eps), "{k}: kp {kp} kd {kd}");
+        let at = |i: f64| 1e-14 * (0.999f64 / 1e-14).powf(i / 199.0);
+        let (mut bi, mut best) = (0.0, 0.0);
+        for i in 0..200 {
+            let v = dalpha_max(kp, kd, at(i as f64));
+            if v > best {
+                (bi, best) = (i as f64, v);
+            }
+        }
+        for j in 0..=40 {
+            let e = at(bi + (j as f64 - 20.0) / 20.0);
+            let v = dalpha_max(kp, kd, e);
+            assert!(
+                v <= m + 1e-11,
+                "{k}: kp {kp} kd {kd}: eps {e} gives {v} > {m} of best_epsilon's {eps}"
+            );
+        }
+        small += usize::from(eps < 0.005);
+    }
+    assert!(small >= 5, "{small} designs with the best epsilon below the grid");
+}
+
 /// Eq. 19 as printed (E7's sign): the printed Q_Out (eq. 27) has determinant
 /// (-A x^2 + 2 B x - C) / 4 in x = cos a, with A = (kp - eps kd^2)^2,
 /// B = kp^2 + 2 eps kp kd^2 (1 - eps) + eps^2 kd^4, C = (kp + eps kd^2)^2; it is
@@ -380,6 +415,28 @@ fn chi_out_is_the_largest_v_out_over_the_iss_set() {
         }
     }
     assert!(inside > 120 && none > 20, "{inside} {none}");
+}
+
+/// chi_Out over the whole range the validator accepts: gains 1e-3..1e3 (log-uniform),
+/// epsilon in (1e-4, 0.9999), g 1..30, a in [0, dalpha_max): the ray scan attains it to
+/// 1e-10 (the boundary scan's golden section must start from a bracket around its best
+/// point; in ~0.2 % of these designs a wrong bracket lands 1e-7 low).
+#[test]
+fn chi_out_is_the_largest_v_out_over_the_iss_set_for_any_gains() {
+    let mut rng = SplitMix64::new(0xE1_0017);
+    for k in 0..4000 {
+        let (kp, kd) = (log_range(&mut rng, 1e-3, 1e3), log_range(&mut rng, 1e-3, 1e3));
+        let eps = rng.range(1e-4, 0.9999);
+        let g = log_range(&mut rng, 1.0, 30.0);
+        let a = rng.range(0.0, dalpha_max(kp, kd, eps));
+        let chi = chi_out(kp, kd, eps, g, a)
+            .unwrap_or_else(|| panic!("{k}: kp {kp} kd {kd} eps {eps} a {a}: admissible"));
+        let (want, _) = chi_by_rays(kp, kd, eps, g, a);
+        assert!(
+            (chi - want).abs() <= 1e-10 * want,
+            "{k}: kp {kp} kd {kd} eps {eps} g {g} a {a}: chi {chi} vs {want}"
+        );
+    }
 }
 
 /// A random symmetric positive definite J = R diag(l) R^T (eigenvalues log-uniform over
