@@ -251,7 +251,10 @@ fn best_epsilon_maximizes_the_admissible_delta_alpha_for_any_gains() {
     let mut rng = SplitMix64::new(0xE1_0015);
     let mut small = 0;
     for k in 0..40 {
-        let (kp, kd) = (log_range(&mut rng, 1e-3, 1e3), log_range(&mut rng, 1e-3, 1e3));
+        let (kp, kd) = (
+            log_range(&mut rng, 1e-3, 1e3),
+            log_range(&mut rng, 1e-3, 1e3),
+        );
         let (eps, m) = best_epsilon(kp, kd);
         assert!(eps > 0.0 && eps < 1.0, "{k}: kp {kp} kd {kd}: eps {eps}");
         assert_eq!(m, dalpha_max(kp, kd, eps), "{k}: kp {kp} kd {kd}");
@@ -273,7 +276,10 @@ fn best_epsilon_maximizes_the_admissible_delta_alpha_for_any_gains() {
         }
         small += usize::from(eps < 0.005);
     }
-    assert!(small >= 5, "{small} designs with the best epsilon below the grid");
+    assert!(
+        small >= 5,
+        "{small} designs with the best epsilon below the grid"
+    );
 }
 
 /// Eq. 19 as printed (E7's sign): the printed Q_Out (eq. 27) has determinant
@@ -425,7 +431,10 @@ fn chi_out_is_the_largest_v_out_over_the_iss_set() {
 fn chi_out_is_the_largest_v_out_over_the_iss_set_for_any_gains() {
     let mut rng = SplitMix64::new(0xE1_0017);
     for k in 0..4000 {
-        let (kp, kd) = (log_range(&mut rng, 1e-3, 1e3), log_range(&mut rng, 1e-3, 1e3));
+        let (kp, kd) = (
+            log_range(&mut rng, 1e-3, 1e3),
+            log_range(&mut rng, 1e-3, 1e3),
+        );
         let eps = rng.range(1e-4, 0.9999);
         let g = log_range(&mut rng, 1.0, 30.0);
         let a = rng.range(0.0, dalpha_max(kp, kd, eps));
