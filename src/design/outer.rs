@@ -85,9 +85,9 @@ pub fn dalpha_max(kp: f64, kd: f64, eps: f64) -> f64 {
 ///
 /// Where the grid's best is its first point (0.005: an outer loop damped far more than
 /// it is stiff, kd^2 >> kp), the maximum can lie far below it (kp 0.2, kd 33: 60 deg at
-/// eps 2e-4, 22 deg at 0.005): halvings of 0.005 down to ~1e-15 bracket it first.
+/// eps 2e-4, 22 deg at 0.005; kp 1e-3, kd 1e3: at 1e-9): the bracket is then (0, 0.01).
 /// dalpha_max is unimodal in eps (the smaller of acos(eps), decreasing, and the end of
-/// Q_Out's definiteness), so the golden section finds it in either bracket.
+/// Q_Out's definiteness), so the golden section finds the maximum in its bracket.
 pub fn best_epsilon(kp: f64, kd: f64) -> (f64, f64) {
     let n = 199;
     let grid = |i: usize| (i as f64 + 1.0) / (n as f64 + 1.0);
@@ -99,12 +99,10 @@ pub fn best_epsilon(kp: f64, kd: f64) -> (f64, f64) {
             bv = v;
         }
     }
-    // the grid's neighbours (grid(n) = 1: the golden section evaluates only inside)
-    let (mut lo, mut hi) = if bi == 0 {
-        below_grid(kp, kd, grid(0), grid(1))
-    } else {
-        (grid(bi - 1), grid(bi + 1))
-    };
+    // the grid's neighbours, 0 below the first (grid(n) = 1; the golden section
+    // evaluates only inside)
+    let lo = if bi > 0 { grid(bi - 1) } else { 0.0 };
+    let (mut lo, mut hi) = (lo, grid(bi + 1));
     let phi = 0.5 * (5f64.sqrt() - 1.0);
     for _ in 0..80 {
         let x1 = hi - phi * (hi - lo);
@@ -122,24 +120,6 @@ pub fn best_epsilon(kp: f64, kd: f64) -> (f64, f64) {
     } else {
         (grid(bi), bv)
     }
-}
-
-/// The bracket of the best epsilon below the grid's first point `first` (`second` the
-/// grid's next): the best of first / 2^k, k = 0..=50, and its two neighbours.
-fn below_grid(kp: f64, kd: f64, first: f64, second: f64) -> (f64, f64) {
-    let halving = |k: i32| first * 0.5f64.powi(k);
-    let (mut bk, mut bv) = (0, f64::NEG_INFINITY);
-    for k in 0..=50 {
-        let v = dalpha_max(kp, kd, halving(k));
-        if v > bv {
-            bk = k;
-            bv = v;
-        }
-    }
-    (
-        halving(bk + 1),
-        if bk == 0 { second } else { halving(bk - 1) },
-    )
 }
 
 /// The paper's restriction (19) with E7's sign: cos(Delta-alpha) > (b - sqrt(b^2 - ac))/a.
