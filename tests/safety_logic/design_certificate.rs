@@ -468,6 +468,15 @@ fn the_radius_is_the_largest_spectral_radius_of_every_axis_map() {
             "{dom:?} set the radius too rarely: {seen:?}"
         );
     }
+    // a 2x2 map's real positive root (an overdamped loop's slow pole) never sets it: the
+    // horizontal map holds the same inner and outer loops coupled, and the coupling's lag
+    // makes that pole slower still (scripts/mutants-equivalent.txt: radius2)
+    for dom in [
+        Dominant::Yaw(Shape::RealPositive),
+        Dominant::Vertical(Shape::RealPositive),
+    ] {
+        assert!(!seen.contains_key(&dom), "{dom:?} set the radius: {seen:?}");
+    }
 }
 
 /// The falsifier's slow-inner-loop counterexample (docs/guarantees.md): hp / (2 hd)
