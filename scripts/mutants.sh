@@ -17,7 +17,8 @@
 #   --max-shards K   stop after K shards in this run (a later run resumes)
 #   --retest         rerun the finished shards' missed and timed-out mutants by name (after
 #                    a new test), into shard-K/retest-TIME; the latest outcome counts
-#   --timeout S      test timeout per mutant (default 120 s; the selection takes ~2 s)
+#   --timeout S      test timeout per mutant (default 60 s; the selection takes ~3 s); a
+#                    mutant that outlasts it (an endless loop) counts as detected
 #   --table          print the table of what has been run, run nothing
 #   --fresh          forget this configuration's earlier results
 #
@@ -36,7 +37,8 @@
 # nalgebra's types, nearly all of them do not compile and the rest panic in the
 # constructor.
 #
-# Exit: 0 when every tested mutant is caught, unviable or listed as equivalent
+# Exit: 0 when every tested mutant is caught, unviable, timed out (a hang: detected) or
+# listed as equivalent
 # (scripts/mutants-equivalent.txt), 1 otherwise; 2 on a usage error.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -68,6 +70,8 @@ CI_FILES=(
   src/design/robust.rs
   src/design/mod.rs
   src/design/inner.rs
+  src/design/outer.rs
+  src/design/certificate.rs
   src/control.rs
 )
 TESTS=(--test=safety_logic)
@@ -80,7 +84,7 @@ seed=""
 ci=0
 max_shards=0
 retest=0
-timeout=120
+timeout=60
 table_only=0
 fresh=0
 while [ $# -gt 0 ]; do

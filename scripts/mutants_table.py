@@ -5,7 +5,8 @@ or not.
 
 Usage: python3 scripts/mutants_table.py RUN_DIR EQUIVALENTS_FILE
        python3 scripts/mutants_table.py --survivors-re SHARD_DIR   (the retest's --re)
-Exit: 1 if a missed or timed-out mutant is not listed as equivalent, else 0.
+Exit: 1 if a missed mutant is not listed as equivalent, else 0 (a timed-out mutant, under
+which the selection hangs, counts as detected).
 """
 
 import json
@@ -133,13 +134,18 @@ def main():
         print("\nsurvivors:")
     for kind, name in sorted(survivors, key=lambda s: s[1]):
         reason = eq.get(key(name))
-        if reason is None:
+        if kind == "timeout":
+            # a mutant under which the selection never finishes (an endless loop) is
+            # detected: the tests do not pass with it (cargo-mutants' reading too);
+            # --retest reruns it, in case the machine, not the mutant, was slow
+            print(f"  {kind:7} {name}  -- detected: the test selection hangs")
+        elif reason is None:
             unexplained += 1
             print(f"  {kind:7} {name}  -- NOT EXPLAINED")
         else:
             print(f"  {kind:7} {name}  -- equivalent: {reason}")
     if unexplained:
-        print(f"\n{unexplained} missed/timed-out mutants not listed in {eq_path}")
+        print(f"\n{unexplained} missed mutants not listed in {eq_path}")
     return 1 if unexplained else 0
 
 

@@ -260,11 +260,26 @@ fn best_epsilon_maximizes_the_admissible_delta_alpha_for_any_gains() {
         assert_eq!(m, dalpha_max(kp, kd, eps), "{k}: kp {kp} kd {kd}");
         let at = |i: f64| 1e-14 * (0.999f64 / 1e-14).powf(i / 199.0);
         let (mut bi, mut best) = (0.0, 0.0);
-        for i in 0..200 {
-            let v = dalpha_max(kp, kd, at(i as f64));
+        let grid: Vec<f64> = (0..200).map(|i| dalpha_max(kp, kd, at(i as f64))).collect();
+        for (i, &v) in grid.iter().enumerate() {
             if v > best {
                 (bi, best) = (i as f64, v);
             }
+        }
+        // unimodal (best_epsilon's golden section relies on it): rising to the best
+        // point, falling after it, to the scan's bisection tolerance
+        for i in 0..199 {
+            let (a, b) = (grid[i], grid[i + 1]);
+            let rising = (i as f64) < bi;
+            assert!(
+                if rising {
+                    b >= a - 1e-11
+                } else {
+                    b <= a + 1e-11
+                },
+                "{k}: kp {kp} kd {kd}: dalpha_max not unimodal at eps {} ({a} -> {b})",
+                at(i as f64)
+            );
         }
         for j in 0..=40 {
             let e = at(bi + (j as f64 - 20.0) / 20.0);
@@ -410,8 +425,14 @@ fn chi_out_is_the_largest_v_out_over_the_iss_set() {
             Vector2::new(eps * kd, 1.0),
         );
         let r = d * b.norm() / lmin;
-        let mut n = 0;
+        // (bounded: a set the box misses fails here rather than hangs)
+        let (mut n, mut tries) = (0, 0);
         while n < 100 {
+            tries += 1;
+            assert!(
+                tries <= 1_000_000,
+                "{k}: {n} points of the set in {tries} tries"
+            );
             let z = Vector2::new(rng.range(0.0, r), rng.range(0.0, r));
             if z.dot(&(q * z)) <= d * b.dot(&z) {
                 n += 1;
