@@ -21,19 +21,22 @@ use crate::params::Dsm;
 use crate::rng::SplitMix64;
 use nalgebra::{Matrix2, UnitQuaternion, Vector2, Vector3};
 
-/// A random direction of the state space (see [`state_at`]).
-#[derive(Debug, Clone, Copy)]
-struct Direction {
-    e: Vector3<f64>,
-    v: Vector3<f64>,
-    axis: Vector3<f64>,
-    angle: f64,
-    omega: Vector3<f64>,
-    yaw: f64,
+/// A random direction of the state space (see [`state_at`]): e, v and omega a unit
+/// vector times a uniform draw in [0, 1), a unit rotation axis, a fraction `angle` in
+/// [0, 1) of Delta-alpha, a yaw in [-pi, pi).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Direction {
+    pub e: Vector3<f64>,
+    pub v: Vector3<f64>,
+    pub axis: Vector3<f64>,
+    pub angle: f64,
+    pub omega: Vector3<f64>,
+    pub yaw: f64,
 }
 
 impl Direction {
-    fn draw(rng: &mut SplitMix64) -> Direction {
+    /// One draw (the order of the draws is part of the certificate's seed).
+    pub fn draw(rng: &mut SplitMix64) -> Direction {
         let unit = |rng: &mut SplitMix64| Vector3::from(rng.unit3()) * rng.uniform();
         let e = unit(rng);
         let v = unit(rng);
@@ -50,13 +53,24 @@ impl Direction {
             yaw,
         }
     }
+
+    /// The governed-flight stratum (every second start of the certificate's flights):
+    /// the attitude near q_C and small rates, as in a governed flight, where the outer
+    /// loop's levels bound the states and move q_C the fastest.
+    fn governed(mut self) -> Direction {
+        self.angle *= 0.02;
+        self.omega *= 0.02;
+        self
+    }
 }
 
 /// The state at scale s along a direction, w = 0: e = s E d_e, v = s V d_v, the
 /// attitude q_C rotated by s Delta-alpha d_angle about d_axis (body frame), omega =
-/// s Omega d_omega, with E, V the errors at which the thrust reaches T_max and Omega
-/// the rate at which the damping torque reaches tau_max.
-fn state_at(d: &Design, dir: &Direction, s: f64) -> (State, UnitQuaternion<f64>) {
+/// s Omega d_omega, with E = a / kp and V = a / kd, a = (T_max - m g) / m, the errors
+/// whose thrust along e3 is T_max, and Omega = tau_max / hd the rate whose damping
+/// torque is tau_max.
+/// Returns the state and the held yaw reference q_theta(yaw).
+pub fn state_at(d: &Design, dir: &Direction, s: f64) -> (State, UnitQuaternion<f64>) {
     let p = &d.params;
     let (veh, g, lim) = (&p.vehicle, &p.gains, &p.limits);
     let a = (lim.t_max - veh.m * veh.g) / veh.m;
@@ -68,6 +82,33 @@ fn state_at(d: &Design, dir: &Direction, s: f64) -> (State, UnitQuaternion<f64>)
     x.q = c.q_c * tilt;
     x.omega = s * (lim.tau_max / g.hd) * dir.omega;
     (x, q_theta)
+}
+
+/// One start of the certificate's flights: the state at the largest `scale` along
+/// `direction` inside the margin's safe set (bisection: within s_max / 2^14 of its
+/// boundary, or s_max), its held yaw reference and, for the held flights, a constant
+/// disturbance acceleration.
+#[derive(Debug, Clone, Copy)]
+pub struct Start {
+    pub direction: Direction,
+    pub scale: f64,
+    pub x: State,
+    pub q_theta: UnitQuaternion<f64>,
+    /// \[m/s^2\], added to p'' (0 for the nominal flights).
+    pub disturbance: Vector3<f64>,
+}
+
+impl Start {
+    fn at(d: &Design, direction: Direction, scale: f64, disturbance: Vector3<f64>) -> Start {
+        let (x, q_theta) = state_at(d, &direction, scale);
+        Start {
+            direction,
+            scale,
+            x,
+            q_theta,
+            disturbance,
+        }
+    }
 }
 
 /// The largest s in (0, s_max] with `inside(s)` (bisection; `inside(0)` is assumed).
@@ -155,147 +196,215 @@ fn lyapunov_inside(d: &Design, x: &State, q_theta: &UnitQuaternion<f64>) -> bool
     r.out >= 0.0 && r.inn >= 0.0 && r.tau >= 0.0 && r.thrust >= 0.0
 }
 
-/// The held-reference flights (module docs), with a constant disturbance of norm
-/// `d_norm` in a random direction per sample (0: nominal).
-pub fn held(design: &Design, d_norm: f64) -> Held {
+/// The held-reference flights' starts (module docs): `HELD_SAMPLES` states on the
+/// boundary of the Lyapunov margins' safe set (walls and spheres aside), every second
+/// one of the governed-flight stratum, each with a constant disturbance of norm
+/// `d_norm` in a random direction (0: nominal).
+pub fn held_starts(design: &Design, d_norm: f64) -> Vec<Start> {
     let d = free(design);
+    let mut rng = SplitMix64::new(SEED ^ d_norm.to_bits());
+    (0..HELD_SAMPLES)
+        .map(|n| {
+            let mut dir = Direction::draw(&mut rng);
+            if n % 2 == 1 {
+                dir = dir.governed();
+            }
+            let dist = d_norm * Vector3::from(rng.unit3());
+            let s = boundary(
+                |s| {
+                    let (x, qt) = state_at(&d, &dir, s);
+                    lyapunov_inside(&d, &x, &qt)
+                },
+                2.0,
+            );
+            Start::at(&d, dir, s, dist)
+        })
+        .collect()
+}
+
+/// What one held-reference flight from `start` measures (`samples` 1): min(HELD_SECONDS
+/// / erg_step, MAX_SAMPLES_PER_FLIGHT) controller samples of the true cascade, (w = 0,
+/// q_theta) held, the disturbance added; the growths from the first sample, the ratios
+/// and least thrust over all samples, the terminal fraction at the last.
+pub fn held_flight(design: &Design, start: &Start) -> Held {
+    fly_held(&free(design), start)
+}
+
+fn fly_held(d: &Design, start: &Start) -> Held {
     let p = &d.params;
     let lim = p.limits;
-    let mut rng = SplitMix64::new(SEED ^ d_norm.to_bits());
     let samples = ((HELD_SECONDS / p.erg.erg_step).ceil() as usize).min(MAX_SAMPLES_PER_FLIGHT);
+    let mut out = Held {
+        samples: 1.0,
+        final_fraction: f64::INFINITY,
+        thrust_min: f64::INFINITY,
+        ..Held::default()
+    };
+    let flight = Flight::new(d, start.disturbance);
+    let (mut sw0, mut st0) = (0.0, 0.0);
+    let mut last = start.x;
+    flight.fly(&start.x, &start.q_theta, samples, |i, x, c| {
+        let (sw, st) = (
+            quad(&d.p_w, &x.p, &x.v).sqrt(),
+            quad(&d.p_t, &x.p, &x.v).sqrt(),
+        );
+        if i == 0 {
+            (sw0, st0) = (sw, st);
+        }
+        out.growth_w = out.growth_w.max(sw - sw0);
+        out.growth_t = out.growth_t.max(st - st0);
+        out.thrust_ratio = out.thrust_ratio.max(c.thrust / lim.t_max);
+        out.thrust_min = out.thrust_min.min(c.thrust);
+        out.torque_ratio = out.torque_ratio.max(c.torque.norm() / lim.tau_max);
+        out.alpha_ratio = out.alpha_ratio.max(error_angle_of(c.q_err.w) / lim.dalpha);
+        last = *x;
+    });
+    let (c, l) = lyapunov::evaluate(d, &last, &Vector3::zeros(), &start.q_theta);
+    out.final_fraction = trajectory::terminal_fraction(d, &Vector3::zeros(), &c, &l);
+    out
+}
+
+/// The held-reference flights (module docs), with a constant disturbance of norm
+/// `d_norm` in a random direction per sample (0: nominal): the maxima (growths, ratios)
+/// and minima (terminal fraction, thrust) of [`held_flight`] over [`held_starts`].
+pub fn held(design: &Design, d_norm: f64) -> Held {
+    let d = free(design);
     let mut out = Held {
         samples: HELD_SAMPLES as f64,
         final_fraction: f64::INFINITY,
         thrust_min: f64::INFINITY,
         ..Held::default()
     };
-    for n in 0..HELD_SAMPLES {
-        let mut dir = Direction::draw(&mut rng);
-        if n % 2 == 1 {
-            // as in a governed flight: the attitude near q_C, small rates; the outer
-            // loop's levels bound these states and move q_C the fastest
-            dir.angle *= 0.02;
-            dir.omega *= 0.02;
-        }
-        let dist = d_norm * Vector3::from(rng.unit3());
-        let s = boundary(
-            |s| {
-                let (x, qt) = state_at(&d, &dir, s);
-                lyapunov_inside(&d, &x, &qt)
-            },
-            2.0,
-        );
-        let (x0, qt) = state_at(&d, &dir, s);
-        let flight = Flight::new(&d, dist);
-        let (mut sw0, mut st0) = (0.0, 0.0);
-        let mut last = x0;
-        flight.fly(&x0, &qt, samples, |i, x, c| {
-            let (sw, st) = (
-                quad(&d.p_w, &x.p, &x.v).sqrt(),
-                quad(&d.p_t, &x.p, &x.v).sqrt(),
-            );
-            if i == 0 {
-                (sw0, st0) = (sw, st);
-            }
-            out.growth_w = out.growth_w.max(sw - sw0);
-            out.growth_t = out.growth_t.max(st - st0);
-            out.thrust_ratio = out.thrust_ratio.max(c.thrust / lim.t_max);
-            out.thrust_min = out.thrust_min.min(c.thrust);
-            out.torque_ratio = out.torque_ratio.max(c.torque.norm() / lim.tau_max);
-            out.alpha_ratio = out.alpha_ratio.max(error_angle_of(c.q_err.w) / lim.dalpha);
-            last = *x;
-        });
-        let (c, l) = lyapunov::evaluate(&d, &last, &Vector3::zeros(), &qt);
-        let f = trajectory::terminal_fraction(&d, &Vector3::zeros(), &c, &l);
-        out.final_fraction = out.final_fraction.min(f);
+    for start in held_starts(&d, d_norm) {
+        let f = fly_held(&d, &start);
+        out.growth_w = out.growth_w.max(f.growth_w);
+        out.growth_t = out.growth_t.max(f.growth_t);
+        out.thrust_ratio = out.thrust_ratio.max(f.thrust_ratio);
+        out.thrust_min = out.thrust_min.min(f.thrust_min);
+        out.torque_ratio = out.torque_ratio.max(f.torque_ratio);
+        out.alpha_ratio = out.alpha_ratio.max(f.alpha_ratio);
+        out.final_fraction = out.final_fraction.min(f.final_fraction);
     }
     out
 }
 
-/// The trajectory margins' tightening for this design (module docs) and the flights
-/// compared.
-pub fn predicted(design: &Design) -> (Tightening, f64) {
+/// Whether the trajectory margins accept x: every slack of its prediction >= 0.
+fn accepted(d: &Design, x: &State, qt: &UnitQuaternion<f64>) -> bool {
+    let c0 = cascade_yaw(&d.params.vehicle, &d.params.gains, x, &Vector3::zeros(), qt);
+    let s = trajectory::slacks(d, x, &Vector3::zeros(), qt, &c0);
+    s.thrust >= 0.0 && s.torque >= 0.0 && s.alpha >= 0.0
+}
+
+/// The prediction flights' starts (module docs): `PREDICTED_SAMPLES` states on the
+/// boundary of the set the trajectory margins accept (walls and spheres aside), every
+/// second one of the governed-flight stratum.
+pub fn predicted_starts(design: &Design) -> Vec<Start> {
     let d = free(design);
+    let mut rng = SplitMix64::new(SEED ^ 0x7472_616a);
+    (0..PREDICTED_SAMPLES)
+        .map(|n| {
+            let mut dir = Direction::draw(&mut rng);
+            if n % 2 == 1 {
+                // large position and velocity errors bound these boundary states, not
+                // the torque
+                dir = dir.governed();
+            }
+            let s = boundary(
+                |s| {
+                    let (x, qt) = state_at(&d, &dir, s);
+                    accepted(&d, &x, &qt)
+                },
+                4.0,
+            );
+            Start::at(&d, dir, s, Vector3::zeros())
+        })
+        .collect()
+}
+
+/// The worst excess of one true flight over its predictions (not yet times the safety
+/// factor): the flight from `start` (2 min(PREDICTED_SECONDS, horizon_s) long) against
+/// the predictions from its first sample and from the sample at a quarter of the span
+/// (the inner loop settled: states as a governed flight has them), each that the margins
+/// accept; at each sample t of a prediction's span, the true T and |tau| above the
+/// larger, the true alpha~ above the larger of the two grid points around t, the
+/// distance of p from the segment between them, and the terminal fraction below the
+/// checked grid point within half a sample of t.
+pub fn predicted_excess(design: &Design, start: &Start) -> Tightening {
+    excess(&free(design), start)
+}
+
+fn excess(d: &Design, start: &Start) -> Tightening {
     let p = &d.params;
     let h = p.erg.erg_step;
-    let mut rng = SplitMix64::new(SEED ^ 0x7472_616a);
-    let n_grid = trajectory::steps(&d);
+    let n_grid = trajectory::steps(d);
     let span = PREDICTED_SECONDS.min(p.erg.horizon_s);
     let samples = ((span / h).ceil() as usize).min(MAX_SAMPLES_PER_FLIGHT);
+    let qt = start.q_theta;
     let mut worst = Tightening::default();
-    let accepted = |x: &State, qt: &UnitQuaternion<f64>| {
-        let c0 = cascade_yaw(&p.vehicle, &p.gains, x, &Vector3::zeros(), qt);
-        let s = trajectory::slacks(&d, x, &Vector3::zeros(), qt, &c0);
-        s.thrust >= 0.0 && s.torque >= 0.0 && s.alpha >= 0.0
-    };
     // grid values of one prediction: (T, |tau|, q~_R, p, terminal fraction or NaN)
     let mut grid: Vec<(f64, f64, f64, Vector3<f64>, f64)> = Vec::with_capacity(n_grid + 1);
     // the true flight: (x, T, |tau|, alpha~) at every controller sample
     let mut truth: Vec<(State, f64, f64, f64)> = Vec::with_capacity(2 * samples + 1);
-    for n in 0..PREDICTED_SAMPLES {
-        let mut dir = Direction::draw(&mut rng);
-        if n % 2 == 1 {
-            // a governed flight's states: the attitude near q_C, the rates small (large
-            // position and velocity errors bound these boundary states, not the torque)
-            dir.angle *= 0.02;
-            dir.omega *= 0.02;
+    Flight::new(d, Vector3::zeros()).fly(&start.x, &qt, 2 * samples, |_, x, c| {
+        truth.push((*x, c.thrust, c.torque.norm(), error_angle_of(c.q_err.w)));
+    });
+    for frac in [0.0, 0.25] {
+        let i0 = (frac * samples as f64) as usize;
+        let x0 = truth[i0].0;
+        if !accepted(d, &x0, &qt) {
+            continue;
         }
-        let s = boundary(
-            |s| {
-                let (x, qt) = state_at(&d, &dir, s);
-                accepted(&x, &qt)
-            },
-            4.0,
-        );
-        let (x0, qt) = state_at(&d, &dir, s);
-        truth.clear();
-        Flight::new(&d, Vector3::zeros()).fly(&x0, &qt, 2 * samples, |_, x, c| {
-            truth.push((*x, c.thrust, c.torque.norm(), error_angle_of(c.q_err.w)));
+        let c0 = cascade_yaw(&p.vehicle, &p.gains, &x0, &Vector3::zeros(), &qt);
+        grid.clear();
+        trajectory::predict(d, &x0, &Vector3::zeros(), &qt, &c0, |k, xk, c| {
+            let frac = if k == n_grid || k % trajectory::EARLY_STOP_EVERY == 0 {
+                let (cc, l) = lyapunov::evaluate(d, xk, &Vector3::zeros(), &qt);
+                trajectory::terminal_fraction(d, &Vector3::zeros(), &cc, &l)
+            } else {
+                f64::NAN
+            };
+            grid.push((c.thrust, c.torque.norm(), c.q_err.w, xk.p, frac));
+            false
         });
-        // predictions from the boundary state and from states of its own flight (the
-        // inner loop settled: states as a governed flight has them)
-        for frac in [0.0, 0.25] {
-            let i0 = (frac * samples as f64) as usize;
-            let x0 = truth[i0].0;
-            if !accepted(&x0, &qt) {
-                continue;
-            }
-            let c0 = cascade_yaw(&p.vehicle, &p.gains, &x0, &Vector3::zeros(), &qt);
-            grid.clear();
-            trajectory::predict(&d, &x0, &Vector3::zeros(), &qt, &c0, |k, xk, c| {
-                let frac = if k == n_grid || k % trajectory::EARLY_STOP_EVERY == 0 {
-                    let (cc, l) = lyapunov::evaluate(&d, xk, &Vector3::zeros(), &qt);
-                    trajectory::terminal_fraction(&d, &Vector3::zeros(), &cc, &l)
-                } else {
-                    f64::NAN
-                };
-                grid.push((c.thrust, c.torque.norm(), c.q_err.w, xk.p, frac));
-                false
-            });
-            let last = grid.len() - 1;
-            for (i, (x, thrust, torque, alpha)) in truth[i0..=i0 + samples].iter().enumerate() {
-                let t = i as f64 * h;
-                let j = ((t / PREDICTION_STEP_S + 1e-9).floor() as usize).min(last);
-                let k = (j + 1).min(last);
-                let (a, b) = (&grid[j], &grid[k]);
-                worst.thrust = worst.thrust.max(thrust - a.0.max(b.0));
-                worst.torque = worst.torque.max(torque - a.1.max(b.1));
-                worst.alpha = worst.alpha.max(alpha - error_angle_of(a.2.min(b.2)));
-                worst.position = worst.position.max(segment_distance(&x.p, &a.3, &b.3));
-                // the terminal condition at the checked grid point nearest this sample
-                let near = ((t / PREDICTION_STEP_S + 0.5).floor() as usize).min(last);
-                if !grid[near].4.is_nan()
-                    && (near as f64 * PREDICTION_STEP_S - t).abs() < 0.5 * h + 1e-12
-                {
-                    let (cc, l) = lyapunov::evaluate(&d, x, &Vector3::zeros(), &qt);
-                    let f = trajectory::terminal_fraction(&d, &Vector3::zeros(), &cc, &l);
-                    worst.terminal = worst.terminal.max(grid[near].4 - f);
-                }
+        let last = grid.len() - 1;
+        for (i, (x, thrust, torque, alpha)) in truth[i0..=i0 + samples].iter().enumerate() {
+            let t = i as f64 * h;
+            let j = ((t / PREDICTION_STEP_S + 1e-9).floor() as usize).min(last);
+            let k = (j + 1).min(last);
+            let (a, b) = (&grid[j], &grid[k]);
+            worst.thrust = worst.thrust.max(thrust - a.0.max(b.0));
+            worst.torque = worst.torque.max(torque - a.1.max(b.1));
+            worst.alpha = worst.alpha.max(alpha - error_angle_of(a.2.min(b.2)));
+            worst.position = worst.position.max(segment_distance(&x.p, &a.3, &b.3));
+            // the terminal condition at the checked grid point nearest this sample
+            let near = ((t / PREDICTION_STEP_S + 0.5).floor() as usize).min(last);
+            if !grid[near].4.is_nan()
+                && (near as f64 * PREDICTION_STEP_S - t).abs() < 0.5 * h + 1e-12
+            {
+                let (cc, l) = lyapunov::evaluate(d, x, &Vector3::zeros(), &qt);
+                let f = trajectory::terminal_fraction(d, &Vector3::zeros(), &cc, &l);
+                worst.terminal = worst.terminal.max(grid[near].4 - f);
             }
         }
     }
-    // SAFETY_FACTOR times the worst excess, plus the rounding of the compared values
-    let (f, lim) = (SAFETY_FACTOR, &p.limits);
+    worst
+}
+
+/// The trajectory margins' tightening for this design (module docs) and the flights
+/// compared: SAFETY_FACTOR times the worst [`predicted_excess`] over
+/// [`predicted_starts`], plus the rounding of the compared values (1e-12 of each limit).
+pub fn predicted(design: &Design) -> (Tightening, f64) {
+    let d = free(design);
+    let mut worst = Tightening::default();
+    for start in predicted_starts(&d) {
+        let e = excess(&d, &start);
+        worst.thrust = worst.thrust.max(e.thrust);
+        worst.torque = worst.torque.max(e.torque);
+        worst.alpha = worst.alpha.max(e.alpha);
+        worst.position = worst.position.max(e.position);
+        worst.terminal = worst.terminal.max(e.terminal);
+    }
+    let (f, lim) = (SAFETY_FACTOR, &d.params.limits);
     let round = 1e-12;
     (
         Tightening {
@@ -309,8 +418,8 @@ pub fn predicted(design: &Design) -> (Tightening, f64) {
     )
 }
 
-/// Distance from x to the segment [a, b].
-fn segment_distance(x: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+/// Distance from x to the segment [a, b] (pub for its test).
+pub fn segment_distance(x: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
     let ab = b - a;
     let l2 = ab.norm_squared();
     let t = if l2 > 0.0 {
