@@ -32,6 +32,8 @@ use common::{held_loop_violation, DT};
 mod design_certificate;
 #[path = "safety_logic/design_certify.rs"]
 mod design_certify;
+#[path = "safety_logic/design_certify_flights.rs"]
+mod design_certify_flights;
 #[path = "safety_logic/design_lmi_robust_noise.rs"]
 mod design_lmi_robust_noise;
 #[path = "safety_logic/design_outer_inner.rs"]

@@ -17,7 +17,7 @@ use crate::erg::trajectory::{self, PREDICTION_STEP_S};
 use crate::model::{Command, Dynamics, State};
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
-use crate::params::Dsm;
+use crate::params::{Dsm, Params};
 use crate::rng::SplitMix64;
 use nalgebra::{Matrix2, UnitQuaternion, Vector2, Vector3};
 
@@ -430,6 +430,23 @@ pub fn segment_distance(x: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) ->
     (x - (a + t * ab)).norm()
 }
 
+/// Whether the noise reserve is applied: it must leave some of tau_max and
+/// Delta-alpha (beyond the attitude tightening) and a thrust above m g (beyond the
+/// thrust tightening and the robust margin's share), strictly (design::noise: a small
+/// remainder is a slow flight, not an unsafe one).
+pub fn noise_fits(
+    p: &Params,
+    alpha_tightening: f64,
+    thrust_tightening: f64,
+    robust_thrust: f64,
+    noise: &NoiseReserve,
+) -> bool {
+    noise.torque < p.limits.tau_max
+        && alpha_tightening + noise.alpha < p.limits.dalpha
+        && p.limits.t_max - thrust_tightening - robust_thrust - noise.thrust
+            > p.vehicle.m * p.vehicle.g
+}
+
 /// The certificate of a design whose thresholds are not yet tightened (called by
 /// [`super::Design::new`] between the paper's design and the tightening).
 pub fn certify(design: &Design) -> Certificate {
@@ -486,11 +503,13 @@ pub fn certify(design: &Design) -> Certificate {
     );
     let thrust_tightening = SAFETY_FACTOR * m * ct_q_ct * held_nominal.growth_t;
     let noise = NoiseReserve {
-        // the reserves must leave some of tau_max and Delta-alpha and a thrust above m g
-        // (design::noise: a small remainder is a slow flight, not an unsafe one)
-        applied: noise.torque < p.limits.tau_max
-            && alpha_tightening + noise.alpha < p.limits.dalpha
-            && p.limits.t_max - thrust_tightening - robust_thrust - noise.thrust > m * p.vehicle.g,
+        applied: noise_fits(
+            p,
+            alpha_tightening,
+            thrust_tightening,
+            robust_thrust,
+            &noise,
+        ),
         ..noise
     };
     let (mut tightening, predicted_samples) = match p.erg.dsm {

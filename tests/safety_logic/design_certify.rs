@@ -20,7 +20,7 @@ use uav_erg::rng::SplitMix64;
 /// The designs the tests share (Design::new flies the certificate: built once): the
 /// paper's (Lyapunov margins), its trajectory margins, its robust margin (d_max 0.5
 /// m/s^2), and the trajectory margins with sensing noise declared.
-fn designs() -> &'static [(&'static str, Design)] {
+pub fn designs() -> &'static [(&'static str, Design)] {
     static D: OnceLock<Vec<(&'static str, Design)>> = OnceLock::new();
     D.get_or_init(|| {
         let paper = Params::paper();
