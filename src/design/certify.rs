@@ -236,7 +236,6 @@ fn fly_held(d: &Design, start: &Start) -> Held {
     let samples = ((HELD_SECONDS / p.erg.erg_step).ceil() as usize).min(MAX_SAMPLES_PER_FLIGHT);
     let mut out = Held {
         samples: 1.0,
-        final_fraction: f64::INFINITY,
         thrust_min: f64::INFINITY,
         ..Held::default()
     };
@@ -328,7 +327,7 @@ pub fn predicted_starts(design: &Design) -> Vec<Start> {
 /// accept; at each sample t of a prediction's span, the true T and |tau| above the
 /// larger, the true alpha~ above the larger of the two grid points around t, the
 /// distance of p from the segment between them, and the terminal fraction below the
-/// checked grid point within half a sample of t.
+/// checked grid point t is nearest to, when t is the sample nearest that point.
 pub fn predicted_excess(design: &Design, start: &Start) -> Tightening {
     excess(&free(design), start)
 }
@@ -376,10 +375,11 @@ fn excess(d: &Design, start: &Start) -> Tightening {
             worst.torque = worst.torque.max(torque - a.1.max(b.1));
             worst.alpha = worst.alpha.max(alpha - error_angle_of(a.2.min(b.2)));
             worst.position = worst.position.max(segment_distance(&x.p, &a.3, &b.3));
-            // the terminal condition at the checked grid point nearest this sample
+            // the terminal condition at the checked grid point nearest this sample, when
+            // this is the sample nearest that grid point
             let near = ((t / PREDICTION_STEP_S + 0.5).floor() as usize).min(last);
             if !grid[near].4.is_nan()
-                && (near as f64 * PREDICTION_STEP_S - t).abs() < 0.5 * h + 1e-12
+                && ((near as f64 * PREDICTION_STEP_S / h + 0.5).floor() as usize) == i
             {
                 let (cc, l) = lyapunov::evaluate(d, x, &Vector3::zeros(), &qt);
                 let f = trajectory::terminal_fraction(d, &Vector3::zeros(), &cc, &l);

@@ -45,6 +45,54 @@ pub fn designs() -> &'static [(&'static str, Design)] {
     })
 }
 
+/// Designs whose certificate each rule acts on, built once: two slow inner loops (the
+/// held flights grow sqrt(V_W) and sqrt(V_T) and overshoot Delta-alpha: the first is
+/// verified at Gamma_dalpha / 4, the second at no scale down to 1/16), the paper's
+/// Lyapunov margins with sensing noise, and its robust margin (d_max 1 m/s^2, where the
+/// disturbed flights need less thrust than the nominal ones) with sensing noise, and the
+/// trajectory margins sampled at 2.5 ms (three RK4 sub-steps per controller sample).
+pub fn slow() -> &'static [(&'static str, Design)] {
+    static D: OnceLock<Vec<(&'static str, Design)>> = OnceLock::new();
+    D.get_or_init(|| {
+        let paper = Params::paper();
+        let with = |kp: f64, kd: f64, hp: f64, hd: f64, dalpha_deg: f64| {
+            let mut p = paper.clone();
+            p.gains.kp = kp;
+            p.gains.kd = kd;
+            p.gains.hp = hp;
+            p.gains.hd = hd;
+            p.limits.dalpha = dalpha_deg.to_radians();
+            p
+        };
+        let noisy = |mut p: Params| {
+            p.noise.sigma_p = 0.002;
+            p.noise.sigma_v = 0.002;
+            p.noise.sigma_attitude = 0.0005;
+            p.noise.sigma_omega = 0.0005;
+            p
+        };
+        let mut slow_step = paper.clone();
+        slow_step.erg.erg_step = 0.0025;
+        slow_step.erg.dsm = Dsm::Trajectory;
+        let mut robust = noisy(paper.clone());
+        robust.erg.disturbance_accel_max = 1.0;
+        [
+            ("slow inner loop", with(0.2, 2.3, 14.5, 4.1, 41.5)),
+            ("slower inner loop", with(0.3, 2.7, 12.4, 3.9, 44.2)),
+            ("noisy paper", noisy(paper.clone())),
+            ("noisy robust", robust),
+            ("trajectory at 2.5 ms", slow_step),
+        ]
+        .into_iter()
+        .map(|(n, p)| (n, Design::new(&p).unwrap_or_else(|e| panic!("{n}: {e}"))))
+        .collect()
+    })
+}
+
+pub fn all() -> impl Iterator<Item = &'static (&'static str, Design)> {
+    designs().iter().chain(slow())
+}
+
 fn sqrt_ct(m: &Matrix2<f64>, c: &Vector2<f64>) -> f64 {
     c.dot(&(m * c)).sqrt()
 }
@@ -58,7 +106,7 @@ fn sqrt_ct(m: &Matrix2<f64>, c: &Vector2<f64>) -> f64 {
 /// trajectory tightening exactly when it is applied.
 #[test]
 fn each_tightening_is_the_safety_factor_times_its_measured_excursion() {
-    for (name, d) in designs() {
+    for (name, d) in all() {
         let (p, c) = (&d.params, &d.certificate);
         let m = p.vehicle.m;
         let c_t = Vector2::new(p.gains.kp, p.gains.kd);

@@ -8,9 +8,8 @@
 //! inner loops below measure growths of V_W and V_T and an attitude overshoot, which
 //! the paper's design does not.
 
-use super::design_certify::designs;
+use super::design_certify::{all, designs, slow};
 use nalgebra::{Matrix2, UnitQuaternion, Vector2, Vector3};
-use std::sync::OnceLock;
 use uav_erg::control::{cascade_yaw, error_angle_of};
 use uav_erg::design::certificate::{
     Held, Tightening, HELD_SAMPLES, HELD_SECONDS, MAX_SAMPLES_PER_FLIGHT, PREDICTED_SAMPLES,
@@ -25,54 +24,6 @@ use uav_erg::erg::Governor;
 use uav_erg::model::{Command, IdealPlant, Plant, State};
 use uav_erg::params::{Dsm, Params};
 use uav_erg::rng::SplitMix64;
-
-/// Designs whose certificate each rule acts on, built once: two slow inner loops (the
-/// held flights grow sqrt(V_W) and sqrt(V_T) and overshoot Delta-alpha: the first is
-/// verified at Gamma_dalpha / 4, the second at no scale down to 1/16), the paper's
-/// Lyapunov margins with sensing noise, and its robust margin (d_max 1 m/s^2, where the
-/// disturbed flights need less thrust than the nominal ones) with sensing noise, and the
-/// trajectory margins sampled at 2.5 ms (three RK4 sub-steps per controller sample).
-fn slow() -> &'static [(&'static str, Design)] {
-    static D: OnceLock<Vec<(&'static str, Design)>> = OnceLock::new();
-    D.get_or_init(|| {
-        let paper = Params::paper();
-        let with = |kp: f64, kd: f64, hp: f64, hd: f64, dalpha_deg: f64| {
-            let mut p = paper.clone();
-            p.gains.kp = kp;
-            p.gains.kd = kd;
-            p.gains.hp = hp;
-            p.gains.hd = hd;
-            p.limits.dalpha = dalpha_deg.to_radians();
-            p
-        };
-        let noisy = |mut p: Params| {
-            p.noise.sigma_p = 0.002;
-            p.noise.sigma_v = 0.002;
-            p.noise.sigma_attitude = 0.0005;
-            p.noise.sigma_omega = 0.0005;
-            p
-        };
-        let mut slow_step = paper.clone();
-        slow_step.erg.erg_step = 0.0025;
-        slow_step.erg.dsm = Dsm::Trajectory;
-        let mut robust = noisy(paper.clone());
-        robust.erg.disturbance_accel_max = 1.0;
-        [
-            ("slow inner loop", with(0.2, 2.3, 14.5, 4.1, 41.5)),
-            ("slower inner loop", with(0.3, 2.7, 12.4, 3.9, 44.2)),
-            ("noisy paper", noisy(paper.clone())),
-            ("noisy robust", robust),
-            ("trajectory at 2.5 ms", slow_step),
-        ]
-        .into_iter()
-        .map(|(n, p)| (n, Design::new(&p).unwrap_or_else(|e| panic!("{n}: {e}"))))
-        .collect()
-    })
-}
-
-fn all() -> impl Iterator<Item = &'static (&'static str, Design)> {
-    designs().iter().chain(slow())
-}
 
 /// certify's design without walls, spheres and trajectory tightening.
 fn free(d: &Design) -> Design {
@@ -498,7 +449,7 @@ fn segment_distance_is_the_distance_to_the_segment() {
 /// with the grid segment [t_j, t_j+1) holding t (past the grid, its last point): thrust and torque above the larger
 /// end, the attitude error above the larger end's, the distance of p to the segment;
 /// each checked grid point (every EARLY_STOP_EVERY-th and the last) against the true
-/// samples within half a controller sample of it: its terminal fraction less theirs.
+/// sample within half a controller sample of it: its terminal fraction less that one's.
 fn remeasured_excess(d: &Design, st: &Start) -> Tightening {
     let f = free(d);
     let p = &f.params;
@@ -571,6 +522,7 @@ fn remeasured_excess(d: &Design, st: &Start) -> Tightening {
             }
             let tk = *k as f64 * PREDICTION_STEP_S;
             let predicted = fraction(xk);
+            // the sample nearest the grid point (within half a sample of it)
             for i in 0..=samples {
                 if (i as f64 * h - tk).abs() < 0.5 * h {
                     worst.terminal = worst.terminal.max(predicted - fraction(&xs[i0 + i]));
@@ -705,6 +657,7 @@ fn the_certificate_combines_the_flights_by_its_rules() {
         let c_t = Vector2::new(p.gains.kp, p.gains.kd);
         let ct_pinv_ct = c_t.dot(&(d.p_t.try_inverse().unwrap() * c_t));
         let n = noise::reserve(p, &d.p_w, d.cw_pinv_cw, &d.p_t, ct_pinv_ct, thrust_min);
+        // 1e-12: c^T P_T^-1 c is 1 to the LMI solver's tolerance (1 - 1e-10 here)
         let cn = &c.noise;
         for (what, x, y) in [
             (
@@ -718,7 +671,7 @@ fn the_certificate_combines_the_flights_by_its_rules() {
             ("position", cn.position, n.position),
         ] {
             assert!(
-                close(x, y, 1e-9),
+                close(x, y, 1e-12),
                 "{name}: the noise reserve's {what} {x} != {y}"
             );
         }
