@@ -91,8 +91,9 @@ fn walls_and_spheres_weaves_through_without_violations() {
 
 /// Every solve's plan on the three compared scenarios keeps its predicted positions
 /// on the admissible side of every wall and outside every sphere with the margin delta
-/// (up to the solve's slack, itself below 1 mm), ends at an admissible steady state and
-/// respects its slope bound.
+/// (up to the solve's slack, itself below the certificate's position tightening: the
+/// cascade's excursion from the plan's model (43)), ends at an admissible steady state
+/// and respects its slope bound.
 #[test]
 fn every_plan_respects_its_constraints_on_the_compared_scenarios() {
     for (name, r) in [
@@ -118,7 +119,16 @@ fn check_plans(s: &Scenario) {
         let out = gov.step(&x, &s.reference_at(k as f64 * 1e-3)).unwrap();
         if out.solved {
             let slack = gov.last.expect("solve statistics").slack;
-            assert!(slack < 1e-3, "{}: slack {slack}", s.name);
+            // the plan's model is the outer loop (43); the true cascade's excursion from
+            // it is what the certificate's position tightening bounds (walls and spheres
+            // here are the tightened ones), so a plan may start that far inside its
+            // margin, never further
+            let bound = design.certificate.position_tightening;
+            assert!(
+                slack < bound,
+                "{}: slack {slack} beyond the position tightening {bound}",
+                s.name
+            );
             for q in &gov.predicted()[1..] {
                 for w in &p.walls {
                     assert!(

@@ -17,7 +17,10 @@
 //!   are Lyapunov matrices of the inclusion (43), which drops the gravity term
 //!   g (I - R~) e3 and the skew part of R~ of the cascade (B.1) (erratum E11). From
 //!   states sampled on the boundary of the Lyapunov margins' safe set (every margin of
-//!   eq. 33-45 zero or positive, the largest such scale), the true closed loop (the
+//!   eq. 33-45 zero or positive, the largest such scale; half of them with the attitude
+//!   near q_C and small rates, a quarter with the outer error near zero and the inner
+//!   loop on its boundary, where sqrt(V_W) and sqrt(V_T) grow the most, a quarter in
+//!   random directions), the true closed loop (the
 //!   ideal plant, RK4, the cascade held over erg_step, w held) is flown and the growth
 //!   of sqrt(V_W) and sqrt(V_T) beyond their initial value measured. Walls and spheres
 //!   are tightened by that growth in metres, T_max by it in newtons (times

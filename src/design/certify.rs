@@ -62,6 +62,18 @@ impl Direction {
         self.omega *= 0.02;
         self
     }
+
+    /// The settled-outer-loop stratum (a quarter of the held flights' starts): the
+    /// position and velocity errors near zero, the attitude and rates as drawn, so the
+    /// state lies on the inner loop's boundary. The inner loop's push from there bounds
+    /// how far sqrt(V_W) and sqrt(V_T) grow from any start (they are norms and the level
+    /// sets of (43) are invariant), and one scale along random directions rarely lands
+    /// there (docs/guarantees.md, "The held flights' sample").
+    fn settled_outer(mut self) -> Direction {
+        self.e *= 0.02;
+        self.v *= 0.02;
+        self
+    }
 }
 
 /// The state at scale s along a direction, w = 0: e = s E d_e, v = s V d_v, the
@@ -198,7 +210,8 @@ fn lyapunov_inside(d: &Design, x: &State, q_theta: &UnitQuaternion<f64>) -> bool
 
 /// The held-reference flights' starts (module docs): `HELD_SAMPLES` states on the
 /// boundary of the Lyapunov margins' safe set (walls and spheres aside), every second
-/// one of the governed-flight stratum, each with a constant disturbance of norm
+/// one of the governed-flight stratum, a quarter (n = 2 mod 4) of the settled-outer-loop
+/// stratum, each with a constant disturbance of norm
 /// `d_norm` in a random direction (0: nominal).
 pub fn held_starts(design: &Design, d_norm: f64) -> Vec<Start> {
     let d = free(design);
@@ -208,6 +221,8 @@ pub fn held_starts(design: &Design, d_norm: f64) -> Vec<Start> {
             let mut dir = Direction::draw(&mut rng);
             if n % 2 == 1 {
                 dir = dir.governed();
+            } else if n % 4 == 2 {
+                dir = dir.settled_outer();
             }
             let dist = d_norm * Vector3::from(rng.unit3());
             let s = boundary(

@@ -213,19 +213,12 @@ fn each_tightening_is_the_safety_factor_times_its_measured_excursion() {
 /// ratios, and the certificate is attained: each of its maxima is at most
 /// SAFETY_FACTOR times what this sample reaches.
 ///
-/// **Ignored: it fails, and shows a gap in the certificate** (docs/guarantees.md, "Open:
-/// the held flights' sample"). certify::held draws its 32 states by one scale along
-/// random directions, which rarely puts the outer error near zero with the inner loop on
-/// its boundary, where the growth of the P-norms is largest (the norms are norms and
-/// the level sets of (43) invariant, so the inner loop's push from a zero outer error
-/// bounds it). The paper's certificate measures no growth (walls and T_max are not
-/// tightened); this sample grows sqrt(V_W) by 0.035 and sqrt(V_T) by 0.068. A stratum
-/// with e and v scaled by 0.02 in certify::held measures 0.035 / 0.068 and makes this
-/// test pass, and changes every design (the paper flight 34.211 -> 34.273 s; paper_wind
-/// stops short of r* within its 60 s; the MPC plans' slack test): the next change.
-/// Run it with `cargo test --release -p uav-erg --test safety_logic -- --ignored`.
+/// It found a gap (docs/guarantees.md, "The held flights' sample"): certify::held drew
+/// its 32 states by one scale along random directions, which rarely puts the outer
+/// error near zero with the inner loop on its boundary, where the growth of the P-norms
+/// is largest; the paper's certificate measured no growth while this sample grows
+/// sqrt(V_W) by 0.035 and sqrt(V_T) by 0.068. certify::held now has that stratum.
 #[test]
-#[ignore = "fails: the held flights under-sample the outer-error-near-zero corner (docs/guarantees.md)"]
 fn the_held_measurements_cover_an_independent_sample_within_the_safety_factor() {
     let d0 = &designs()[0].1;
     let mut d = d0.clone();

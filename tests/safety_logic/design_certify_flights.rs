@@ -245,13 +245,25 @@ fn the_flights_start_on_their_safe_sets_boundary_in_two_strata() {
             2.0,
             &lyapunov_inside,
         );
-        for st in certify::held_starts(d, 0.0) {
+        let held = certify::held_starts(d, 0.0);
+        for st in &held {
             assert_eq!(
                 st.disturbance,
                 Vector3::zeros(),
                 "{name}: the nominal flights"
             );
         }
+        let settled = held
+            .iter()
+            .filter(|s| {
+                let dir = &s.direction;
+                dir.e.norm() <= 0.02 && dir.v.norm() <= 0.02 && !governed(dir)
+            })
+            .count();
+        assert!(
+            settled >= HELD_SAMPLES / 4,
+            "{name}: {settled} of {HELD_SAMPLES} held starts with the outer loop settled"
+        );
         if d.params.erg.dsm == Dsm::Trajectory {
             check(
                 name,
