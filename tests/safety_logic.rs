@@ -1382,17 +1382,14 @@ mod lyapunov_margins {
     /// V_Out) / dgamma_out). States are built with V_Out within 2 dgamma_out of
     /// Gamma_dalpha and phi_In within 2 dgamma_in of Delta-alpha (the position error
     /// scaled and the attitude turned by bisection), on the paper's design with
-    /// tau_max = 100 N m, Delta-alpha = 25 deg, no walls or spheres and kappa_tau =
-    /// kappa_T = 1e6, so that the attitude margins are the smallest (the paper's own
-    /// tau_max makes the torque margin 0 long before phi_In nears Delta-alpha; at its 35
-    /// deg, T_max less the certificate's thrust tightening leaves Gamma_T below the V_T of
-    /// states with V_Out near Gamma_dalpha), and dgamma_out = 2.5. Half the samples
+    /// tau_max = 100 N m, no walls or spheres and kappa_tau = kappa_T = 1e6, so that the
+    /// attitude margins are the smallest (the paper's own tau_max makes the torque margin
+    /// 0 long before phi_In nears Delta-alpha), and dgamma_out = 2.5. Half the samples
     /// lie inside each layer, where the factor is below 1.
     #[test]
     fn the_attitude_margins_shrink_inside_their_e4_boundary_layers() {
         let mut p = Params::paper();
         p.limits.tau_max = 100.0;
-        p.limits.dalpha = 25f64.to_radians();
         p.walls.clear();
         p.spheres.clear();
         p.erg.kappa_tau = 1e6;

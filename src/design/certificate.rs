@@ -17,10 +17,10 @@
 //!   are Lyapunov matrices of the inclusion (43), which drops the gravity term
 //!   g (I - R~) e3 and the skew part of R~ of the cascade (B.1) (erratum E11). From
 //!   states sampled on the boundary of the Lyapunov margins' safe set (every margin of
-//!   eq. 33-45 zero or positive, the largest such scale; half of them with the attitude
-//!   near q_C and small rates, a quarter with the outer error near zero and the inner
-//!   loop on its boundary, where sqrt(V_W) and sqrt(V_T) grow the most, a quarter in
-//!   random directions), the true closed loop (the
+//!   eq. 33-45 zero or positive, the largest such scale; 16 with the attitude near q_C
+//!   and small rates, 16 in random directions, 16 with the outer error near zero and the
+//!   inner loop on its boundary, where sqrt(V_W) and sqrt(V_T) grow the most), the true
+//!   closed loop (the
 //!   ideal plant, RK4, the cascade held over erg_step, w held) is flown and the growth
 //!   of sqrt(V_W) and sqrt(V_T) beyond their initial value measured. Walls and spheres
 //!   are tightened by that growth in metres, T_max by it in newtons (times
@@ -50,8 +50,13 @@ use serde::Serialize;
 
 /// Seed of every sample drawn here.
 pub const SEED: u64 = 0x5eed_0018;
-/// Initial states sampled on the Lyapunov safe set's boundary.
-pub const HELD_SAMPLES: usize = 32;
+/// Initial states sampled on the Lyapunov safe set's boundary: the first
+/// `HELD_SAMPLES_DRAWN` alternate the governed-flight stratum and random directions, the
+/// rest are of the settled-outer-loop stratum (`design::certify::held_starts`).
+pub const HELD_SAMPLES: usize = 48;
+/// Of [`HELD_SAMPLES`], those drawn in the two strata of the first certificates (the
+/// settled-outer-loop stratum follows them, so they are the same states as before it).
+pub const HELD_SAMPLES_DRAWN: usize = 32;
 /// Initial states sampled on the boundary of the set the prediction accepts.
 pub const PREDICTED_SAMPLES: usize = 16;
 /// How long each held-reference flight lasts \[s\].

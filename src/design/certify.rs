@@ -6,8 +6,8 @@
 //! the certificate's data, constants and guarantee table sit below it.
 
 use super::certificate::{
-    zoh_radius, Certificate, Held, Tightening, HELD_SAMPLES, HELD_SECONDS, MAX_SAMPLES_PER_FLIGHT,
-    PREDICTED_SAMPLES, PREDICTED_SECONDS, SAFETY_FACTOR, SEED,
+    zoh_radius, Certificate, Held, Tightening, HELD_SAMPLES, HELD_SAMPLES_DRAWN, HELD_SECONDS,
+    MAX_SAMPLES_PER_FLIGHT, PREDICTED_SAMPLES, PREDICTED_SECONDS, SAFETY_FACTOR, SEED,
 };
 use super::noise::NoiseReserve;
 use super::Design;
@@ -63,7 +63,7 @@ impl Direction {
         self
     }
 
-    /// The settled-outer-loop stratum (a quarter of the held flights' starts): the
+    /// The settled-outer-loop stratum (the last third of the held flights' starts): the
     /// position and velocity errors near zero, the attitude and rates as drawn, so the
     /// state lies on the inner loop's boundary. The inner loop's push from there bounds
     /// how far sqrt(V_W) and sqrt(V_T) grow from any start (they are norms and the level
@@ -209,9 +209,9 @@ fn lyapunov_inside(d: &Design, x: &State, q_theta: &UnitQuaternion<f64>) -> bool
 }
 
 /// The held-reference flights' starts (module docs): `HELD_SAMPLES` states on the
-/// boundary of the Lyapunov margins' safe set (walls and spheres aside), every second
-/// one of the governed-flight stratum, a quarter (n = 2 mod 4) of the settled-outer-loop
-/// stratum, each with a constant disturbance of norm
+/// boundary of the Lyapunov margins' safe set (walls and spheres aside): of the first
+/// `HELD_SAMPLES_DRAWN`, every second one of the governed-flight stratum, the others in
+/// random directions; the rest of the settled-outer-loop stratum; each with a constant disturbance of norm
 /// `d_norm` in a random direction (0: nominal).
 pub fn held_starts(design: &Design, d_norm: f64) -> Vec<Start> {
     let d = free(design);
@@ -219,10 +219,10 @@ pub fn held_starts(design: &Design, d_norm: f64) -> Vec<Start> {
     (0..HELD_SAMPLES)
         .map(|n| {
             let mut dir = Direction::draw(&mut rng);
-            if n % 2 == 1 {
-                dir = dir.governed();
-            } else if n % 4 == 2 {
+            if n >= HELD_SAMPLES_DRAWN {
                 dir = dir.settled_outer();
+            } else if n % 2 == 1 {
+                dir = dir.governed();
             }
             let dist = d_norm * Vector3::from(rng.unit3());
             let s = boundary(

@@ -12,8 +12,8 @@ use super::design_certify::{all, designs, slow};
 use nalgebra::{Matrix2, UnitQuaternion, Vector2, Vector3};
 use uav_erg::control::{cascade_yaw, error_angle_of};
 use uav_erg::design::certificate::{
-    Held, Tightening, HELD_SAMPLES, HELD_SECONDS, MAX_SAMPLES_PER_FLIGHT, PREDICTED_SAMPLES,
-    PREDICTED_SECONDS, SAFETY_FACTOR,
+    Held, Tightening, HELD_SAMPLES, HELD_SAMPLES_DRAWN, HELD_SECONDS, MAX_SAMPLES_PER_FLIGHT,
+    PREDICTED_SAMPLES, PREDICTED_SECONDS, SAFETY_FACTOR,
 };
 use uav_erg::design::certify::{self, Direction, Start};
 use uav_erg::design::noise::{self, NoiseReserve};
@@ -140,10 +140,13 @@ fn state_at_scales_each_error_to_its_limit() {
 /// the scale is s_max; each start is `state_at` its direction and scale; the directions
 /// are draws from the unit balls with yaws over (-pi, pi); a half of them in the
 /// governed-flight stratum (the attitude within 2% of Delta-alpha of q_C, the rates
-/// within 2% of Omega), the other half reaching far beyond it; the disturbances of the
-/// requested norm in spread directions.
+/// within 2% of Omega) and the other half reaching far beyond it, of the prediction
+/// flights' starts and of the held flights' first HELD_SAMPLES_DRAWN; the held flights'
+/// others with the outer error within 2% of E and V (the settled outer loop, where the
+/// P-norms grow the most) and the attitude as drawn; the disturbances of the requested
+/// norm in spread directions.
 #[test]
-fn the_flights_start_on_their_safe_sets_boundary_in_two_strata() {
+fn the_flights_start_on_their_safe_sets_boundary_in_their_strata() {
     let governed = |dir: &Direction| dir.angle <= 0.02 && dir.omega.norm() <= 0.02;
     let check = |name: &str,
                  d: &Design,
@@ -201,10 +204,14 @@ fn the_flights_start_on_their_safe_sets_boundary_in_two_strata() {
                 );
             }
         }
-        let g = starts.iter().filter(|s| governed(&s.direction)).count();
+        let drawn = n.min(HELD_SAMPLES_DRAWN);
+        let g = starts[..drawn]
+            .iter()
+            .filter(|s| governed(&s.direction))
+            .count();
         assert!(
-            g >= n / 2,
-            "{name}: {g} of {n} starts in the governed stratum"
+            g >= drawn / 2,
+            "{name}: {g} of {drawn} starts in the governed stratum"
         );
         let wide = starts.iter().filter(|s| s.direction.angle > 0.2).count();
         assert!(
@@ -261,7 +268,7 @@ fn the_flights_start_on_their_safe_sets_boundary_in_two_strata() {
             })
             .count();
         assert!(
-            settled >= HELD_SAMPLES / 4,
+            settled >= HELD_SAMPLES - HELD_SAMPLES_DRAWN,
             "{name}: {settled} of {HELD_SAMPLES} held starts with the outer loop settled"
         );
         if d.params.erg.dsm == Dsm::Trajectory {
