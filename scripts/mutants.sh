@@ -72,6 +72,7 @@ CI_FILES=(
   src/design/inner.rs
   src/design/outer.rs
   src/design/certificate.rs
+  src/design/certify.rs
   src/design/noise.rs
   src/control.rs
 )
