@@ -88,6 +88,13 @@ def design_log(params):
     return "\n".join(m[3] for m in log.messages)
 
 
+def tightening(params):
+    """How far the design moves the walls and grows the spheres [m] (logDesign): the
+    certificate's sampled excursion of the cascade, the noise reserve, the robust bound."""
+    log = design_log(params)
+    return float(re.search(r"walls moved and spheres grown by ([0-9.eE+-]+) m", log).group(1))
+
+
 def window(rows, t_end):
     return rows[cl.col(rows, "t") <= t_end + 1e-9]
 
@@ -298,10 +305,12 @@ NEAR_WALL = {"n_spheres": 0, "wall1_c_x": 0.0, "wall1_c_y": -1.0, "wall1_c_z": 0
 
 def check_delta():
     # r = (0, 80, 0) beyond the wall y <= 3: w rests where the wall's repulsion balances
-    # the attraction, delta from the wall (eq. 50)
+    # the attraction, delta from the wall as the design tightened it (eq. 50)
+    t = tightening(NEAR_WALL)
+    assert 0.0 < t < 0.2, t
     for delta in (1.0, 2.0):
         rows = fly(10.0, controller_params={**NEAR_WALL, "delta": delta})
-        assert cl.col(rows, "w_y")[-1] == pytest.approx(3.0 - delta, abs=0.01)
+        assert cl.col(rows, "w_y")[-1] == pytest.approx(3.0 - t - delta, abs=0.01)
         assert cl.col(rows, "p_y").max() < 3.0
 
 
@@ -381,13 +390,15 @@ def sphere_params(k, **change):
 
 
 def distance(p, kind, k):
+    """START's distance to the k-th wall or sphere as the design tightened it."""
     walls, spheres = cl.geometry(p, DEFAULTS)
     x = np.array([START["p_x"], START["p_y"], START["p_z"]])
+    t = tightening(p)
     if kind == "wall":
         c, d = walls[k - 1]
-        return c @ x + d
+        return c @ x + d - t
     c0, r = spheres[k - 1]
-    return np.linalg.norm(x - c0) - r
+    return np.linalg.norm(x - c0) - r - t
 
 
 def check_slot(kind, k, comp):
@@ -397,7 +408,8 @@ def check_slot(kind, k, comp):
     a, b = first(a_p, init=START)[0], first(b_p, init=START)[0]
     code = (10 if kind == "wall" else 20) + k
     assert a["active_constraint"] == b["active_constraint"] == code
-    # Gamma_W = (c^T w + d)^2 / (c_W^T P_W^-1 c_W), Gamma_obs = (|w - p0| - R)^2 / ... and V_W = 0
+    # Gamma_W = (c^T w + d - t)^2 / (c_W^T P_W^-1 c_W), Gamma_obs = (|w - p0| - R - t)^2 / ...
+    # (t: the design's tightening) and V_W = 0
     ratio = (distance(b_p, kind, k) / distance(a_p, kind, k)) ** 2
     assert ratio != pytest.approx(1.0)
     assert b["delta_w"] / a["delta_w"] == pytest.approx(ratio, rel=1e-9)
@@ -463,8 +475,10 @@ def check_disturbance_accel_max():
     log = design_log({**NEAR_WALL, "disturbance_accel_max": 0.5})
     b = float(re.search(r"tightened by b \[m\]: value = ([0-9.eE+-]+)", log).group(1))
     assert 0.0 < b < 2.0, b
+    t = tightening({**NEAR_WALL, "disturbance_accel_max": 0.5})
+    assert b < t < b + 0.2, (b, t)  # b and the certificate's sampled excursion
     rows = fly(10.0, controller_params={**NEAR_WALL, "disturbance_accel_max": 0.5})
-    assert cl.col(rows, "w_y")[-1] == pytest.approx(3.0 - b - DEFAULTS["delta"], abs=0.01)
+    assert cl.col(rows, "w_y")[-1] == pytest.approx(3.0 - t - DEFAULTS["delta"], abs=0.01)
 
 
 #: the ERG tuning of scenarios/paper_trajectory.toml, with the trajectory margins on

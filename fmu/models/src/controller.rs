@@ -599,6 +599,17 @@ fn log_design(d: &Design, log: &Logger) {
                 d.params.erg.erg_step,
                 d.chi_table.len()
             ),
+            {
+                // as Design::tightened applies it to the walls and spheres in force
+                let c = &d.certificate;
+                let (excursion, noise) = (c.position_tightening, c.noise.in_force().position);
+                let bound = d.robust.map_or(0.0, |r| r.bound);
+                format!(
+                    "offline design: walls moved and spheres grown by {:.9e} m (the cascade's sampled excursion {excursion:.6e} m, the sensing noise's reserve {noise:.6e} m, the robust margin's bound {bound:.6e} m); T_max reduced by {:.6e} N for the excursion",
+                    excursion + noise + bound,
+                    c.thrust_tightening
+                )
+            },
         ];
         for l in &lines {
             log.debug(DESIGN, l);
