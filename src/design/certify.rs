@@ -211,8 +211,8 @@ fn lyapunov_inside(d: &Design, x: &State, q_theta: &UnitQuaternion<f64>) -> bool
 /// The held-reference flights' starts (module docs): `HELD_SAMPLES` states on the
 /// boundary of the Lyapunov margins' safe set (walls and spheres aside): of the first
 /// `HELD_SAMPLES_DRAWN`, every second one of the governed-flight stratum, the others in
-/// random directions; the rest of the settled-outer-loop stratum; each with a constant disturbance of norm
-/// `d_norm` in a random direction (0: nominal).
+/// random directions; the rest of the settled-outer-loop stratum; each with a constant
+/// disturbance of norm `d_norm` in a random direction (0: nominal).
 pub fn held_starts(design: &Design, d_norm: f64) -> Vec<Start> {
     let d = free(design);
     let mut rng = SplitMix64::new(SEED ^ d_norm.to_bits());
