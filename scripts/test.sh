@@ -17,7 +17,7 @@ cargo test --workspace --release
 section "no_std core: a design blob from the CLI flown without std (nostd-check), bare-metal build"
 cargo build --release -p uav-erg --no-default-features
 cargo clippy --release -p uav-erg --no-default-features -- -D warnings
-cargo run --release -q --bin uav-erg -- design scenarios/paper.toml --emit bin --out target/paper.design.bin
+cargo run --release -q --bin uav-erg -- design scenarios/paper.toml --plant ideal --emit bin --out target/paper.design.bin
 UAV_ERG_DESIGN_BLOB="$PWD/target/paper.design.bin" CARGO_TARGET_DIR=target/nostd \
   cargo test --release --manifest-path nostd-check/Cargo.toml
 CARGO_TARGET_DIR=target/nostd cargo clippy --release --manifest-path nostd-check/Cargo.toml --all-targets -- -D warnings

@@ -436,6 +436,13 @@ pub struct Params {
     /// The sensing noise the margins reserve for (zero by default).
     #[serde(default)]
     pub noise: MeasurementNoise,
+    /// The vehicle's rotors, when it declares them (a scenario's `[rotors]`, a flight on
+    /// the quadrotor plant, the FMU's rotor parameters): the certificate is then measured
+    /// on the ideal body and on this rotor model (motor lag, allocation and saturation,
+    /// rotor and parasitic drag: `rotors::body`), and T_max is capped at what the rotors
+    /// produce with tau_max (`rotors::capacity`). None: the ideal rigid body of eq. 2.
+    #[serde(default)]
+    pub rotors: Option<crate::rotors::RotorsSpec>,
 }
 
 impl Vehicle {
@@ -586,6 +593,7 @@ impl Params {
                 radius: 8.0,
             }],
             noise: MeasurementNoise::default(),
+            rotors: None,
         }
     }
 
@@ -732,6 +740,10 @@ impl Params {
             if !(x.is_finite() && x >= 0.0) {
                 return Err(ParamError::invalid(name, x, "must be finite and >= 0"));
             }
+        }
+        if let Some(r) = &p.rotors {
+            r.check()?;
+            crate::rotors::Rotors::from_spec(r)?.hover_speed(p.vehicle.m, p.vehicle.g)?;
         }
         if n.sigma_attitude > 30f64.to_radians() {
             return Err(ParamError::invalid(

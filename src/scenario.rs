@@ -344,7 +344,9 @@ impl Scenario {
         Ok(())
     }
 
-    /// The parameters handed to the design: constraints inflated by the shape's bounding radius.
+    /// The parameters handed to the design for the ideal rigid body (no rotors: see
+    /// [`Scenario::params_with_rotors`]): constraints inflated by the shape's bounding
+    /// radius.
     pub fn params(&self) -> Params {
         let rad = self.vehicle.shape.bounding_radius();
         Params {
@@ -388,7 +390,33 @@ impl Scenario {
                 sigma_attitude: self.sensing.sigma_attitude_deg.to_radians(),
                 sigma_omega: self.sensing.sigma_omega,
             },
+            // the ideal rigid body: the rotors are declared by params_with_rotors
+            rotors: None,
         }
+    }
+
+    /// [`Scenario::params`] for the motor-level vehicle: the rotors it flies
+    /// ([`Scenario::rotors_flown`]) declared to the design (`Params::rotors`), whose
+    /// certificate is then measured on that rotor model and whose T_max is capped at
+    /// what the rotors produce (the quadrotor plant, `uav-erg design` of a scenario with
+    /// `[rotors]`, the FMU told of its rotors).
+    pub fn params_with_rotors(&self) -> Params {
+        Params {
+            rotors: Some(self.rotors_flown()),
+            ..self.params()
+        }
+    }
+
+    /// The rotors a motor-level flight of this scenario flies: its `[rotors]`, or
+    /// `scenarios/paper.toml`'s when it has none (every shipped scenario flies the
+    /// paper's vehicle). A flight on the quadrotor plant declares them to the design
+    /// (`Params::rotors`), so no row about them vanishes for a missing section.
+    pub fn rotors_flown(&self) -> crate::rotors::RotorsSpec {
+        self.rotors.unwrap_or_else(|| {
+            Scenario::paper()
+                .rotors
+                .expect("scenarios/paper.toml has a [rotors] section")
+        })
     }
 
     /// The walls and spheres as given (not inflated), normals normalized.

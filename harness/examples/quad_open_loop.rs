@@ -44,7 +44,7 @@ fn run() -> Result<String, String> {
             "{schedule}: at least two rows with increasing t expected"
         ));
     }
-    let rotors = Rotors::from_spec(&Rotors::spec_of(&s)).map_err(|e| e.to_string())?;
+    let rotors = Rotors::from_spec(&s.rotors_flown()).map_err(|e| e.to_string())?;
     let mut quad = QuadrotorPlant::free(
         &s.params().vehicle,
         rotors,

@@ -150,6 +150,12 @@ pub struct DesignArgs {
     /// Refuse (exit 2) a design whose guarantee table has a row not covered.
     #[arg(long)]
     pub strict: bool,
+    /// The plant the design is for (the plant flown is the plant certified): `quadrotor`
+    /// declares the rotors (the certificate flies the rotor model, T_max is capped at
+    /// what they produce), `ideal` and `rapier` the rigid body. Default: `quadrotor` when
+    /// the scenario has `[rotors]`, else `ideal`.
+    #[arg(long, value_enum)]
+    pub plant: Option<PlantKind>,
 }
 
 /// The carriers of `design --emit`.
@@ -481,7 +487,13 @@ fn strict_check(rep: &report::DesignReport) -> Result<(), HarnessError> {
 }
 
 fn design(a: &DesignArgs) -> Result<(), HarnessError> {
-    let rep = report::DesignReport::new(load(&a.scenario)?)?;
+    let scenario = load(&a.scenario)?;
+    let plant = a.plant.unwrap_or(if scenario.rotors.is_some() {
+        PlantKind::Quadrotor
+    } else {
+        PlantKind::Ideal
+    });
+    let rep = report::DesignReport::for_plant(scenario, plant)?;
     if a.strict {
         strict_check(&rep)?;
     }
@@ -518,7 +530,7 @@ fn fly(a: &FlyArgs) -> Result<(), HarnessError> {
     if a.rerun.is_some() {
         rerun_available("--rerun")?;
     }
-    let scenario = load(&a.scenario)?;
+    let scenario = crate::plant::as_flown(&load(&a.scenario)?, a.plant).into_owned();
     let out = a.out.clone().unwrap_or_else(|| {
         PathBuf::from("out").join(format!(
             "{}-{}{}",
@@ -534,7 +546,7 @@ fn fly(a: &FlyArgs) -> Result<(), HarnessError> {
         progress: true,
     };
     if a.strict {
-        strict_check(&report::DesignReport::new(scenario.clone())?)?;
+        strict_check(&report::DesignReport::for_plant(scenario.clone(), a.plant)?)?;
     }
     let flight = fly_scenario(&scenario, &opts)?;
     std::fs::create_dir_all(&out).map_err(HarnessError::io(&out))?;

@@ -310,7 +310,7 @@ impl<'a, N: Navigator + AccelEstimate> Tolerant<'a, N> {
             link,
             spec,
             config: {
-                let mut c = HealthConfig::for_rotors(&Rotors::spec_of(scenario));
+                let mut c = HealthConfig::for_rotors(&scenario.rotors_flown());
                 if let Some(m) = spec.health_memory_s {
                     c.memory_s = m;
                 }
@@ -582,7 +582,7 @@ impl<N: Navigator + AccelEstimate> Tolerant<'_, N> {
 
 /// The allocation the controller's mixer uses (nominal rotors).
 pub fn controller_allocator(scenario: &Scenario) -> Result<Allocator, HarnessError> {
-    let rotors = Rotors::from_spec(&Rotors::spec_of(scenario))?;
+    let rotors = Rotors::from_spec(&scenario.rotors_flown())?;
     Ok(crate::quad::mixer::Mixer::new(&rotors)?.allocator)
 }
 
@@ -671,7 +671,7 @@ pub fn crossover_and_margin_pid(
 pub fn guarantee_rows(s: &Scenario, rows: &mut Vec<Guarantee>) {
     let ft = &s.fault_tolerance;
     if let Some(i) = ft.integral {
-        let spec = Rotors::spec_of(s);
+        let spec = s.rotors_flown();
         let p = s.params();
         let delay = 0.5 * p.erg.erg_step + crate::quad::analysis::sensing_delay_s(s);
         let (mut worst, mut cost) = (f64::INFINITY, 0.0f64);

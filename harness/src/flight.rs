@@ -96,21 +96,32 @@ impl Progress {
     }
 }
 
-/// Design and fly `scenario`: the design from `scenario.params()`, the chosen plant
+/// Design and fly `scenario`: the design from [`crate::plant::params_for`], the chosen plant
 /// starting at the scenario's initial state, parry geometry, `uav_erg::sim::fly`.
 pub fn fly_scenario(scenario: &Scenario, opts: &FlyOptions) -> Result<Flight, HarnessError> {
-    fly_designed(scenario, Design::new(&scenario.params())?, opts)
+    let scenario = crate::plant::as_flown(scenario, opts.plant);
+    let params = crate::plant::params_for(&scenario, opts.plant);
+    fly_designed(&scenario, Design::new(&params)?, opts)
 }
 
 /// [`fly_scenario`] with the design already made (and possibly altered, e.g. by the
 /// falsifier's tests, which weaken a certificate): `design` should be the one of
-/// `scenario.params()`; the flight is otherwise the same.
+/// `scenario.params()` and the scenario that of [`crate::plant::as_flown`] (on the
+/// quadrotor plant a scenario without `[rotors]` is refused: it would fly rotors its
+/// design does not know); the flight is otherwise the same.
 pub fn fly_designed(
     scenario: &Scenario,
     design: Design,
     opts: &FlyOptions,
 ) -> Result<Flight, HarnessError> {
     disturbance::check_plant(scenario, opts.plant)?;
+    if opts.plant == crate::plant::PlantKind::Quadrotor && design.params.rotors.is_none() {
+        return Err(HarnessError::Param(uav_erg::ParamError::Invalid {
+            field: "rotors".into(),
+            value: "none in the design".into(),
+            rule: "a flight on the quadrotor plant needs a design that declares its rotors (crate::plant::as_flown)",
+        }));
+    }
     let plant_scenario = disturbance::mismatch::plant_scenario(scenario);
     let mut plant = AnyPlant::new(opts.plant, &plant_scenario)?;
     if let AnyPlant::Quadrotor(q) = &mut plant {

@@ -32,6 +32,32 @@ impl PlantKind {
     }
 }
 
+/// The scenario as flown on `kind`: on the quadrotor plant, a scenario without
+/// `[rotors]` declares the rotors the plant flies (`Scenario::rotors_flown`, the
+/// paper's), so that its design certifies them and no row about them vanishes (issue
+/// 32); otherwise the scenario as it is.
+pub fn as_flown(scenario: &Scenario, kind: PlantKind) -> std::borrow::Cow<'_, Scenario> {
+    if kind == PlantKind::Quadrotor && scenario.rotors.is_none() {
+        let mut s = scenario.clone();
+        s.rotors = Some(scenario.rotors_flown());
+        std::borrow::Cow::Owned(s)
+    } else {
+        std::borrow::Cow::Borrowed(scenario)
+    }
+}
+
+/// The design parameters for a flight on `kind`: the quadrotor plant declares its
+/// rotors (`Scenario::params_with_rotors`: the certificate is measured on them), the
+/// ideal and rapier bodies do not (`Scenario::params`). The plant flown is the plant
+/// the certificate covers.
+pub fn params_for(scenario: &Scenario, kind: PlantKind) -> uav_erg::params::Params {
+    if kind == PlantKind::Quadrotor {
+        scenario.params_with_rotors()
+    } else {
+        scenario.params()
+    }
+}
+
 /// One of the plants, behind the core's [`Plant`] trait.
 pub enum AnyPlant {
     Ideal(Box<IdealPlant>),

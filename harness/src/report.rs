@@ -21,8 +21,28 @@ pub struct DesignReport {
 }
 
 impl DesignReport {
+    /// The design of the ideal rigid body (`Scenario::params`).
     pub fn new(scenario: Scenario) -> Result<DesignReport, ParamError> {
-        let design = Design::new(&scenario.params())?;
+        let params = scenario.params();
+        DesignReport::with_params(scenario, &params)
+    }
+
+    /// The design for a flight on `plant` (`crate::plant::params_for`: the quadrotor
+    /// declares its rotors).
+    pub fn for_plant(
+        scenario: Scenario,
+        plant: crate::plant::PlantKind,
+    ) -> Result<DesignReport, ParamError> {
+        let scenario = crate::plant::as_flown(&scenario, plant).into_owned();
+        let params = crate::plant::params_for(&scenario, plant);
+        DesignReport::with_params(scenario, &params)
+    }
+
+    fn with_params(
+        scenario: Scenario,
+        params: &uav_erg::params::Params,
+    ) -> Result<DesignReport, ParamError> {
+        let design = Design::new(params)?;
         let initial = Governor::new(&design, &scenario.initial_state(), None).map(|_| ());
         Ok(DesignReport {
             scenario,

@@ -185,7 +185,7 @@ impl RobustnessFile {
 pub fn apply(s: &Scenario, c: &Class, heading: f64, seed: u64) -> Scenario {
     let mut s = s.clone();
     if let Some(tau) = c.tau_m {
-        let mut r = crate::quad::params::Rotors::spec_of(&s);
+        let mut r = s.rotors_flown();
         r.tau_m = tau;
         s.rotors = Some(r);
     }

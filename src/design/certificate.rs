@@ -222,12 +222,20 @@ pub struct Certificate {
     pub gamma_dalpha_scale: f64,
     /// The margins reserved for the declared sensing noise ([`super::noise`]).
     pub noise: NoiseReserve,
+    /// T_max is reduced by this \[N\] (in Gamma_T and the trajectory margins' thrust
+    /// slack) to the thrust T_cap up to which the declared rotors produce the torque
+    /// ball (`rotors::capacity`; 0 without rotors or when T_cap >= T_max).
+    pub rotor_thrust: f64,
+    /// What the rotor model showed over the held flights (zero without rotors).
+    pub rotors: super::certify::RotorFigures,
 }
 
 /// Words of [`Certificate::to_array`].
-pub const CERTIFICATE_WORDS: usize = 7 + 2 * Held::WORDS + 5 + NoiseReserve::WORDS;
+pub const CERTIFICATE_WORDS: usize = 7 + 2 * Held::WORDS + 5 + NoiseReserve::WORDS + 4;
 /// Where the last words start: alpha_tightening, gamma_dalpha_scale, the noise reserve.
 const TAIL: usize = 10 + 2 * Held::WORDS;
+/// Where the rotor words start: rotor_thrust, then the rotor model's figures.
+const ROTORS: usize = TAIL + 2 + NoiseReserve::WORDS;
 
 impl Certificate {
     /// The certificate as words, in a fixed order (the design blob's `certificate`).
@@ -244,7 +252,14 @@ impl Certificate {
         a[10 + Held::WORDS..10 + 2 * Held::WORDS].copy_from_slice(&self.disturbed.to_array());
         a[TAIL] = self.alpha_tightening;
         a[TAIL + 1] = self.gamma_dalpha_scale;
-        a[TAIL + 2..].copy_from_slice(&self.noise.to_array());
+        a[TAIL + 2..ROTORS].copy_from_slice(&self.noise.to_array());
+        let r = &self.rotors;
+        a[ROTORS..].copy_from_slice(&[
+            self.rotor_thrust,
+            r.drag_accel,
+            r.torque_shortfall,
+            r.thrust_shortfall,
+        ]);
         a
     }
 
@@ -267,7 +282,13 @@ impl Certificate {
             disturbed: Held::from_array(&a[10 + Held::WORDS..10 + 2 * Held::WORDS]),
             alpha_tightening: a[TAIL],
             gamma_dalpha_scale: a[TAIL + 1],
-            noise: NoiseReserve::from_array(&a[TAIL + 2..]),
+            noise: NoiseReserve::from_array(&a[TAIL + 2..ROTORS]),
+            rotor_thrust: a[ROTORS],
+            rotors: super::certify::RotorFigures {
+                drag_accel: a[ROTORS + 1],
+                torque_shortfall: a[ROTORS + 2],
+                thrust_shortfall: a[ROTORS + 3],
+            },
         }
     }
 }
@@ -392,7 +413,11 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
         Dsm::Trajectory => "trajectory",
     };
     let h = &c.held;
-    let held_note = "held-reference flights of the true cascade (B.1) (ideal plant, RK4, the cascade held over erg_step) from the boundary of the Lyapunov margins' safe set";
+    let held_note = if p.rotors.is_some() {
+        "held-reference flights of the true cascade (B.1) on the declared rotor model (rigid body by RK4 driven by the allocation with its saturation, the motor lag, rotor and parasitic drag; the cascade held over erg_step) from the boundary of the Lyapunov margins' safe set"
+    } else {
+        "held-reference flights of the true cascade (B.1) (ideal plant, RK4, the cascade held over erg_step) from the boundary of the Lyapunov margins' safe set"
+    };
     let sampled_if = |ok: bool| {
         if ok {
             Status::Sampled
@@ -428,7 +453,8 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
     );
     // thrust
     let noise = c.noise.in_force();
-    let t_eff = lim.t_max - c.thrust_tightening - c.robust_thrust - noise.thrust;
+    let t_eff =
+        lim.t_max - c.thrust_tightening - c.robust_thrust - noise.thrust - c.rotor_thrust;
     let thrust_basis = match p.erg.dsm {
         Dsm::Lyapunov => "eq. 44-45: V_T <= Gamma_T gives T <= T_max exactly (T = m |kp e + kd v + g e3|); the level sets of P_T are invariant for (43) (LMI, E2), the cascade's growth of sqrt(V_T) beyond them (gravity and skew of R~, E11) sampled and subtracted from T_max",
         Dsm::Trajectory => "the predicted thrust's maximum plus this design's sampled tightening (the true sampled-data loop between grid points) below T_max; the terminal set is the Lyapunov margins' (their thrust row)",
@@ -445,6 +471,7 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
         .with("thrust_tightening_N", c.thrust_tightening)
         .with("trajectory_tightening_N", c.tightening.thrust)
         .with("noise_reserve_N", noise.thrust)
+        .with("rotor_capacity_N", c.rotor_thrust)
         .with("samples", h.samples)
         .with("seed", seed)
         .with("worst_ratio", h.thrust_ratio),
@@ -576,6 +603,9 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
                 .with("worst_ratio", dh.alpha_ratio),
         );
     }
+    if let Some(r) = &p.rotors {
+        rotor_rows(design, r, t_eff, &mut rows);
+    }
     if !c.noise.applied && !p.noise.is_zero() {
         for g in rows.iter_mut().filter(|g| {
             ["thrust", "torque", "attitude"].contains(&g.constraint.as_str())
@@ -601,6 +631,87 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
     }
     annotate_verified_jump(p, &mut rows);
     rows
+}
+
+/// The rows of the declared rotors (issue 32): what they can produce (`rotor_capacity`,
+/// proved; `rotor_thrust_floor`, sampled), and the effects the certificate's flights fly
+/// on the rotor model (`motor_lag`, `drag`, sampled).
+fn rotor_rows(design: &Design, r: &crate::rotors::RotorsSpec, t_eff: f64, rows: &mut Vec<Guarantee>) {
+    let p = &design.params;
+    let c = &design.certificate;
+    let (h, fig) = (&c.held, &c.rotors);
+    let kind = match p.erg.dsm {
+        Dsm::Lyapunov => "lyapunov",
+        Dsm::Trajectory => "trajectory",
+    };
+    let Ok(cap) = crate::rotors::capacity::capacity(r, p.limits.tau_max) else {
+        return; // refused by Design::new before this table is made
+    };
+    let t_force = t_eff + c.rotor_thrust; // T_max less the other tightenings
+    let yaw = if cap.yaw_slack && cap.t_cap_full < t_eff {
+        format!("; yaw is the mixer's slack (priority yaw_last): above {:.4} N not every yaw torque of the ball is producible, the yaw given away is flown by the certificate's flights on the rotor model (largest torque shortfall {:.4} N m; the torque and attitude rows are measured with it)", cap.t_cap_full, fig.torque_shortfall)
+    } else {
+        String::new()
+    };
+    rows.push(
+        Guarantee::new(
+            "rotor_capacity",
+            "none",
+            if t_eff <= cap.t_cap * (1.0 + 1e-12) { Status::Proved } else { Status::NotCovered },
+            &format!("rotors::capacity: rotor i's force is a_i0 T + a_i . tau (A^-1 of the allocation), so every {} |tau| <= tau_max is producible, f_i in [k_f w_min^2, k_f w_max^2], for T up to T_cap = min_i (f_max - tau_max |a_i|) / a_i0 (Cauchy-Schwarz, attained); the margins fly T_max_effective <= T_cap (T_max reduced by {:.4} N){yaw}", if cap.yaw_slack { "(T, tau_x, tau_y) with" } else { "(T, tau) with" }, c.rotor_thrust),
+        )
+        .with("T_cap_N", cap.t_cap)
+        .with("T_cap_whole_torque_ball_N", cap.t_cap_full)
+        .with("T_max_N", p.limits.t_max)
+        .with("T_max_in_force_N", t_force.min(cap.t_cap))
+        .with("rotor_thrust_max_N", cap.thrust_max)
+        .with("largest_torque_shortfall_Nm", fig.torque_shortfall)
+        .with("largest_thrust_shortfall_N", fig.thrust_shortfall),
+    );
+    rows.push(
+        Guarantee::new(
+            "rotor_thrust_floor",
+            "none",
+            if h.thrust_min >= cap.t_floor { Status::Sampled } else { Status::NotCovered },
+            &format!("below T_floor = max_i (f_min + tau_max |a_i|) / a_i0 = {:.4} N the rotors cannot give every torque (w_min); the ERG bounds T from above only, so the least thrust is the certificate's flights' on the rotor model: {:.4} N {} T_floor", cap.t_floor, h.thrust_min, if h.thrust_min >= cap.t_floor { ">=" } else { "<" }),
+        )
+        .with("T_floor_N", cap.t_floor)
+        .with("thrust_min_N", h.thrust_min),
+    );
+    let rotor_model = "the certificate's held-reference and prediction flights are flown on the declared rotor model (rotors::body: the allocation with its priority and saturation, the motors' first-order lag, the rotor H-force and the frame's parasitic drag, no wind), the plant this design is for; every tightening and worst ratio is measured there";
+    rows.push(
+        Guarantee::new(
+            "motor_lag",
+            kind,
+            Status::Sampled,
+            &format!("{rotor_model}: the motor time constant tau_m = {} s (the motors start at the first command's steady state)", r.tau_m),
+        )
+        .with("tau_m_s", r.tau_m)
+        .with("samples", h.samples)
+        .with("seed", SEED as f64),
+    );
+    rows.push(
+        Guarantee::new(
+            "drag",
+            kind,
+            Status::Sampled,
+            &format!("{rotor_model}: rotor drag k_d = {} and parasitic drag c_d = {:?}, the largest drag acceleration over the held flights {:.4} m/s^2, absorbed in the measured growths and tightenings (position {:.4} m, thrust {:.4} N; the trajectory margins' prediction tightening {:.4} m)", r.k_d, r.c_d, fig.drag_accel, c.position_tightening, c.thrust_tightening, c.tightening.position),
+        )
+        .with("k_d", r.k_d)
+        .with("c_d_max", r.c_d.iter().cloned().fold(0.0, f64::max))
+        .with("largest_drag_accel_mps2", fig.drag_accel)
+        .with("samples", h.samples)
+        .with("seed", SEED as f64),
+    );
+    if h.thrust_min < cap.t_floor {
+        let why = "the certificate's flights command thrusts below the rotors' T_floor, where not every torque is producible (rotor_thrust_floor)";
+        for g in rows.iter_mut().filter(|g| {
+            g.margin != "none" && ["torque", "attitude"].contains(&g.constraint.as_str())
+        }) {
+            g.status = Status::NotCovered;
+            g.basis = format!("{why}; was: {}", g.basis);
+        }
+    }
 }
 
 fn position_row(name: &str, kind: &str, basis: &str, c: &Certificate, seed: f64) -> Guarantee {

@@ -14,11 +14,12 @@ use super::Design;
 use crate::control::{cascade_yaw, error_angle_of};
 use crate::erg::lyapunov::{self, quad};
 use crate::erg::trajectory::{self, PREDICTION_STEP_S};
-use crate::model::{Command, Dynamics, State};
+use crate::model::{Command, Dynamics, Plant, State};
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
 use crate::params::{Dsm, Params};
 use crate::rng::SplitMix64;
+use crate::rotors::body::RotorBody;
 use nalgebra::{Matrix2, UnitQuaternion, Vector2, Vector3};
 
 /// A random direction of the state space (see [`state_at`]): e, v and omega a unit
@@ -149,6 +150,49 @@ fn free(design: &Design) -> Design {
     d
 }
 
+/// The plant model a certificate flight flies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Model {
+    /// The ideal rigid body of eq. 2 (RK4), the commands as the cascade gives them.
+    Ideal,
+    /// The declared rotors' model ([`crate::rotors::body`]: allocation, saturation,
+    /// motor lag, rotor and parasitic drag), when `Params::rotors` is given.
+    Rotors,
+}
+
+/// The models a design's certificate flies: the declared rotor model when the design
+/// declares rotors (the plant flown is the plant certified: the trajectory margins then
+/// predict with the rotors' drag, which the ideal body does not have), else the ideal
+/// body.
+pub fn models(d: &Design) -> &'static [Model] {
+    if d.params.rotors.is_some() {
+        &[Model::Rotors]
+    } else {
+        &[Model::Ideal]
+    }
+}
+
+/// What the rotor model showed over one flight (zero on the ideal body).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RotorFigures {
+    /// The largest drag acceleration [m/s^2].
+    pub drag_accel: f64,
+    /// The largest |tau demanded - tau achieved| of the allocation [N m].
+    pub torque_shortfall: f64,
+    /// The largest |T demanded - T achieved| \[N\].
+    pub thrust_shortfall: f64,
+}
+
+impl RotorFigures {
+    fn max(self, o: RotorFigures) -> RotorFigures {
+        RotorFigures {
+            drag_accel: self.drag_accel.max(o.drag_accel),
+            torque_shortfall: self.torque_shortfall.max(o.torque_shortfall),
+            thrust_shortfall: self.thrust_shortfall.max(o.thrust_shortfall),
+        }
+    }
+}
+
 /// One sample of the true closed loop: (t, x, cascade output).
 struct Flight<'a> {
     d: &'a Design,
@@ -157,33 +201,41 @@ struct Flight<'a> {
     sub: usize,
     /// A constant external acceleration.
     dist: Vector3<f64>,
+    model: Model,
 }
 
 impl Flight<'_> {
-    fn new(d: &Design, dist: Vector3<f64>) -> Flight<'_> {
+    fn new(d: &Design, dist: Vector3<f64>, model: Model) -> Flight<'_> {
         let h = d.params.erg.erg_step;
         Flight {
             d,
             dynamics: Dynamics::new(&d.params.vehicle),
             sub: (h / 1e-3).ceil().max(1.0) as usize,
             dist,
+            model,
         }
     }
 
     /// Fly `samples` controller samples from x with (w = 0, q_theta) held, unsaturated
-    /// commands, calling `visit(i, x_i, c_i)`.
+    /// commands (saturated by the rotors on the rotor model), calling `visit(i, x_i,
+    /// c_i)`; returns what the rotor model showed.
     fn fly(
         &self,
         x0: &State,
         q_theta: &UnitQuaternion<f64>,
         samples: usize,
         mut visit: impl FnMut(usize, &State, &crate::control::CascadeOutput),
-    ) {
+    ) -> RotorFigures {
         let p = &self.d.params;
         let h = p.erg.erg_step;
         let dt = h / self.sub as f64;
         let mut x = *x0;
         let w = Vector3::zeros();
+        let mut body = match (self.model, &p.rotors) {
+            (Model::Rotors, Some(r)) => RotorBody::new(&p.vehicle, r, x, dt).ok(),
+            _ => None,
+        };
+        let mut figures = RotorFigures::default();
         for i in 0..=samples {
             let c = cascade_yaw(&p.vehicle, &p.gains, &x, &w, q_theta);
             visit(i, &x, &c);
@@ -191,6 +243,23 @@ impl Flight<'_> {
                 thrust: c.thrust.max(0.0),
                 torque: c.torque,
             };
+            if let Some(b) = &mut body {
+                if i == 0 {
+                    b.trim(&cmd);
+                }
+                b.state = x;
+                b.advance(&cmd, h);
+                // the constant disturbance as on the ideal body, over the whole sample
+                x = b.state;
+                x.p += (0.5 * h * h) * self.dist;
+                x.v += h * self.dist;
+                figures = figures.max(RotorFigures {
+                    drag_accel: b.last.drag_accel,
+                    torque_shortfall: b.last.torque_shortfall,
+                    thrust_shortfall: b.last.thrust_shortfall,
+                });
+                continue;
+            }
             for _ in 0..self.sub {
                 x = self.dynamics.rk4(&x, &cmd, dt);
                 // a constant acceleration adds exactly d t^2 / 2 and d t
@@ -198,6 +267,7 @@ impl Flight<'_> {
                 x.v += dt * self.dist;
             }
         }
+        figures
     }
 }
 
@@ -240,12 +310,44 @@ pub fn held_starts(design: &Design, d_norm: f64) -> Vec<Start> {
 /// What one held-reference flight from `start` measures (`samples` 1): min(HELD_SECONDS
 /// / erg_step, MAX_SAMPLES_PER_FLIGHT) controller samples of the true cascade, (w = 0,
 /// q_theta) held, the disturbance added; the growths from the first sample, the ratios
-/// and least thrust over all samples, the terminal fraction at the last.
+/// and least thrust over all samples, the terminal fraction at the last; the worst over
+/// the design's [`models`].
 pub fn held_flight(design: &Design, start: &Start) -> Held {
-    fly_held(&free(design), start)
+    fly_held(&free(design), start).0
 }
 
-fn fly_held(d: &Design, start: &Start) -> Held {
+/// The worse of two measurements: the larger growths and ratios, the smaller least
+/// thrust and terminal fraction.
+fn worst(a: Held, b: &Held) -> Held {
+    Held {
+        samples: a.samples,
+        growth_w: a.growth_w.max(b.growth_w),
+        growth_t: a.growth_t.max(b.growth_t),
+        thrust_ratio: a.thrust_ratio.max(b.thrust_ratio),
+        thrust_min: a.thrust_min.min(b.thrust_min),
+        torque_ratio: a.torque_ratio.max(b.torque_ratio),
+        alpha_ratio: a.alpha_ratio.max(b.alpha_ratio),
+        final_fraction: a.final_fraction.min(b.final_fraction),
+    }
+}
+
+fn fly_held(d: &Design, start: &Start) -> (Held, RotorFigures) {
+    let mut out = Held {
+        samples: 1.0,
+        thrust_min: f64::INFINITY,
+        final_fraction: f64::INFINITY,
+        ..Held::default()
+    };
+    let mut figures = RotorFigures::default();
+    for &model in models(d) {
+        let (h, f) = fly_held_on(d, start, model);
+        out = worst(out, &h);
+        figures = figures.max(f);
+    }
+    (out, figures)
+}
+
+fn fly_held_on(d: &Design, start: &Start, model: Model) -> (Held, RotorFigures) {
     let p = &d.params;
     let lim = p.limits;
     let samples = ((HELD_SECONDS / p.erg.erg_step).ceil() as usize).min(MAX_SAMPLES_PER_FLIGHT);
@@ -254,10 +356,10 @@ fn fly_held(d: &Design, start: &Start) -> Held {
         thrust_min: f64::INFINITY,
         ..Held::default()
     };
-    let flight = Flight::new(d, start.disturbance);
+    let flight = Flight::new(d, start.disturbance, model);
     let (mut sw0, mut st0) = (0.0, 0.0);
     let mut last = start.x;
-    flight.fly(&start.x, &start.q_theta, samples, |i, x, c| {
+    let figures = flight.fly(&start.x, &start.q_theta, samples, |i, x, c| {
         let (sw, st) = (
             quad(&d.p_w, &x.p, &x.v).sqrt(),
             quad(&d.p_t, &x.p, &x.v).sqrt(),
@@ -275,13 +377,18 @@ fn fly_held(d: &Design, start: &Start) -> Held {
     });
     let (c, l) = lyapunov::evaluate(d, &last, &Vector3::zeros(), &start.q_theta);
     out.final_fraction = trajectory::terminal_fraction(d, &Vector3::zeros(), &c, &l);
-    out
+    (out, figures)
 }
 
 /// The held-reference flights (module docs), with a constant disturbance of norm
 /// `d_norm` in a random direction per sample (0: nominal): the maxima (growths, ratios)
 /// and minima (terminal fraction, thrust) of [`held_flight`] over [`held_starts`].
 pub fn held(design: &Design, d_norm: f64) -> Held {
+    held_with_figures(design, d_norm).0
+}
+
+/// [`held`] and what the rotor model showed over its flights.
+fn held_with_figures(design: &Design, d_norm: f64) -> (Held, RotorFigures) {
     let d = free(design);
     let mut out = Held {
         samples: HELD_SAMPLES as f64,
@@ -289,17 +396,13 @@ pub fn held(design: &Design, d_norm: f64) -> Held {
         thrust_min: f64::INFINITY,
         ..Held::default()
     };
+    let mut figures = RotorFigures::default();
     for start in held_starts(&d, d_norm) {
-        let f = fly_held(&d, &start);
-        out.growth_w = out.growth_w.max(f.growth_w);
-        out.growth_t = out.growth_t.max(f.growth_t);
-        out.thrust_ratio = out.thrust_ratio.max(f.thrust_ratio);
-        out.thrust_min = out.thrust_min.min(f.thrust_min);
-        out.torque_ratio = out.torque_ratio.max(f.torque_ratio);
-        out.alpha_ratio = out.alpha_ratio.max(f.alpha_ratio);
-        out.final_fraction = out.final_fraction.min(f.final_fraction);
+        let (h, f) = fly_held(&d, &start);
+        out = worst(out, &h);
+        figures = figures.max(f);
     }
-    out
+    (out, figures)
 }
 
 /// Whether the trajectory margins accept x: every slack of its prediction >= 0.
@@ -348,6 +451,25 @@ pub fn predicted_excess(design: &Design, start: &Start) -> Tightening {
 }
 
 fn excess(d: &Design, start: &Start) -> Tightening {
+    let mut worst = Tightening::default();
+    for &model in models(d) {
+        worst = worse(worst, &excess_on(d, start, model));
+    }
+    worst
+}
+
+/// The larger of two tightenings, each quantity on its own.
+fn worse(a: Tightening, b: &Tightening) -> Tightening {
+    Tightening {
+        thrust: a.thrust.max(b.thrust),
+        torque: a.torque.max(b.torque),
+        alpha: a.alpha.max(b.alpha),
+        position: a.position.max(b.position),
+        terminal: a.terminal.max(b.terminal),
+    }
+}
+
+fn excess_on(d: &Design, start: &Start, model: Model) -> Tightening {
     let p = &d.params;
     let h = p.erg.erg_step;
     let n_grid = trajectory::steps(d);
@@ -359,7 +481,7 @@ fn excess(d: &Design, start: &Start) -> Tightening {
     let mut grid: Vec<(f64, f64, f64, Vector3<f64>, f64)> = Vec::with_capacity(n_grid + 1);
     // the true flight: (x, T, |tau|, alpha~) at every controller sample
     let mut truth: Vec<(State, f64, f64, f64)> = Vec::with_capacity(2 * samples + 1);
-    Flight::new(d, Vector3::zeros()).fly(&start.x, &qt, 2 * samples, |_, x, c| {
+    Flight::new(d, Vector3::zeros(), model).fly(&start.x, &qt, 2 * samples, |_, x, c| {
         truth.push((*x, c.thrust, c.torque.norm(), error_angle_of(c.q_err.w)));
     });
     for frac in [0.0, 0.25] {
@@ -412,12 +534,7 @@ pub fn predicted(design: &Design) -> (Tightening, f64) {
     let d = free(design);
     let mut worst = Tightening::default();
     for start in predicted_starts(&d) {
-        let e = excess(&d, &start);
-        worst.thrust = worst.thrust.max(e.thrust);
-        worst.torque = worst.torque.max(e.torque);
-        worst.alpha = worst.alpha.max(e.alpha);
-        worst.position = worst.position.max(e.position);
-        worst.terminal = worst.terminal.max(e.terminal);
+        worst = worse(worst, &excess(&d, &start));
     }
     let (f, lim) = (SAFETY_FACTOR, &d.params.limits);
     let round = 1e-12;
@@ -466,7 +583,13 @@ pub fn noise_fits(
 /// [`super::Design::new`] between the paper's design and the tightening).
 pub fn certify(design: &Design) -> Certificate {
     let p = &design.params;
-    let mut held_nominal = held(design, 0.0);
+    let (mut held_nominal, figures) = held_with_figures(design, 0.0);
+    // the thrust above which the rotors cannot give the torque ball (rotors::capacity;
+    // Design::new refuses a cap at or below m g before the flights)
+    let rotor_thrust = p
+        .rotors
+        .and_then(|r| crate::rotors::capacity::capacity(&r, p.limits.tau_max).ok())
+        .map_or(0.0, |c| (p.limits.t_max - c.t_cap).max(0.0));
     let overshoot = (held_nominal.alpha_ratio - 1.0).max(0.0) * p.limits.dalpha;
     let alpha_tightening = SAFETY_FACTOR * overshoot;
     let mut gamma_dalpha_scale = 1.0;
@@ -521,7 +644,7 @@ pub fn certify(design: &Design) -> Certificate {
         applied: noise_fits(
             p,
             alpha_tightening,
-            thrust_tightening,
+            thrust_tightening + rotor_thrust,
             robust_thrust,
             &noise,
         ),
@@ -531,6 +654,9 @@ pub fn certify(design: &Design) -> Certificate {
         Dsm::Trajectory => predicted(design),
         Dsm::Lyapunov => (Tightening::default(), 0.0),
     };
+    if p.erg.dsm == Dsm::Trajectory {
+        tightening.thrust += rotor_thrust;
+    }
     if p.erg.dsm == Dsm::Trajectory && noise.applied {
         // the predictions start from the measured state: the same reserves (module docs
         // of design::noise; the outer loop's P-norm error does not grow along (43)); the
@@ -552,5 +678,7 @@ pub fn certify(design: &Design) -> Certificate {
         alpha_tightening,
         gamma_dalpha_scale,
         noise,
+        rotor_thrust,
+        rotors: figures,
     }
 }

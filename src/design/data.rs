@@ -42,7 +42,7 @@
 //! ```
 
 use super::certificate::{Certificate, CERTIFICATE_WORDS};
-const _: () = assert!(CERTIFICATE_WORDS == 34);
+const _: () = assert!(CERTIFICATE_WORDS == 38);
 use super::lmi::LyapunovMatrix;
 use super::robust::RobustMargin;
 use super::Design;
@@ -61,7 +61,7 @@ pub const MAX_WALLS: usize = 8;
 /// The most spherical no-fly zones a [`DesignData`] holds.
 pub const MAX_SPHERES: usize = 8;
 /// The binary format's version: bumped whenever the layout or a field's meaning changes.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 /// The blob's first 8 bytes.
 pub const MAGIC: [u8; 8] = *b"UAVERGD\0";
 /// Header bytes before the payload.
@@ -73,6 +73,8 @@ const PAYLOAD_LEN: usize = core::mem::size_of::<DesignData>();
 const F64_WORDS: usize = (PAYLOAD_LEN - 8) / 8;
 /// Length of a blob of this format, in bytes.
 pub const BLOB_LEN: usize = HEADER_LEN + PAYLOAD_LEN + 4;
+/// Words of [`DesignData::rotors`].
+pub const ROTOR_WORDS: usize = 16;
 /// Name of [`DesignData`] in the C header (cbindgen's `UavErg` prefix).
 pub const C_TYPE_NAME: &str = "UavErgDesignData";
 
@@ -137,6 +139,10 @@ pub struct DesignData {
     pub dsm: f64,
     pub horizon_s: f64,
     pub kappa_terminal: f64,
+    /// The declared rotors (`Params::rotors`, [`crate::rotors::RotorsSpec`]): present (0
+    /// or 1), arm_m, k_f, k_m, w_min, w_max, tau_m, k_d, c_d (3), the spin senses (4; all
+    /// 0 for the default), the priority (0 yaw_last, 1 clip); all zero when absent.
+    pub rotors: [f64; ROTOR_WORDS],
     /// Walls (c_x, c_y, c_z, d), |c| = 1, admissible where c^T p + d >= 0 (eq. 4c).
     pub walls: [[f64; 4]; MAX_WALLS],
     /// Spheres (x, y, z, R), admissible where |p - p0| >= R (eq. 4d).
@@ -169,8 +175,8 @@ pub struct DesignData {
     pub robust_level: f64,
     pub robust_bound: f64,
     /// The certificate ([`super::certificate::Certificate::to_array`];
-    /// `CERTIFICATE_WORDS` = 34 words, a literal for the C header).
-    pub certificate: [f64; 34],
+    /// `CERTIFICATE_WORDS` = 38 words, a literal for the C header).
+    pub certificate: [f64; 38],
 }
 
 /// Equal bit for bit (a NaN equals the same NaN, 0 differs from -0).
@@ -286,6 +292,7 @@ impl DesignData {
         ] {
             f(name, core::slice::from_mut(x), Scalar);
         }
+        f("rotors", &mut s.rotors, Array);
         f("walls", s.walls.as_flattened_mut(), Rows(4));
         f("spheres", s.spheres.as_flattened_mut(), Rows(4));
         f("j_inv", &mut s.j_inv, Array);
@@ -397,6 +404,7 @@ impl DesignData {
             dsm: crate::params::margins_code(e.dsm, e.step_rule) as f64,
             horizon_s: e.horizon_s,
             kappa_terminal: e.kappa_terminal,
+            rotors: rotor_words(p.rotors.as_ref()),
             walls,
             spheres,
             j_inv: rows3(&d.j_inv),
@@ -531,6 +539,7 @@ impl DesignData {
                 sigma_attitude: self.noise_sigma_attitude,
                 sigma_omega: self.noise_sigma_omega,
             },
+            rotors: rotors_of(&self.rotors)?,
         };
         // the rules of Params::validated; the values are kept as they are (validating
         // again would renormalize the wall normals and could move their last bits)
@@ -740,6 +749,7 @@ impl DesignData {
             dsm: 0.0,
             horizon_s: 0.0,
             kappa_terminal: 0.0,
+            rotors: [0.0; ROTOR_WORDS],
             walls: [[0.0; 4]; MAX_WALLS],
             spheres: [[0.0; 4]; MAX_SPHERES],
             j_inv: [0.0; 9],
@@ -959,6 +969,78 @@ pub(crate) fn check_design(d: &Design) -> Result<(), ParamError> {
         return Err(ParamError::invalid("j_inv", err, "J j_inv must be I"));
     }
     Ok(())
+}
+
+/// The words of [`DesignData::rotors`] for `r`.
+fn rotor_words(r: Option<&crate::rotors::RotorsSpec>) -> [f64; ROTOR_WORDS] {
+    let mut a = [0.0; ROTOR_WORDS];
+    if let Some(r) = r {
+        a[..11].copy_from_slice(&[
+            1.0, r.arm_m, r.k_f, r.k_m, r.w_min, r.w_max, r.tau_m, r.k_d, r.c_d[0], r.c_d[1],
+            r.c_d[2],
+        ]);
+        if let Some(spin) = r.spin {
+            for (k, s) in spin.iter().enumerate() {
+                a[11 + k] = f64::from(*s);
+            }
+        }
+        a[15] = match r.priority {
+            crate::rotors::MixerPriority::YawLast => 0.0,
+            crate::rotors::MixerPriority::Clip => 1.0,
+        };
+    }
+    a
+}
+
+/// The rotors [`rotor_words`] wrote; words no spec has are an error naming them.
+fn rotors_of(a: &[f64; ROTOR_WORDS]) -> Result<Option<crate::rotors::RotorsSpec>, ParamError> {
+    match a[0] {
+        0.0 if a.iter().all(|&x| x == 0.0) => return Ok(None),
+        1.0 => {}
+        _ => {
+            return Err(ParamError::invalid(
+                "rotors",
+                a[0],
+                "the present flag must be 0 (and every rotor word 0) or 1",
+            ))
+        }
+    }
+    let spin = match &a[11..15] {
+        [0.0, 0.0, 0.0, 0.0] => None,
+        s if s.iter().all(|&x| x == 1.0 || x == -1.0) => {
+            Some([s[0] as i32, s[1] as i32, s[2] as i32, s[3] as i32])
+        }
+        _ => {
+            return Err(ParamError::invalid(
+                "rotors.spin",
+                format!("{:?}", &a[11..15]),
+                "each spin sense must be +1 or -1 (or all 0 for the default)",
+            ))
+        }
+    };
+    let priority = match a[15] {
+        0.0 => crate::rotors::MixerPriority::YawLast,
+        1.0 => crate::rotors::MixerPriority::Clip,
+        x => {
+            return Err(ParamError::invalid(
+                "rotors.priority",
+                x,
+                "must be 0 (yaw_last) or 1 (clip)",
+            ))
+        }
+    };
+    Ok(Some(crate::rotors::RotorsSpec {
+        arm_m: a[1],
+        k_f: a[2],
+        k_m: a[3],
+        w_min: a[4],
+        w_max: a[5],
+        tau_m: a[6],
+        k_d: a[7],
+        c_d: [a[8], a[9], a[10]],
+        spin,
+        priority,
+    }))
 }
 
 #[cfg(test)]

@@ -122,6 +122,29 @@ impl Design {
                 "hover must be stable for the cascade sampled at erg_step (the linearization's spectral radius certificate::zoh_radius < 1)",
             ));
         }
+        // the rotors must give the torque ball above hover (rotors::capacity): T_max is
+        // capped at T_cap by the certificate; a cap at or below m g leaves no thrust
+        if let Some(r) = &d.params.rotors {
+            let c = crate::rotors::capacity::capacity(r, lim.tau_max)?;
+            if c.t_cap <= veh.m * veh.g {
+                // the largest tau_max these rotors give above hover, for the message
+                let per_n = (c.thrust_max - c.t_cap) / lim.tau_max;
+                let tau_fit = (c.thrust_max - veh.m * veh.g) / per_n;
+                return Err(ParamError::invalid(
+                    "rotors",
+                    format!(
+                        "4 k_f w_max^2 = {:.4} N: with |tau| <= tau_max = {} N m{} they give at most T = {:.4} N <= m g = {:.4} N (tau_max <= {:.4} N m, or stronger rotors, would leave thrust above hover)",
+                        c.thrust_max,
+                        lim.tau_max,
+                        if c.yaw_slack { " (roll and pitch; yaw is the mixer's slack)" } else { "" },
+                        c.t_cap,
+                        veh.m * veh.g,
+                        tau_fit.max(0.0)
+                    ),
+                    "the rotors must produce every torque |tau| <= tau_max at some thrust above m g (rotor_capacity)",
+                ));
+            }
+        }
         let cert = certify::certify(&d);
         let noise = cert.noise.in_force();
         // the sampled overshoot must leave half (else the inner loop is too slow for the
@@ -141,17 +164,22 @@ impl Design {
                 "the attitude's sampled overshoot must leave at least half of Delta-alpha, and with the noise reserve some of it, to enforce (an inner loop too slow for the outer one: raise hp, or lower kp, kd; or less attitude noise)",
             ));
         }
-        let t_eff = lim.t_max - cert.thrust_tightening - cert.robust_thrust - noise.thrust;
+        let t_eff = lim.t_max
+            - cert.thrust_tightening
+            - cert.robust_thrust
+            - noise.thrust
+            - cert.rotor_thrust;
         if t_eff <= veh.m * veh.g {
             return Err(ParamError::invalid(
                 "T_max",
                 format!(
-                    "{} N (minus {:.4} N for the cascade's excursion, {:.4} N for d_max = {} and {:.4} N for the sensing noise leaves {:.4} N <= m g = {:.4} N)",
+                    "{} N (minus {:.4} N for the cascade's excursion, {:.4} N for d_max = {}, {:.4} N for the sensing noise and {:.4} N above the rotors' capacity leaves {:.4} N <= m g = {:.4} N)",
                     lim.t_max,
                     cert.thrust_tightening,
                     cert.robust_thrust,
                     d.params.erg.disturbance_accel_max,
                     noise.thrust,
+                    cert.rotor_thrust,
                     t_eff,
                     veh.m * veh.g
                 ),
@@ -196,6 +224,7 @@ impl Design {
             || params.erg.dsm != p.erg.dsm
             || params.erg.horizon_s != p.erg.horizon_s
             || params.noise != p.noise
+            || params.rotors != p.rotors
         {
             return Design::new(params);
         }

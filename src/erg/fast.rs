@@ -18,8 +18,12 @@
 //! 3. [`BISECTIONS`] bisection steps over lambda in (0, 1) with w' = c(lambda tau_hi),
 //!    theta held, keeping the largest verified lambda.
 //!
-//! If none is verified the reference is kept and the carrot is reset to it (a carrot
-//! that ran ahead of what verifies would otherwise stall the governor).
+//! If none is verified, the held reference is re-verified from x: kept if it is, else the
+//! governor retreats ([`retreat`]: midway to the brake reference, then the brake
+//! reference); the carrot is reset to the applied reference (a carrot that ran ahead of
+//! what verifies would otherwise stall the governor). At rest (nothing new to try) the
+//! held reference is re-verified every jump sample all the same. So no reference is held
+//! for more than [`JUMP_EVERY`] samples without being verified from the measured state.
 //!
 //! The first verified candidate is applied from this sample on (c moves to its carrot)
 //! and held until the next jump sample; if none is verified, the current reference is
@@ -32,8 +36,13 @@
 //! [`Governor::new`]'s check, each jump by its prediction), and the closed loop with a
 //! verified reference held keeps every constraint for all time: on the horizon by the
 //! prediction within its tightening, after it inside the Lyapunov margins' invariant
-//! set (Theorem 1, eq. 45-52). Holding it between jumps needs no check: the state stays
-//! on that verified prediction. A failed candidate is never applied. What the jump adds
+//! set (Theorem 1, eq. 45-52). On the nominal model holding it between jumps needs no
+//! check: the state stays on that verified prediction. On the vehicle (drag, motor lag,
+//! wind: issue 32) it does not: the path bends away from the prediction, so the held
+//! reference is re-verified from the measured state every [`JUMP_EVERY`] samples and
+//! replaced by a verified retreat when it fails; the [`JUMP_EVERY`] samples between two
+//! checks are covered by the tightening, measured on the plant model the design declares
+//! (`design::certify`, `Params::rotors`). A failed candidate is never applied. What the jump adds
 //! to the trajectory margins' own use of the predictor is the kind of (x, w) pairs
 //! predicted: any accepted error state, not only those the Euler step reaches; the
 //! tightening is sampled for this design on boundary states of the accepted set in
@@ -210,6 +219,30 @@ pub fn placed(design: &Design, x: &State, c: &Vector3<f64>) -> Vector3<f64> {
     c + (VIRTUAL_STIFFNESS - 1.0) * (c - x.p) - ((d - g.kd) / g.kp) * x.v
 }
 
+/// The retreat when neither a candidate nor the held reference is verified at x (the
+/// state has left the prediction the held reference was verified on: model error, a
+/// disturbance): the first verified of the reference midway between the held one and the
+/// brake reference, then the brake reference itself ([`placed`] for the carrot c = p:
+/// the virtual loop's pure braking -D' v, w = p - (D' - kd)/kp v), theta held. If
+/// neither is verified, no reference is verified from x (no guarantee holds from here):
+/// the held one is kept, as the trajectory margins' field rule keeps its last verified
+/// one (a jump to an unverified reference would add a transient of its own). The carrot
+/// restarts from the applied reference.
+fn retreat(gov: &mut Governor, design: &Design, x: &State) {
+    let brake = placed(design, x, &x.p);
+    let mid = brake + 0.5 * (gov.w - brake);
+    let w = if verify(design, x, &mid, gov.theta).0 {
+        mid
+    } else if verify(design, x, &brake, gov.theta).0 {
+        brake
+    } else {
+        gov.w // nothing is verified from here: hold (see above)
+    };
+    gov.verified = (w, gov.theta);
+    gov.w = w;
+    gov.jump.carrot = Some(w);
+}
+
 /// One jump attempt from the governor's (w, theta) at x: the accepted reference is
 /// written into the governor (unchanged if no candidate is verified).
 fn jump(gov: &mut Governor, design: &Design, x: &State, reference: &Reference) {
@@ -230,7 +263,15 @@ fn jump(gov: &mut Governor, design: &Design, x: &State, reference: &Reference) {
     let yaw_at = |lam: f64| wrap_angle(theta0 + lam * yaw_hi);
     let w_hi = placed(design, x, &c_hi);
     if (w_hi - w0).norm() < SETTLED_M && (c_hi - w0).norm() < SETTLED_M && yaw_hi == 0.0 {
-        return; // at rest at the field's equilibrium: nothing to verify
+        // at rest at the field's equilibrium: nothing new to try, but the held reference
+        // is re-verified from here (cheap: the prediction stops at its first point inside
+        // the terminal set)
+        let (ok, m) = verify(design, x, &w0, theta0);
+        gov.jump.active = Some(m.active);
+        if !ok {
+            retreat(gov, design, x);
+        }
+        return;
     }
     // first the reference placed for the virtual loop toward the farthest carrot
     let (ok, m) = verify(design, x, &w_hi, yaw_at(1.0));
@@ -281,9 +322,13 @@ fn jump(gov: &mut Governor, design: &Design, x: &State, reference: &Reference) {
             };
         }
         None => {
-            // nothing verified: keep the reference, restart the carrot from it, try a
-            // shorter step next time
-            gov.jump.carrot = Some(gov.w);
+            // nothing new verified: keep the reference if it is still verified from here,
+            // else retreat; restart the carrot from it, try a shorter step next time
+            if verify(design, x, &w0, theta0).0 {
+                gov.jump.carrot = Some(gov.w);
+            } else {
+                retreat(gov, design, x);
+            }
             let shrink = 0.5f64.powi(BISECTIONS as i32 + 1);
             gov.jump.tau = shrink * tau_hi;
             gov.jump.yaw = shrink * yaw_hi.abs();

@@ -93,6 +93,43 @@ struct Predictor {
     /// (J + h hd I)^-1 J and h (J + h hd I)^-1.
     wj: Matrix3<f64>,
     wh: Matrix3<f64>,
+    /// The declared rotors' drag ([`Drag`]; None for the ideal body).
+    drag: Option<Drag>,
+}
+
+/// The drag of the declared rotors as the prediction models it (`Params::rotors`; the
+/// rotor model `rotors::aero` without the rotors' own dynamics): with the rotor speeds
+/// of an even split of the thrust, w_i = sqrt(T / (4 k_f)), the H-forces sum to
+/// -k_d (sum w_i) v_plane = -k_d 2 sqrt(T / k_f) (v_b,x, v_b,y, 0) and the frame's drag
+/// is -c_D |v_b| v_b, v_b = R^T v the body airspeed (no wind); held over a grid step as
+/// the attitude error's effect is.
+#[derive(Debug, Clone, Copy)]
+struct Drag {
+    /// 2 k_d / sqrt(k_f).
+    rotor: f64,
+    c_d: Vector3<f64>,
+    inv_m: f64,
+}
+
+impl Drag {
+    #[inline]
+    fn of(design: &Design) -> Option<Drag> {
+        let p = &design.params;
+        p.rotors.map(|r| Drag {
+            rotor: 2.0 * r.k_d / r.k_f.sqrt(),
+            c_d: Vector3::from(r.c_d),
+            inv_m: 1.0 / p.vehicle.m,
+        })
+    }
+
+    /// The drag acceleration, world frame, at velocity v, attitude q and thrust T.
+    #[inline(always)]
+    fn accel(&self, x: &State, thrust: f64) -> Vector3<f64> {
+        let vb = x.q.inverse_transform_vector(&x.v);
+        let k = self.rotor * thrust.max(0.0).sqrt();
+        let f = -(k * Vector3::new(vb.x, vb.y, 0.0)) - vb.norm() * self.c_d.component_mul(&vb);
+        x.q.transform_vector(&(f * self.inv_m))
+    }
 }
 
 impl Predictor {
@@ -125,6 +162,7 @@ impl Predictor {
             gam,
             wj: minv * j,
             wh: minv * h,
+            drag: Drag::of(design),
         }
     }
 
@@ -135,7 +173,10 @@ impl Predictor {
         let (veh, g) = (&p.vehicle, &p.gains);
         // outer loop: exact for alpha~ = 0, the attitude error's effect d held
         let e = x.p - w;
-        let a = veh.g * Vector3::z() - (c.thrust / veh.m) * third_column(x.q.quaternion());
+        let mut a = veh.g * Vector3::z() - (c.thrust / veh.m) * third_column(x.q.quaternion());
+        if let Some(drag) = &self.drag {
+            a += drag.accel(x, c.thrust);
+        }
         let d = a + g.kp * e + g.kd * x.v;
         let (f, gm) = (&self.phi, &self.gam);
         let e1 = f[(0, 0)] * e + f[(0, 1)] * x.v + gm.x * d;

@@ -18,7 +18,7 @@ pub fn plant_scenario(scenario: &Scenario) -> Scenario {
         }
     }
     if f.arm_length != 1.0 || f.k_f != 1.0 {
-        let mut r = crate::quad::params::Rotors::spec_of(scenario);
+        let mut r = scenario.rotors_flown();
         r.arm_m *= f.arm_length;
         r.k_f *= f.k_f;
         s.rotors = Some(r);
@@ -35,7 +35,7 @@ pub fn keep_nominal_mixer(
     let f = scenario.mismatch;
     if f.arm_length != 1.0 || f.k_f != 1.0 {
         let nominal = crate::quad::params::Rotors::from_spec(
-            &crate::quad::params::Rotors::spec_of(scenario),
+            &scenario.rotors_flown(),
         )?;
         plant.set_controller_rotors(nominal)?;
     }

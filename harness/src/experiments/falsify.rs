@@ -522,7 +522,7 @@ fn evaluate(
     weaken: &(dyn Fn(&mut Design) + Sync),
 ) -> Trial {
     let (s, parameters) = candidate(base, space, u);
-    let s = &s;
+    let s = &*crate::plant::as_flown(&s, plant);
     let mut t = Trial {
         index: 0,
         shard: 0,
@@ -538,7 +538,7 @@ fn evaluate(
         counterexample: false,
         counterexample_scenario: None,
     };
-    let mut design = match Design::new(&s.params()) {
+    let mut design = match Design::new(&crate::plant::params_for(s, plant)) {
         Ok(d) => d,
         Err(e) => {
             t.refusal = Some(format!("design: {e}"));

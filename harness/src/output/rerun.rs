@@ -252,7 +252,7 @@ impl<'a> Writer<'a> {
         let rotors = flight
             .rotors
             .as_ref()
-            .and_then(|_| Rotors::from_spec(&Rotors::spec_of(scenario)).ok());
+            .and_then(|_| Rotors::from_spec(&scenario.rotors_flown()).ok());
         let one = |n: usize| n.max(1);
         Writer {
             rec,

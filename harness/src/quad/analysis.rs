@@ -52,8 +52,12 @@ pub struct CornerFailure {
 /// The allocation check.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AllocationCheck {
-    /// The box is inside what the rotors can produce.
+    /// The whole box is inside what the rotors can produce (yaw included).
     pub holds: bool,
+    /// T_cap of `uav_erg::rotors::capacity` \[N\]: up to it every torque of the ball
+    /// (roll and pitch, yaw being the mixer's slack, with `yaw_last`) is producible; the
+    /// design flies min(T_max, T_cap) (row `rotor_capacity`).
+    pub t_cap_n: f64,
     pub f_min_n: f64,
     pub f_max_n: f64,
     /// 4 f_max vs the scenario's T_max \[N\].
@@ -113,7 +117,7 @@ pub fn sensing_delay_s(scenario: &Scenario) -> f64 {
 
 impl QuadAnalysis {
     pub fn new(scenario: &Scenario) -> Result<QuadAnalysis, HarnessError> {
-        let rotors = Rotors::from_spec(&Rotors::spec_of(scenario))?;
+        let rotors = Rotors::from_spec(&scenario.rotors_flown())?;
         let params = scenario.params();
         let zoh = 0.5 * params.erg.erg_step;
         Ok(QuadAnalysis {
@@ -123,9 +127,10 @@ impl QuadAnalysis {
         })
     }
 
-    /// Any warning (allocation fails or a margin below the threshold).
+    /// Any warning (a margin below the threshold; the allocation is the design's row
+    /// `rotor_capacity`: T_max above T_cap is capped there, not warned of).
     pub fn warnings(&self) -> bool {
-        !self.allocation.holds || self.inner_loop.axes.iter().any(|a| a.warning)
+        self.inner_loop.axes.iter().any(|a| a.warning)
     }
 }
 
@@ -187,8 +192,22 @@ pub fn allocation_check(rotors: &Rotors, params: &Params) -> Result<AllocationCh
         }
     }
     let range = (t_lo <= t_hi).then_some([t_lo.max(0.0), t_hi]);
+    let spec = uav_erg::rotors::RotorsSpec {
+        arm_m: rotors.r[0].norm(),
+        k_f: rotors.k_f,
+        k_m: rotors.k_m,
+        w_min: rotors.w_min,
+        w_max: rotors.w_max,
+        tau_m: rotors.tau_m,
+        k_d: rotors.k_d,
+        c_d: rotors.c_d.into(),
+        spin: Some(rotors.spin.map(|s| s as i32)),
+        priority: rotors.priority,
+    };
+    let t_cap = uav_erg::rotors::capacity::capacity(&spec, lim.tau_max)?.t_cap;
     Ok(AllocationCheck {
         holds: failures.is_empty(),
+        t_cap_n: t_cap,
         f_min_n: lo,
         f_max_n: hi,
         rotor_thrust_max_n: 4.0 * hi,
@@ -278,7 +297,10 @@ impl QuadAnalysis {
         } else {
             let _ = writeln!(
                 o,
-                "  [WARNING] {} corner(s) of the box are not producible:",
+                "  {} T_cap = {:.4} N (row rotor_capacity): the margins fly T_max = {:.4} N; {} corner(s) of the scenario's box are not producible (yaw is the mixer's slack with priority yaw_last):",
+                if a.t_max <= a.t_cap_n { "[holds]" } else { "[capped]" },
+                a.t_cap_n,
+                a.t_max.min(a.t_cap_n),
                 a.failures.len()
             );
             for f in &a.failures {

@@ -80,9 +80,9 @@ pub struct QuadrotorPlant {
 
 impl QuadrotorPlant {
     /// The scenario's vehicle, start, geometry and `[rotors]` (or the paper's, see
-    /// [`Rotors::spec_of`]).
+    /// `Scenario::rotors_flown`).
     pub fn new(scenario: &Scenario) -> Result<QuadrotorPlant, HarnessError> {
-        let rotors = Rotors::from_spec(&Rotors::spec_of(scenario))?;
+        let rotors = Rotors::from_spec(&scenario.rotors_flown())?;
         let body = RapierPlant::new(scenario)?;
         QuadrotorPlant::with_body(body, rotors, &scenario.params().vehicle)
     }

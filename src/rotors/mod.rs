@@ -1,8 +1,17 @@
 //! The scenario's `[rotors]` section (SPEC section 12): the motor-level data of a
-//! quadrotor in PX4's quad-X layout, and the rotor table [`QUAD_X`]. Plain data, checked
-//! here; the allocation is [`crate::allocation`] ([`RotorsSpec::allocator`]); the physics
-//! that uses it (motors, aerodynamics, the rapier body) lives in the harness
-//! (`harness/src/quad/`).
+//! quadrotor in PX4's quad-X layout, the rotor table [`QUAD_X`], and the rotor physics
+//! every plant that flies them shares:
+//! - [`RotorsSpec`]: the section as given, checked; [`Rotors`]: resolved into vectors;
+//! - [`motor`]: the first-order motor lag, integrated exactly over a physics step;
+//! - [`aero`]: the rotor forces, reaction torques, rotor (H-force) and parasitic drag;
+//! - [`body`]: the ideal rigid body (eq. 2) driven by the allocation, the motors and the
+//!   aerodynamics: the plant model the certificate's flights fly when the design
+//!   declares rotors (`Params::rotors`, `design::certify`);
+//! - [`capacity`]: what the rotors can produce, against the limits the ERG enforces.
+//!
+//! The allocation is [`crate::allocation`] ([`RotorsSpec::allocator`]); the harness's
+//! quadrotor plant (`harness/src/quad/`) is the rapier body driven by the same [`motor`]
+//! and [`aero`].
 //!
 //! RotorPy's `Multirotor` parameter names are given beside each field.
 //!
@@ -18,7 +27,13 @@
 //! assert_eq!(e.field(), "rotors.w_max");
 //! ```
 
+pub mod aero;
+pub mod body;
+pub mod capacity;
+pub mod motor;
+
 use crate::allocation::Allocator;
+use nalgebra::Vector3;
 pub use crate::allocation::MixerPriority;
 use crate::error::ParamError;
 #[cfg(not(feature = "std"))]
@@ -172,5 +187,70 @@ impl RotorsSpec {
             }
         }
         Ok(())
+    }
+}
+
+/// The `[rotors]` data as the physics uses it (body-frame vectors).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rotors {
+    /// Hub positions r_i, body frame \[m\].
+    pub r: [Vector3<f64>; 4],
+    /// Spin senses s_i (+-1).
+    pub spin: [f64; 4],
+    pub k_f: f64,
+    pub k_m: f64,
+    pub w_min: f64,
+    pub w_max: f64,
+    pub tau_m: f64,
+    pub k_d: f64,
+    pub c_d: Vector3<f64>,
+    pub priority: MixerPriority,
+}
+
+impl Rotors {
+    /// From a spec, checked first.
+    pub fn from_spec(spec: &RotorsSpec) -> Result<Rotors, ParamError> {
+        spec.check()?;
+        let spin = spec.spin.unwrap_or(QUAD_X.map(|g| g.spin));
+        Ok(Rotors {
+            r: QUAD_X.map(|g| spec.arm_m * Vector3::from(g.dir)),
+            spin: spin.map(f64::from),
+            k_f: spec.k_f,
+            k_m: spec.k_m,
+            w_min: spec.w_min,
+            w_max: spec.w_max,
+            tau_m: spec.tau_m,
+            k_d: spec.k_d,
+            c_d: Vector3::from(spec.c_d),
+            priority: spec.priority,
+        })
+    }
+
+    /// Lowest and highest rotor thrust \[N\].
+    pub fn f_min(&self) -> f64 {
+        self.k_f * self.w_min * self.w_min
+    }
+
+    pub fn f_max(&self) -> f64 {
+        self.k_f * self.w_max * self.w_max
+    }
+
+    /// The rotor speed that gives thrust f (f clamped at 0).
+    pub fn speed_of(&self, f: f64) -> f64 {
+        (f.max(0.0) / self.k_f).sqrt()
+    }
+
+    /// Speed of every rotor in hover at mass m, gravity g, or a typed error if the
+    /// rotors cannot hover the vehicle.
+    pub fn hover_speed(&self, m: f64, g: f64) -> Result<f64, ParamError> {
+        let w = self.speed_of(m * g / 4.0);
+        if !(self.w_min..=self.w_max).contains(&w) {
+            return Err(ParamError::invalid(
+                "rotors.w_max",
+                format!("{} (hover needs {w:.3} rad/s per rotor)", self.w_max),
+                "the rotors must hover the vehicle: w_min <= sqrt(m g / (4 k_f)) <= w_max",
+            ));
+        }
+        Ok(w)
     }
 }

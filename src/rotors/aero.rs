@@ -10,9 +10,9 @@
 //! v_air = v - v_wind is the airspeed in the body frame; eta_i is rotor i's efficiency
 //! (1 = healthy). Both are the hooks for wind and faults.
 
-use super::params::Rotors;
+use super::Rotors;
 use nalgebra::Vector3;
-use uav_erg::model::E3;
+use crate::model::E3;
 
 /// What the plant applies for one physics step.
 #[derive(Debug, Clone, Copy, PartialEq)]
