@@ -34,9 +34,9 @@ pub const UAV_ERG_MAX_WALLS: usize = 8;
 /// Sphere slots of a `UavErgDesignData` (`uav_erg::design::data::MAX_SPHERES`).
 pub const UAV_ERG_MAX_SPHERES: usize = 8;
 /// The design blob format this library reads (`uav_erg::design::data::FORMAT_VERSION`).
-pub const UAV_ERG_FORMAT_VERSION: u32 = 3;
+pub const UAV_ERG_FORMAT_VERSION: u32 = 4;
 /// The length of a design blob in bytes (`uav_erg::design::data::BLOB_LEN`).
-pub const UAV_ERG_BLOB_LEN: usize = 1488;
+pub const UAV_ERG_BLOB_LEN: usize = 1648;
 // (cbindgen writes only this crate's constants: the core's, checked equal here)
 const _: () = {
     use uav_erg::design::data as d;

@@ -319,6 +319,34 @@ pub fn admissible(s: &Scenario) -> Option<Design> {
     wedge_ok.then_some(d)
 }
 
+/// The design of a drawn scenario for the quadrotor plant (`Scenario::params_with_rotors`):
+/// its constraint-free part is computed once per process and parameter set (a cache of
+/// the few tunings a campaign uses), the constraints swapped in (`Design::with_constraints`).
+pub fn rotor_design(s: &Scenario) -> Result<Design, HarnessError> {
+    static CACHE: OnceLock<std::sync::Mutex<Vec<Design>>> = OnceLock::new();
+    let p = s.params_with_rotors();
+    let mut free = p.clone();
+    free.walls.clear();
+    free.spheres.clear();
+    let cache = CACHE.get_or_init(Default::default);
+    let found = {
+        let c = cache.lock().unwrap_or_else(|e| e.into_inner());
+        c.iter().find(|d| d.params == free).cloned()
+    };
+    let base = match found {
+        Some(d) => d,
+        None => {
+            let d = Design::new(&free)?;
+            cache
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push(d.clone());
+            d
+        }
+    };
+    Ok(base.with_constraints(&p)?)
+}
+
 /// The scenario of case `case`: draws from the case's stream until one is admissible.
 pub fn generate(seed: u64, case: u64) -> Result<(Scenario, Design, u32), HarnessError> {
     generate_tuned(seed, case, None)
@@ -366,6 +394,13 @@ pub fn run_case_tuned(
     erg: Option<&ErgTuning>,
 ) -> Result<CaseLine, HarnessError> {
     let (s, design, attempts) = generate_tuned(seed, case, erg)?;
+    // the same cases on every plant (drawn and checked with the rigid body's design);
+    // the quadrotor flies the design that declares its rotors
+    let design = if plant == PlantKind::Quadrotor {
+        rotor_design(&s)?
+    } else {
+        design
+    };
     let mut p = AnyPlant::new(plant, &s)?;
     let mut geo = BallGeometry::for_scenario(&s);
     let sum: Summary = fly(&s, &design, &mut p, &mut geo, true, plant.name(), |_| {})?;

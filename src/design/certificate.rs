@@ -822,6 +822,12 @@ mod tests {
                 commanded_attitude: 0.05,
                 applied: true,
             },
+            rotor_thrust: 1.7,
+            rotors: super::super::certify::RotorFigures {
+                drag_accel: 3.3,
+                torque_shortfall: 0.08,
+                thrust_shortfall: 4.6,
+            },
         };
         assert_eq!(Certificate::from_array(&c.to_array()), c);
     }

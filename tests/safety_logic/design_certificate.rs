@@ -650,6 +650,12 @@ fn random_certificate(rng: &mut SplitMix64) -> Certificate {
             alpha: x(),
             position: x(),
         },
+        rotor_thrust: x(),
+        rotors: uav_erg::design::certify::RotorFigures {
+            drag_accel: x(),
+            torque_shortfall: x(),
+            thrust_shortfall: x(),
+        },
     }
 }
 
@@ -688,6 +694,10 @@ fn certificate_numbers(c: &Certificate) -> Vec<f64> {
         n.alpha,
         n.position,
         f64::from(u8::from(n.applied)),
+        c.rotor_thrust,
+        c.rotors.drag_accel,
+        c.rotors.torque_shortfall,
+        c.rotors.thrust_shortfall,
     ];
     v.extend(held(&c.held));
     v.extend(held(&c.disturbed));

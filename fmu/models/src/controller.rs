@@ -207,6 +207,9 @@ variables! {
         C_D_Z = V::param("c_d_z", "kg/m", 0.0252, "Frame drag coefficient along body z, -c_D,z |v| v_z: the health estimator's drag model (the frame drag along the thrust axis; the in-plane c_D,x, c_D,y do not enter the estimate)"),
         HEALTH_MEMORY_S = V::param("health_memory_s", "s", 0.25, "Health estimator forgetting time T_f (health_estimation = 1)"),
         HEALTH_CONFIRM_S = V::param("health_confirm_s", "s", 0.1, "How long a rotor's relative health must stay below 1 - 0.15 before its fault is detected (health_estimation = 1)"),
+        // the vehicle's rotors declared to the design (issue 32), appended
+        C_D_X = V::param("c_d_x", "kg/m", 0.0126, "Frame drag coefficient along body x, -c_D,x |v| v_x (the declared rotor model, rotors_declared = 1)"),
+        C_D_Y = V::param("c_d_y", "kg/m", 0.0126, "Frame drag coefficient along body y, -c_D,y |v| v_y (the declared rotor model, rotors_declared = 1)"),
     }
 }
 
@@ -226,6 +229,8 @@ variables! {
         ROTOR_FAULT_2 = V::int_output("rotor_fault_2", "1 once rotor 2's fault is detected"),
         ROTOR_FAULT_3 = V::int_output("rotor_fault_3", "1 once rotor 3's fault is detected"),
         ROTOR_FAULT_4 = V::int_output("rotor_fault_4", "1 once rotor 4's fault is detected"),
+        // issue 32, appended
+        ROTORS_DECLARED = V::int_param("rotors_declared", 1, "1: the plant these commands drive has the rotors of the rotor parameters (a vehicle, RotorPy's Multirotor, a motor-level model): the design certifies them (the certificate's flights on the rotor model with its lag, drag, allocation and saturation; the trajectory margins predict its drag; T_max capped at what the rotors produce with tau_max; rows rotor_capacity, rotor_thrust_floor, motor_lag, drag in logDesign); 0: the plant applies (T, tau) as commanded (a rigid-body model): the design certifies the rigid body, and the rotor parameters only feed the rotor outputs and the health estimator").range(0.0, 1.0),
     }
 }
 
@@ -357,6 +362,11 @@ pub fn params_from(v: &Values) -> Params {
         // the FMU is fed the importer's measurements: no noise is declared to the design
         // (README "Where the guarantees end")
         noise: Default::default(),
+        // the plant flown is the plant certified (rotors_declared)
+        rotors: (v[I::ROTORS_DECLARED] == 1).then(|| RotorsSpec {
+            c_d: [v[R::C_D_X], v[R::C_D_Y], v[R::C_D_Z]],
+            ..rotors_from(v)
+        }),
     }
 }
 
@@ -419,6 +429,8 @@ pub fn health_config_from(v: &Values) -> HealthConfig {
 fn fmu_name(field: &str) -> String {
     let f = field.strip_prefix("rotors.").unwrap_or(field);
     match f {
+        "c_d[0]" => "c_d_x".into(),
+        "c_d[1]" => "c_d_y".into(),
         "c_d[2]" => "c_d_z".into(),
         f => f.into(),
     }
