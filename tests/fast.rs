@@ -160,3 +160,114 @@ fn two_hundred_random_cases_apply_only_verified_jumps_with_safe_held_loops() {
     assert_clean(&t);
     assert!(t.jumps > 20_000 && t.held_checked > 800, "{t:#?}");
 }
+
+/// On the vehicle (issue 32): the core's rotor model (`uav_erg::rotors::body`, the plant
+/// the harness's quadrotor is; drag, 1 ms motors, allocation and saturation) flown
+/// with a design that does NOT declare the rotors (its predictions know no drag: model
+/// error). At every jump sample the governor must apply a reference verified from the
+/// measured state, unless none of the held one, the retreats and the new candidates is
+/// (then it holds). The old governor held a failed jump's reference unchecked.
+#[test]
+fn under_model_error_every_jump_sample_applies_a_reference_verified_from_the_measured_state() {
+    use uav_erg::erg::fast::{placed, verify, JUMP_EVERY};
+    use uav_erg::rotors::body::RotorBody;
+    let mut p = fast_params();
+    // a sphere grazing the straight path to the goal: drag bends the path towards it
+    p.spheres[0].center = Vector3::new(9.0, 40.0, 0.0);
+    let d = Design::new(&p).unwrap(); // no rotors declared: the model error
+    let spec = Scenario::paper().rotors.unwrap();
+    let x0 = State::at_rest(Vector3::zeros(), 0.0);
+    let mut body = RotorBody::new(&p.vehicle, &spec, x0, DT).unwrap();
+    let mut gov = Governor::new(&d, &x0, None).unwrap();
+    let r = Reference::new([0.0, 80.0, 0.0], core::f64::consts::PI);
+    let (mut checked, mut held_failed, mut unverified) = (0, 0, Vec::new());
+    for k in 0..(20.0 / DT) as u32 {
+        let x = body.state();
+        let before = (gov.w, gov.theta);
+        let out = gov.step(&d, &x, &r);
+        if k % JUMP_EVERY == 0 {
+            checked += 1;
+            let held_ok = verify(&d, &x, &before.0, before.1).0;
+            held_failed += usize::from(!held_ok);
+            let applied_ok = verify(&d, &x, &out.w, out.theta).0;
+            let brake = placed(&d, &x, &x.p);
+            let retreat_ok = verify(&d, &x, &brake, before.1).0;
+            if !applied_ok && (held_ok || retreat_ok) && unverified.len() < 5 {
+                unverified.push(format!("t = {:.3}: {:?} applied unverified", k as f64 * DT, out.w));
+            }
+        }
+        if k == 0 {
+            body.trim(&uav_erg::model::Command {
+                thrust: out.thrust,
+                torque: out.torque,
+            });
+        }
+        body.advance(
+            &uav_erg::model::Command {
+                thrust: out.thrust,
+                torque: out.torque,
+            },
+            DT,
+        );
+    }
+    assert!(unverified.is_empty(), "{unverified:#?}");
+    // the model error is real: held references fail their re-verification
+    assert!(held_failed > 0 && checked > 1900, "{held_failed} of {checked}");
+}
+
+/// Sampled on the vehicle: 60 random geometries of the test above, flown on the rotor
+/// model with the design that declares the rotors (`Params::rotors`: the certificate
+/// measured on that model, predictions with its drag, T_max capped): zero violations.
+#[test]
+fn sixty_random_cases_on_the_rotor_model_with_a_design_that_declares_it_keep_every_constraint() {
+    use uav_erg::rotors::body::RotorBody;
+    let spec = Scenario::paper().rotors.unwrap();
+    let mut rng = SplitMix64::new(32);
+    let (mut flown, mut refused, mut violations) = (0, 0, Vec::new());
+    while flown < 60 {
+        let mut p = fast_params();
+        p.rotors = Some(spec);
+        let n = Vector3::from(rng.unit3());
+        let n = Vector3::new(n.x, n.y, 0.3 * n.z).normalize();
+        p.walls = vec![Wall {
+            c: n,
+            d: rng.range(4.0, 20.0),
+        }];
+        let dir = Vector3::from(rng.unit3());
+        let radius = rng.range(1.0, 6.0);
+        p.spheres = vec![Sphere {
+            center: dir * (radius + rng.range(3.0, 25.0)),
+            radius,
+        }];
+        let Ok(d) = Design::new(&p) else {
+            refused += 1;
+            assert!(refused < 600, "the draws are mostly refused");
+            continue;
+        };
+        let goal = Vector3::from(rng.unit3()) * rng.range(5.0, 40.0);
+        let r = Reference::new(goal.into(), rng.range(-3.0, 3.0));
+        let x0 = State::at_rest(Vector3::zeros(), rng.range(-3.0, 3.0));
+        let Ok(mut gov) = Governor::new(&d, &x0, None) else {
+            refused += 1;
+            continue;
+        };
+        flown += 1;
+        let mut body = RotorBody::new(&p.vehicle, &spec, x0, DT).unwrap();
+        for k in 0..(8.0 / DT) as usize {
+            let x = body.state();
+            let out = gov.step(&d, &x, &r);
+            if broken(&d, &x, &out.w, &yaw_quaternion(out.theta)) && violations.len() < 5 {
+                violations.push(format!("case {flown}, t = {:.3}: x = {x:?}", k as f64 * DT));
+            }
+            let cmd = uav_erg::model::Command {
+                thrust: out.thrust,
+                torque: out.torque,
+            };
+            if k == 0 {
+                body.trim(&cmd);
+            }
+            body.advance(&cmd, DT);
+        }
+    }
+    assert!(violations.is_empty(), "{violations:#?}");
+}

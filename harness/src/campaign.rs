@@ -472,8 +472,24 @@ pub fn run_case_governor(
     kind: GovernorKind,
     cfg: &CompareConfig,
 ) -> Result<(CaseLine, StepCost), HarnessError> {
+    run_case_governor_on(seed, case, kind, cfg, PlantKind::Ideal)
+}
+
+/// [`run_case_governor`] on `plant` (the ideal plant or the quadrotor).
+pub fn run_case_governor_on(
+    seed: u64,
+    case: u64,
+    kind: GovernorKind,
+    cfg: &CompareConfig,
+    plant: PlantKind,
+) -> Result<(CaseLine, StepCost), HarnessError> {
     let (s, design, attempts) = generate_tuned(seed, case, tuning_for(kind).as_ref())?;
-    let row = compare::row(&s, kind, cfg)?;
+    let design = if plant == PlantKind::Quadrotor {
+        rotor_design(&s)?
+    } else {
+        design
+    };
+    let row = compare::row_on(&s, kind, cfg, plant)?;
     Ok((
         case_line(seed, case, attempts, &s, &design, &row.summary),
         row.cost,
@@ -637,16 +653,16 @@ pub fn run_governor(
     kind: GovernorKind,
     cfg: &CompareConfig,
 ) -> Result<(Vec<CaseLine>, Aggregate), HarnessError> {
-    if opts.plant != PlantKind::Ideal {
+    if opts.plant == PlantKind::Rapier {
         return Err(HarnessError::Param(uav_erg::ParamError::Invalid {
             field: "--plant".into(),
             value: opts.plant.name().into(),
-            rule: "`campaign --governor` flies the ideal plant (as `compare`)",
+            rule: "`campaign --governor` flies the ideal plant (as `compare`) or the quadrotor",
         }));
     }
     cfg.validate()?;
     let (out, threads, wall) = run_cases(opts, 0, |case| {
-        run_case_governor(opts.seed, case, kind, cfg)
+        run_case_governor_on(opts.seed, case, kind, cfg, opts.plant)
     })?;
     let (lines, costs): (Vec<CaseLine>, Vec<StepCost>) = out.into_iter().unzip();
     let mut agg = aggregate(&lines, opts, threads, wall);

@@ -22,9 +22,13 @@ fn tmp(name: &str) -> PathBuf {
 
 fn emit(kind: &str, out: &Path) -> Output {
     let paper = format!("{ROOT}/scenarios/paper.toml");
+    // the rigid body's design: the golden files are what the no_std test flies on
+    // the ideal plant (the default for a scenario with [rotors] is the quadrotor's)
     uav_erg(&[
         "design",
         &paper,
+        "--plant",
+        "ideal",
         "--emit",
         kind,
         "--out",
@@ -39,7 +43,7 @@ fn emit_bin_writes_the_golden_blob() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let golden = std::fs::read(format!("{ROOT}/tests/data/paper.design.bin")).unwrap();
     assert_eq!(std::fs::read(&out).unwrap(), golden);
-    assert!(String::from_utf8_lossy(&o.stdout).contains("1488 bytes"));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("1648 bytes"));
 }
 
 #[test]

@@ -269,3 +269,45 @@ fn the_plants_chapter_prints_the_codes_rotor_table() {
         "docs/plants.md's rotor table differs from the code's:\n{table}"
     );
 }
+
+/// The core's rotor model (`uav_erg::rotors::body::RotorBody`, which the certificate of a
+/// design with rotors flies) is this plant without rapier: the same allocation, motors
+/// and aerodynamics (the paper's rotors: 1 ms lag, rotor and frame drag), the rigid body
+/// by RK4 instead of rapier's integrator. Flown open loop on the same schedule, the
+/// harness plant converges to the core model (a fine RK4 reference) at first order in its
+/// physics step, within 5 mm at 1 ms: the certificate flies the plant the harness flies.
+#[test]
+fn the_cores_rotor_model_is_the_quadrotor_plant_without_rapier() {
+    use uav_erg::rotors::body::RotorBody;
+    let v = Vehicle::paper();
+    let spec = paper_spec();
+    let x0 = initial();
+    let trim = open_loop::schedule(&v, 0.0);
+    let fine = {
+        let mut b = RotorBody::new(&v, &spec, x0, 1e-5).unwrap();
+        b.trim(&trim);
+        run_open_loop(&mut b, &v)
+    };
+    let dts = [8e-3, 4e-3, 2e-3, 1e-3];
+    let mut ep = Vec::new();
+    for &dt in &dts {
+        let mut quad =
+            QuadrotorPlant::free(&v, Rotors::from_spec(&spec).unwrap(), x0, dt, DEFAULT_SUBSTEPS)
+                .unwrap();
+        // the same start: the rotors at the first command's steady state
+        let a = Mixer::new(quad.rotors()).unwrap().allocate(trim.thrust, &trim.torque);
+        quad.set_rotor_speeds(a.f.map(|f| quad.rotors().speed_of(f)));
+        let x = run_open_loop(&mut quad, &v);
+        let (p, q) = state_error(&x, &fine);
+        println!(
+            "paper rotors, dt = {:.0} ms: harness plant vs the core's rotor model |dp| = {p:.3e} m, attitude {q:.3e} rad",
+            dt * 1e3
+        );
+        ep.push(p);
+    }
+    let op = order(&dts, &ep);
+    println!("observed order in the physics step: position {op:.3}");
+    assert!(ep.windows(2).all(|w| w[1] < w[0]), "{ep:?}");
+    assert!((0.7..=1.5).contains(&op), "position order {op}");
+    assert!(ep[3] < 5e-3, "1 ms: within 5 mm of the core's rotor model: {ep:?}");
+}

@@ -765,7 +765,7 @@ pub fn annotate_verified_jump(p: &crate::params::Params, rows: &mut [Guarantee])
     }
     for g in rows.iter_mut().filter(|g| g.margin == "trajectory") {
         g.basis = format!(
-            "{}; step rule verified_jump (erg::fast): every applied (w, theta) is this prediction's verified reference at the state it is first applied from (the initial one by eq. 56's check) and is then held, so the argument is the trajectory margins' own; the jump's (x, w) pairs are any accepted ones, the tightening is sampled on the accepted set's boundary in random directions (tests/fast.rs flies the held loops of sampled jumps: no violation)",
+            "{}; step rule verified_jump (erg::fast): every applied (w, theta) is this prediction's verified reference at the state it is first applied from (the initial one by eq. 56's check), and a held one is re-verified from the measured state every JUMP_EVERY samples and replaced by a verified retreat when it fails (model error: the path leaves its prediction), so the argument is the trajectory margins' own; the jump's (x, w) pairs are any accepted ones, the tightening is sampled on the accepted set's boundary in random directions (tests/fast.rs flies the held loops of sampled jumps: no violation)",
             g.basis
         );
     }

@@ -141,13 +141,27 @@ fn boundary(mut inside: impl FnMut(f64) -> bool, s_max: f64) -> f64 {
     lo
 }
 
-/// The design without walls and spheres (the sampled quantities do not depend on them).
+/// The design without walls and spheres (the sampled quantities do not depend on them),
+/// its thrust limit the one the rotors produce ([`rotor_thrust`]: the prediction flights
+/// start inside what the trajectory margins accept with it, as Gamma_T of the held
+/// flights' Lyapunov set is computed with it by `Design::new`).
 fn free(design: &Design) -> Design {
     let mut d = design.clone();
     d.params.walls.clear();
     d.params.spheres.clear();
-    d.certificate.tightening = Tightening::default();
+    d.certificate.tightening = Tightening {
+        thrust: rotor_thrust(&d.params),
+        ..Tightening::default()
+    };
     d
+}
+
+/// How far T_max lies above the thrust T_cap up to which the declared rotors produce the
+/// torque ball (`rotors::capacity`) \[N\]: 0 without rotors or when T_cap >= T_max.
+pub fn rotor_thrust(p: &Params) -> f64 {
+    p.rotors
+        .and_then(|r| crate::rotors::capacity::capacity(&r, p.limits.tau_max).ok())
+        .map_or(0.0, |c| (p.limits.t_max - c.t_cap).max(0.0))
 }
 
 /// The plant model a certificate flight flies.
@@ -586,10 +600,7 @@ pub fn certify(design: &Design) -> Certificate {
     let (mut held_nominal, figures) = held_with_figures(design, 0.0);
     // the thrust above which the rotors cannot give the torque ball (rotors::capacity;
     // Design::new refuses a cap at or below m g before the flights)
-    let rotor_thrust = p
-        .rotors
-        .and_then(|r| crate::rotors::capacity::capacity(&r, p.limits.tau_max).ok())
-        .map_or(0.0, |c| (p.limits.t_max - c.t_cap).max(0.0));
+    let rotor_thrust = rotor_thrust(p);
     let overshoot = (held_nominal.alpha_ratio - 1.0).max(0.0) * p.limits.dalpha;
     let alpha_tightening = SAFETY_FACTOR * overshoot;
     let mut gamma_dalpha_scale = 1.0;

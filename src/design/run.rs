@@ -76,7 +76,8 @@ impl Design {
         let cw_pinv_cw = pw.q[(0, 0)];
         let gamma_t_of =
             |t_max: f64| (t_max - veh.m * veh.g).powi(2) / (veh.m * veh.m * c_t.dot(&(pt.q * c_t)));
-        let gamma_t = gamma_t_of(lim.t_max);
+        // the held flights' safe set already within what the rotors produce
+        let gamma_t = gamma_t_of(lim.t_max - certify::rotor_thrust(&params));
 
         let d = Design {
             j_inv: veh.j.try_inverse().unwrap_or_else(Matrix3::zeros),

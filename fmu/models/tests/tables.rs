@@ -11,7 +11,12 @@ use uav_erg_fmu_models::reference::paper_point_scenario;
 fn controller_defaults_are_the_paper_scenario_with_a_point_vehicle() {
     for std in [Standard::Fmi2, Standard::Fmi3] {
         let v = Values::start(Controller::REALS, Controller::INTEGERS, std);
-        assert_eq!(params_from(&v), paper_point_scenario().params(), "{std:?}");
+        // rotors_declared = 1 by default: the vehicle flies the paper's rotors
+        assert_eq!(
+            params_from(&v),
+            paper_point_scenario().params_with_rotors(),
+            "{std:?}"
+        );
     }
 }
 
@@ -100,15 +105,17 @@ fn controller_names_are_those_of_spec_section_9() {
     params += " disturbance_accel_max observer_bandwidth"; // issue 10, appended
     params += " horizon_s kappa_terminal"; // issue 11, appended
     params += &format!(" {ROTOR_PARAMS}"); // issue 20, appended
+    params += " c_d_x c_d_y"; // issue 32, appended
     params += " n_walls n_spheres hold_until_measured dsm strict"; // strict: issue 18
     params += " health_estimation mixer_priority"; // issue 20, appended
+    params += " rotors_declared"; // issue 32, appended
     assert_eq!(names::<Controller>(Causality::Parameter).join(" "), params);
     // FMI 3.0: the same, with arrays for the walls and spheres
     let fmi3 = names_in::<Controller>(Causality::Parameter, Standard::Fmi3).join(" ");
     let (head, _) = params.split_once(" wall1_c_x").unwrap();
     assert_eq!(
         fmi3,
-        format!("{head} wall_c wall_d sphere_center sphere_R disturbance_accel_max observer_bandwidth horizon_s kappa_terminal {ROTOR_PARAMS} n_walls n_spheres hold_until_measured dsm strict health_estimation mixer_priority")
+        format!("{head} wall_c wall_d sphere_center sphere_R disturbance_accel_max observer_bandwidth horizon_s kappa_terminal {ROTOR_PARAMS} c_d_x c_d_y n_walls n_spheres hold_until_measured dsm strict health_estimation mixer_priority rotors_declared")
     );
     assert_eq!(names::<Plant>(Causality::Output).join(" "), state);
     assert_eq!(

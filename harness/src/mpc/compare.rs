@@ -32,7 +32,7 @@ use std::path::Path;
 use std::time::Instant;
 use uav_erg::design::Design;
 use uav_erg::erg::{Governor as Erg, Navigator, Reference, StepOutput};
-use uav_erg::model::{IdealPlant, State};
+use uav_erg::model::State;
 use uav_erg::params::{Dsm, ErgTuning, StepRule};
 use uav_erg::scenario::Scenario;
 use uav_erg::sim::{fly_with, BallGeometry, Sample, Summary};
@@ -366,6 +366,18 @@ impl CompareConfig {
 /// Fly `s` with the governor `kind` on the ideal plant (the MPC with `cfg.mpc`, the CBF
 /// with [`CbfConfig::for_design`] and `cfg.cbf_vertical_weight`).
 pub fn row(s: &Scenario, kind: GovernorKind, cfg: &CompareConfig) -> Result<Row, HarnessError> {
+    row_on(s, kind, cfg, crate::plant::PlantKind::Ideal)
+}
+
+/// [`row`] on the plant `plant_kind` (the quadrotor flies the design that declares its
+/// rotors, `crate::plant::params_for`; the MPC and the CBF filter keep their own models).
+pub fn row_on(
+    s: &Scenario,
+    kind: GovernorKind,
+    cfg: &CompareConfig,
+    plant_kind: crate::plant::PlantKind,
+) -> Result<Row, HarnessError> {
+    let s = &*crate::plant::as_flown(s, plant_kind);
     let sd = match kind {
         GovernorKind::ErgLyapunov => with_dsm(s, Dsm::Lyapunov),
         GovernorKind::ErgTrajectory => {
@@ -376,17 +388,13 @@ pub fn row(s: &Scenario, kind: GovernorKind, cfg: &CompareConfig) -> Result<Row,
         GovernorKind::ErgFast => with_fast(s),
         GovernorKind::Mpc | GovernorKind::Cbf => s.clone(),
     };
-    let design = Design::new(&sd.params())?;
-    let mut plant = IdealPlant::new(
-        &design.params.vehicle,
-        sd.initial_state(),
-        sd.sim.plant_step_s,
-    );
+    let design = Design::new(&crate::plant::params_for(&sd, plant_kind))?;
+    let mut plant = crate::plant::AnyPlant::new(plant_kind, &sd)?;
     let x0 = uav_erg::model::Plant::state(&plant);
     let mut geo = BallGeometry::for_scenario(&sd);
     let mut acc = PathAcc::new();
     let t0 = Instant::now();
-    // the same flight for every governor: the ideal plant, the scenario's geometry
+    // the same flight for every governor: the plant, the scenario's geometry
     let mut fly = |mut nav: &mut dyn Navigator| {
         fly_with(
             &sd,
@@ -394,7 +402,7 @@ pub fn row(s: &Scenario, kind: GovernorKind, cfg: &CompareConfig) -> Result<Row,
             &mut plant,
             &mut geo,
             &mut nav,
-            "ideal",
+            plant_kind.name(),
             |x: &Sample| acc.push(x),
         )
     };
