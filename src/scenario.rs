@@ -209,6 +209,126 @@ impl Default for SimSpec {
     }
 }
 
+/// At most this many controller steps per flight: `duration_s / erg.erg_step`, rounded
+/// ([`crate::sim::fly`] flies one more sample, the one at t = 0).
+///
+/// `uav-erg fly` keeps every sample in memory for `trajectory.csv` and the figures:
+/// measured at the peak (ideal plant, figures on), about 600 bytes per sample, 750 on
+/// the quadrotor plant (the 408-byte `sim::Sample`, its 136-byte rotor sample, the
+/// figures' series). The limit keeps a flight under about 0.75 GB whatever the
+/// duration and step: 1000 s at the default 1 ms controller step, five times the
+/// longest shipped scenario (200 s). README "Limits".
+pub const MAX_CONTROLLER_STEPS: u64 = 1_000_000;
+
+/// At most this many plant steps per flight: `duration_s / sim.plant_step_s`. The
+/// plants keep nothing per step, so this bounds the run time, not the memory: 100
+/// plant steps per controller step at [`MAX_CONTROLLER_STEPS`] (the ideal plant's
+/// RK4 at about 0.1 us a step: seconds; rapier and the quadrotor: minutes).
+pub const MAX_PLANT_STEPS: u64 = 100_000_000;
+
+/// The rule [`flight_size`] names when the controller steps exceed the limit (the
+/// number is [`MAX_CONTROLLER_STEPS`], tested).
+const STEPS_RULE: &str =
+    "a flight is at most 1000000 controller steps, duration_s / erg.erg_step (README \"Limits\")";
+
+/// The rule [`flight_size`] names when the plant steps exceed the limit (the number is
+/// [`MAX_PLANT_STEPS`], tested).
+const PLANT_STEPS_RULE: &str =
+    "a flight is at most 100000000 plant steps, duration_s / sim.plant_step_s (README \"Limits\")";
+
+/// The size of a flight ([`flight_size`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FlightSize {
+    /// Controller samples, the one at t = 0 included (at most [`MAX_CONTROLLER_STEPS`] + 1).
+    pub samples: u64,
+    /// Plant steps, rounded (at most [`MAX_PLANT_STEPS`]).
+    pub plant_steps: u64,
+}
+
+/// The controller samples and plant steps of a flight of `duration_s` at controller step
+/// `erg_step` and plant step `plant_step_s`, checked against [`MAX_CONTROLLER_STEPS`]
+/// and [`MAX_PLANT_STEPS`] before anything is flown or allocated. Any input gives a
+/// value or a typed error (NaN, infinities, zero and negative steps included), never a
+/// panic. The error names `duration_s` where the duration alone is too long (it would
+/// be at the default 1 ms steps too), else the step that is too fine (`erg.erg_step`,
+/// `sim.plant_step_s`).
+///
+/// ```
+/// use uav_erg::scenario::{flight_size, MAX_CONTROLLER_STEPS};
+/// assert_eq!(flight_size(60.0, 1e-3, 1e-3).unwrap().samples, 60_001);
+/// // 1000 s at 1 ms: the limit
+/// assert_eq!(flight_size(1000.0, 1e-3, 1e-3).unwrap().samples, MAX_CONTROLLER_STEPS + 1);
+/// let e = flight_size(1e15, 1e-3, 1e-3).unwrap_err();
+/// assert_eq!(e.field(), "duration_s");
+/// assert_eq!(flight_size(60.0, 1e-6, 1e-6).unwrap_err().field(), "erg.erg_step");
+/// ```
+pub fn flight_size(
+    duration_s: f64,
+    erg_step: f64,
+    plant_step_s: f64,
+) -> Result<FlightSize, ParamError> {
+    let pos = |f: &str, x: f64| {
+        if x.is_finite() && x > 0.0 {
+            Ok(())
+        } else {
+            Err(ParamError::invalid(f, x, "must be finite and > 0"))
+        }
+    };
+    pos("duration_s", duration_s)?;
+    pos("erg.erg_step", erg_step)?;
+    pos("sim.plant_step_s", plant_step_s)?;
+    // counts as f64 first: a huge or infinite ratio is compared, never cast
+    let steps = (duration_s / erg_step).round();
+    if !(steps <= MAX_CONTROLLER_STEPS as f64) {
+        let at_default = (duration_s / DEFAULT_STEP_S).round();
+        return Err(if at_default <= MAX_CONTROLLER_STEPS as f64 {
+            ParamError::invalid(
+                "erg.erg_step",
+                format!(
+                    "{erg_step} ({steps:.3e} controller steps over duration_s = {duration_s} s)"
+                ),
+                STEPS_RULE,
+            )
+        } else {
+            ParamError::invalid(
+                "duration_s",
+                format!(
+                    "{duration_s} ({steps:.3e} controller steps at erg.erg_step = {erg_step} s)"
+                ),
+                STEPS_RULE,
+            )
+        });
+    }
+    let plant_steps = (duration_s / plant_step_s).round();
+    if !(plant_steps <= MAX_PLANT_STEPS as f64) {
+        let at_default = (duration_s / DEFAULT_STEP_S).round();
+        return Err(if at_default <= MAX_PLANT_STEPS as f64 {
+            ParamError::invalid(
+                "sim.plant_step_s",
+                format!(
+                    "{plant_step_s} ({plant_steps:.3e} plant steps over duration_s = {duration_s} s)"
+                ),
+                PLANT_STEPS_RULE,
+            )
+        } else {
+            ParamError::invalid(
+                "duration_s",
+                format!("{duration_s} ({plant_steps:.3e} plant steps at sim.plant_step_s = {plant_step_s} s)"),
+                PLANT_STEPS_RULE,
+            )
+        });
+    }
+    // both are whole numbers in range now: the casts are exact
+    Ok(FlightSize {
+        samples: steps as u64 + 1,
+        plant_steps: plant_steps as u64,
+    })
+}
+
+/// The default controller and plant step \[s\] (`erg.erg_step`, `sim.plant_step_s`): the
+/// step [`flight_size`] judges a duration by.
+const DEFAULT_STEP_S: f64 = 1e-3;
+
 /// A TOML error on one line: "line L, column C: message" (the parser's own text spans
 /// several lines with the source excerpt).
 pub fn one_line(text: &str, e: &toml::de::Error) -> String {
@@ -321,6 +441,8 @@ impl Scenario {
                 "erg.erg_step must be a whole multiple of the plant step",
             ));
         }
+        // the flight's memory and run time are bounded (README "Limits")
+        self.flight_size()?;
         if let Some(r) = &self.rotors {
             r.check()?;
         }
@@ -342,6 +464,12 @@ impl Scenario {
         crate::disturbance::validate(&self.wind, &self.sensing, &self.mismatch, &self.faults)?;
         self.fault_tolerance.validate()?;
         Ok(())
+    }
+
+    /// The flight's controller samples and plant steps, checked against the limits
+    /// ([`flight_size`] of `duration_s`, `erg.erg_step`, `sim.plant_step_s`).
+    pub fn flight_size(&self) -> Result<FlightSize, ParamError> {
+        flight_size(self.duration_s, self.erg.erg_step, self.sim.plant_step_s)
     }
 
     /// The parameters handed to the design: constraints inflated by the shape's bounding radius.
@@ -434,5 +562,73 @@ impl Scenario {
             }
         }
         Reference::new(cur.r, cur.phi_deg.to_radians())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_limits_rules_state_the_limits_numbers() {
+        assert!(STEPS_RULE.contains(&format!(" {MAX_CONTROLLER_STEPS} ")));
+        assert!(PLANT_STEPS_RULE.contains(&format!(" {MAX_PLANT_STEPS} ")));
+    }
+
+    #[test]
+    fn a_flight_size_is_a_value_or_a_typed_error_for_any_input() {
+        let ok = flight_size(60.0, 1e-3, 1e-3).unwrap();
+        assert_eq!(
+            ok,
+            FlightSize {
+                samples: 60_001,
+                plant_steps: 60_000
+            }
+        );
+        let at_limit = MAX_CONTROLLER_STEPS as f64 * 1e-3;
+        assert_eq!(
+            flight_size(at_limit, 1e-3, 1e-3).unwrap().samples,
+            MAX_CONTROLLER_STEPS + 1
+        );
+        assert!(flight_size(at_limit + 1e-3, 1e-3, 1e-3).is_err());
+        let field = |d: f64, e: f64, p: f64| flight_size(d, e, p).unwrap_err().field().to_owned();
+        for d in [1e5, 1e9, 1e15, f64::MAX, f64::INFINITY, f64::NAN, -1.0, 0.0] {
+            assert_eq!(field(d, 1e-3, 1e-3), "duration_s", "{d}");
+        }
+        for e in [
+            1e-6,
+            1e-300,
+            f64::MIN_POSITIVE,
+            0.0,
+            -1e-3,
+            f64::NAN,
+            f64::INFINITY,
+        ] {
+            assert_eq!(field(60.0, e, 1e-3), "erg.erg_step", "{e}");
+        }
+        // a fine plant step under a coarse controller step: the plant steps' limit
+        assert_eq!(field(60.0, 0.1, 1e-9), "sim.plant_step_s");
+        assert_eq!(field(60.0, 0.1, f64::NAN), "sim.plant_step_s");
+        // long at any step: the duration is named
+        assert_eq!(field(2e5, 0.1, 1e-3), "duration_s");
+        let e = flight_size(1e15, 1e-3, 1e-3).unwrap_err().to_string();
+        assert_eq!(e.lines().count(), 1);
+        assert!(
+            e.contains("`duration_s` = 1000000000000000") && e.contains("1000000 controller steps"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_scenario_too_long_or_too_finely_stepped_is_refused_when_read() {
+        let text = include_str!("../scenarios/paper.toml");
+        let long = text.replace("duration_s = 60.0", "duration_s = 1e15");
+        assert_ne!(long, text);
+        let e = Scenario::from_toml(&long).unwrap_err();
+        assert_eq!(e.field(), "duration_s");
+        let fine =
+            text.replace("erg_step = 0.001", "erg_step = 1e-6") + "\n[sim]\nplant_step_s = 1e-6\n";
+        let e = Scenario::from_toml(&fine).unwrap_err();
+        assert_eq!(e.field(), "erg.erg_step", "{e}");
     }
 }

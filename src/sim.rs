@@ -307,6 +307,11 @@ pub fn fly_with<P: Plant, G: Geometry, N: Navigator>(
 /// [`fly_with`] with the navigator fed `sensor`'s measurement of the plant's state; the
 /// geometry, the "reached" test and the attitude-error metric see the true state (the
 /// attitude error against the true attitude). With [`Exact`] this is [`fly_with`].
+///
+/// A flight longer than the limits of [`crate::scenario::flight_size`] (controller
+/// samples at the design's `erg_step`, plant steps) is refused before the first sample,
+/// also for a scenario built in code rather than read ([`Scenario::from_toml`] checks
+/// them too).
 #[allow(clippy::too_many_arguments)]
 pub fn fly_sensed<P: Plant, G: Geometry, N: Navigator, S: Sensor>(
     scenario: &Scenario,
@@ -318,6 +323,11 @@ pub fn fly_sensed<P: Plant, G: Geometry, N: Navigator, S: Sensor>(
     plant_name: &str,
     on_sample: impl FnMut(&Sample),
 ) -> Result<Summary, ParamError> {
+    crate::scenario::flight_size(
+        scenario.duration_s,
+        design.params.erg.erg_step,
+        scenario.sim.plant_step_s,
+    )?;
     let build = LoopBuild::COMPILED
         .into_iter()
         .find(|b| b.available())

@@ -110,6 +110,15 @@ pub fn fly_designed(
     design: Design,
     opts: &FlyOptions,
 ) -> Result<Flight, HarnessError> {
+    // the flight's size, checked before anything is built or allocated (README
+    // "Limits"): at most MAX_CONTROLLER_STEPS + 1 samples are flown and recorded, whatever
+    // the duration and the steps (`Scenario::from_toml` checks the same; a scenario
+    // built in code is checked here)
+    let size = uav_erg::scenario::flight_size(
+        scenario.duration_s,
+        design.params.erg.erg_step,
+        scenario.sim.plant_step_s,
+    )?;
     disturbance::check_plant(scenario, opts.plant)?;
     let plant_scenario = disturbance::mismatch::plant_scenario(scenario);
     let mut plant = AnyPlant::new(opts.plant, &plant_scenario)?;
@@ -119,7 +128,8 @@ pub fn fly_designed(
     let mut geometry = AnyGeometry::for_scenario(scenario);
     let mut samples = Vec::new();
     if opts.record {
-        let n = (scenario.duration_s / design.params.erg.erg_step).round() as usize + 1;
+        // at most MAX_CONTROLLER_STEPS + 1 (checked above)
+        let n = size.samples as usize;
         samples.reserve_exact(n);
         if let AnyPlant::Quadrotor(q) = &mut plant {
             q.record(n);

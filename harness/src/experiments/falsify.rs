@@ -89,6 +89,9 @@ pub const REFUSED_FITNESS: f64 = -1.0e6;
 /// Fitness lost per unit of distance of a CMA-ES sample outside the box (the flight is
 /// of the clamped point).
 pub const OUTSIDE_PENALTY: f64 = 10.0;
+/// Trials reserved up front at most (`--budget` is any u64: a larger budget grows the
+/// list as the trials run, never reserves from the unchecked number).
+const MAX_RESERVED_TRIALS: usize = 4096;
 
 /// One searched knob and its range (absolute values).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -697,7 +700,7 @@ pub fn merge(
         ));
     }
     let first = parts[0].clone();
-    let mut trials = Vec::with_capacity(opts.budget);
+    let mut trials = Vec::with_capacity(opts.budget.min(MAX_RESERVED_TRIALS));
     let mut wall = 0.0;
     for p in parts {
         if p.scenario != first.scenario || p.plant != first.plant || p.space != first.space {
@@ -777,7 +780,7 @@ fn search(
     let mut mean = centre(scenario, &space);
     let mut sigma = SIGMA0;
     let mut cma = None;
-    let mut trials: Vec<Trial> = Vec::with_capacity(opts.budget);
+    let mut trials: Vec<Trial> = Vec::with_capacity(opts.budget.min(MAX_RESERVED_TRIALS));
     let mut generation = 0;
     while trials.len() < opts.budget {
         let size = generation_size(opts.budget - trials.len(), lambda);

@@ -133,9 +133,12 @@ impl QuadrotorPlant {
         Ok(())
     }
 
-    /// Keep a [`RotorSample`] per controller sample (`capacity` reserved up front).
+    /// Keep a [`RotorSample`] per controller sample (`capacity` reserved up front, at
+    /// most `uav_erg::scenario::MAX_CONTROLLER_STEPS` + 1: a flight has no more samples).
     pub fn record(&mut self, capacity: usize) {
-        self.log = Some(Vec::with_capacity(capacity));
+        let most =
+            usize::try_from(uav_erg::scenario::MAX_CONTROLLER_STEPS + 1).unwrap_or(usize::MAX);
+        self.log = Some(Vec::with_capacity(capacity.min(most)));
     }
 
     /// The recorded rotor samples (empty unless [`record`](Self::record) was called).
