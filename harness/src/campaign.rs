@@ -331,15 +331,35 @@ pub fn generate_tuned(
     case: u64,
     erg: Option<&ErgTuning>,
 ) -> Result<(Scenario, Design, u32), HarnessError> {
+    let (s, d, attempts, _) = generate_accepted(seed, case, erg, |_, _| Ok(true))?;
+    Ok((s, d, attempts))
+}
+
+/// [`generate_tuned`] keeping, of the admissible draws, only those `accept` also takes
+/// (the robustness campaign's classes, `robustness::generate_case`): the same stream
+/// of draws, so a case whose first admissible draw `accept` takes is [`generate_tuned`]'s
+/// case bit for bit, and a refused one is drawn again deterministically. Returns the
+/// scenario, its design, the draws made and how many admissible draws `accept`
+/// refused; an error of `accept` ends the search with it.
+pub fn generate_accepted(
+    seed: u64,
+    case: u64,
+    erg: Option<&ErgTuning>,
+    mut accept: impl FnMut(&Scenario, &Design) -> Result<bool, HarnessError>,
+) -> Result<(Scenario, Design, u32, u32), HarnessError> {
     let cs = case_seed(seed, case);
     let mut rng = SplitMix64::new(cs);
+    let mut refused = 0;
     for attempt in 1..=MAX_ATTEMPTS {
         let mut s = draw(&mut rng);
         if let Some(e) = erg {
             s.erg = *e;
         }
         if let Some(d) = admissible(&s) {
-            return Ok((s, d, attempt));
+            if accept(&s, &d)? {
+                return Ok((s, d, attempt, refused));
+            }
+            refused += 1;
         }
     }
     Err(HarnessError::Param(uav_erg::ParamError::Invalid {

@@ -170,7 +170,9 @@ pub struct FlyArgs {
     /// The plant to fly on.
     #[arg(long, value_enum, default_value_t = PlantKind::Ideal)]
     pub plant: PlantKind,
-    /// Output directory (default: `out/<scenario>-<plant>`, with `-no-erg` for --no-erg).
+    /// Output directory (default: `out/<scenario>-<plant>`, with `-no-erg` for --no-erg;
+    /// the scenario's name with every character but `A-Za-z0-9._-` as `_` and no
+    /// leading `.`, so that the directory stays under `out/`).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Turn the ERG off (w = r, theta = phi) to see what it prevents.
@@ -519,14 +521,10 @@ fn fly(a: &FlyArgs) -> Result<(), HarnessError> {
         rerun_available("--rerun")?;
     }
     let scenario = load(&a.scenario)?;
-    let out = a.out.clone().unwrap_or_else(|| {
-        PathBuf::from("out").join(format!(
-            "{}-{}{}",
-            scenario.name,
-            a.plant.name(),
-            if a.no_erg { "-no-erg" } else { "" }
-        ))
-    });
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| default_fly_out(&scenario.name, a));
     let opts = FlyOptions {
         plant: a.plant,
         erg: !a.no_erg,
@@ -571,6 +569,55 @@ fn fly(a: &FlyArgs) -> Result<(), HarnessError> {
         println!("WARNING: not covered by the margins in force: {uncovered} (`uav-erg design` says why; --strict refuses)");
     }
     Ok(())
+}
+
+/// `fly`'s output directory without `--out`: `out/<name>-<plant>[-no-erg]`, the name
+/// made a safe directory name ([`safe_file_name`]), so that it stays under `out/`.
+fn default_fly_out(name: &str, a: &FlyArgs) -> PathBuf {
+    PathBuf::from("out").join(format!(
+        "{}-{}{}",
+        safe_file_name(name),
+        a.plant.name(),
+        if a.no_erg { "-no-erg" } else { "" }
+    ))
+}
+
+/// Longest [`safe_file_name`] \[bytes\] (a file name is at most 255 on common systems).
+pub const SAFE_NAME_MAX: usize = 100;
+
+/// A user string (a scenario's `name`) as one file-name component that stays where it
+/// is joined: every character but `A-Z a-z 0-9 . _ -` becomes `_` (path separators,
+/// spaces, non-ASCII), a leading `.` becomes `_` (no `.`, `..` or hidden entry), the
+/// empty name is `scenario`, and the result is cut at [`SAFE_NAME_MAX`] bytes. The
+/// scenario keeps its own name everywhere else (summary.json, the figures).
+///
+/// ```
+/// use uav_erg_harness::cli::safe_file_name;
+/// assert_eq!(safe_file_name("paper"), "paper");
+/// assert_eq!(safe_file_name("../../etc/x"), "_._.._etc_x");
+/// assert_eq!(safe_file_name(".."), "_.");
+/// assert_eq!(safe_file_name(""), "scenario");
+/// assert_eq!(safe_file_name("vent côtier 3"), "vent_c_tier_3");
+/// ```
+pub fn safe_file_name(name: &str) -> String {
+    let mut out: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .take(SAFE_NAME_MAX)
+        .collect();
+    if out.starts_with('.') {
+        out.replace_range(..1, "_");
+    }
+    if out.is_empty() {
+        out.push_str("scenario");
+    }
+    out
 }
 
 /// The final one-line summary of a flight.

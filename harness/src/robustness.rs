@@ -1,5 +1,5 @@
 //! `uav-erg campaign --plant quadrotor --robustness FILE.toml`: the campaign's random
-//! geometries (`campaign::generate`, the same cases for every class) flown under each
+//! geometries (`campaign::generate`, the same cases for every class, [`generate_case`]) flown under each
 //! disturbance class of FILE, with and without the robust margin.
 //!
 //! FILE: `robust_margin` (the erg.disturbance_accel_max of the "with margin" runs
@@ -22,8 +22,12 @@
 //! A case whose tightened constraints (the robust margin grows spheres and moves walls)
 //! no longer meet the campaign's assumptions (eq. 56 at the start, Theorem 2's
 //! non-overlap) is not flown with the margin and is counted in `margin_inadmissible`.
+//! A geometry that a class's design refuses without the margin (a class's gains
+//! tighten the constraints more than the paper's) is drawn again for every class, from
+//! the case's own stream as the campaign draws again ([`generate_case`]); the report
+//! counts those draws (`redrawn_geometries`).
 
-use crate::campaign::{case_seed, generate};
+use crate::campaign::case_seed;
 use crate::disturbance;
 use crate::figures::{self, MarginBars, MarginRow};
 use crate::plant::{AnyPlant, PlantKind};
@@ -422,11 +426,139 @@ pub struct CaseResult {
     /// The class's index in the file.
     pub class: usize,
     pub case: u64,
+    /// Draws of the case's geometry that a class of the file refused and that were drawn
+    /// again ([`generate_case`]; the same for every class; 0, absent in JSON, for most).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub redrawn: u32,
     pub without: Run,
     pub with: Option<Run>,
 }
 
-/// Fly case `case` of class `c`.
+/// The scenario of case `case` of class `c` (index `class_index` in the file) on the
+/// case's geometry `s0`: the class applied ([`apply`]) with the case's wind heading and
+/// noise seeds, the file's observer bandwidth.
+fn class_scenario(
+    file: &RobustnessFile,
+    c: &Class,
+    class_index: usize,
+    seed: u64,
+    case: u64,
+    s0: &Scenario,
+) -> Scenario {
+    let cs = case_seed(seed, case) ^ (class_index as u64).wrapping_mul(0x9E37_79B9);
+    let heading = SplitMix64::new(cs).range(-std::f64::consts::PI, std::f64::consts::PI);
+    let mut s = apply(s0, c, heading, cs);
+    s.erg.observer_bandwidth = file.observer_bandwidth;
+    s
+}
+
+/// The design class `c` flies case scenario `s` (from [`class_scenario`] on the
+/// geometry `s0`) with, without the margin: `Ok(None)` for the campaign's own `design`
+/// (the class keeps the paper's gains and no observer), `Ok(Some(Err))` where the
+/// class's design refuses the case's walls and spheres (e.g. Theorem 2's non-overlap
+/// with the class's larger position tightening), `Err` where the class has no design
+/// at all (its gains: no case could fly it).
+#[allow(clippy::type_complexity)]
+fn class_design(
+    file: &RobustnessFile,
+    c: &Class,
+    s0: &Scenario,
+    s: &Scenario,
+    design: &Design,
+) -> Result<Option<Result<Design, ParamError>>, HarnessError> {
+    if c.gains.is_some_and(|g| g != s0.gains) {
+        let base = base_design(&s.gains, 0.0).ok_or_else(|| {
+            HarnessError::Param(ParamError::Invalid {
+                field: format!("class {:?}.gains", c.name),
+                value: format!("{:?}", s.gains),
+                rule: "the paper vehicle's design must exist with these gains",
+            })
+        })?;
+        Ok(Some(base.with_constraints(&untold(s))))
+    } else if file.observer_bandwidth > 0.0 {
+        Ok(Some(design.with_constraints(&untold(s))))
+    } else {
+        Ok(None)
+    }
+}
+
+/// Why class `class_index` of `file` refuses `s0` as the geometry of case `case` (`design`:
+/// the campaign's design of it): its design without the margin refuses the walls and
+/// spheres, or eq. 56 fails at the start with it; None: the class can fly it. An error
+/// where the class has no design at all (no index `class_index`, gains without a design).
+pub fn class_refusal(
+    file: &RobustnessFile,
+    class_index: usize,
+    seed: u64,
+    case: u64,
+    s0: &Scenario,
+    design: &Design,
+) -> Result<Option<ParamError>, HarnessError> {
+    let c = class_at(file, class_index)?;
+    let s = class_scenario(file, c, class_index, seed, case, s0);
+    Ok(match class_design(file, c, s0, &s, design)? {
+        None => None, // the campaign's own design: admissible already
+        Some(Ok(d)) => Governor::new(&d, &s.initial_state(), None).err(),
+        Some(Err(e)) => Some(e),
+    })
+}
+
+/// Class `class_index` of the file.
+fn class_at(file: &RobustnessFile, class_index: usize) -> Result<&Class, HarnessError> {
+    file.classes.get(class_index).ok_or_else(|| {
+        HarnessError::Param(ParamError::Invalid {
+            field: "class".into(),
+            value: class_index.to_string(),
+            rule: "must be the index of a [[class]] of the file",
+        })
+    })
+}
+
+/// The geometry of case `case`, the same for every class of the file: the campaign's
+/// draws from the case's own stream (`campaign::generate`), the first one admissible
+/// for the campaign and for every class of `file` (its design without the margin,
+/// [`class_design`], accepts the walls and spheres, and eq. 56 holds at the start).
+/// A draw a class refuses is drawn again, as the campaign draws again a draw it
+/// refuses itself: deterministic, and where no class refuses (most cases) the
+/// campaign's own case bit for bit. Every class of the file takes part, whichever
+/// `--class` runs, so a class's rows are those of the whole file's run. Returns the
+/// scenario, the campaign's design of it and the draws the classes refused.
+pub fn generate_case(
+    file: &RobustnessFile,
+    seed: u64,
+    case: u64,
+) -> Result<(Scenario, Design, u32), HarnessError> {
+    let mut last_refusal = None;
+    let accept = |s0: &Scenario, design: &Design| {
+        for (i, c) in file.classes.iter().enumerate() {
+            if let Some(e) = class_refusal(file, i, seed, case, s0, design)? {
+                last_refusal = Some(format!("class {:?}: {e}", c.name));
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    };
+    match crate::campaign::generate_accepted(seed, case, None, accept) {
+        Ok((s, d, _, redrawn)) => Ok((s, d, redrawn)),
+        Err(HarnessError::Param(ParamError::Invalid { field, value, rule })) => {
+            Err(HarnessError::Param(ParamError::Invalid {
+                field,
+                value: match last_refusal {
+                    Some(r) => format!("{value}, the last draw refused by {r}"),
+                    None => value,
+                },
+                rule,
+            }))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+fn is_zero(x: &u32) -> bool {
+    *x == 0
+}
+
+/// Fly case `case` of class `c` (on [`generate_case`]'s geometry).
 pub fn run_case(
     file: &RobustnessFile,
     c: &Class,
@@ -435,24 +567,11 @@ pub fn run_case(
     case: u64,
     plant: PlantKind,
 ) -> Result<CaseResult, HarnessError> {
-    let (s0, design, _) = generate(seed, case)?;
-    let cs = case_seed(seed, case) ^ (class_index as u64).wrapping_mul(0x9E37_79B9);
-    let heading = SplitMix64::new(cs).range(-std::f64::consts::PI, std::f64::consts::PI);
-    let mut s = apply(&s0, c, heading, cs);
-    s.erg.observer_bandwidth = file.observer_bandwidth;
-    let design = if c.gains.is_some_and(|g| g != s0.gains) {
-        let base = base_design(&s.gains, 0.0).ok_or_else(|| {
-            HarnessError::Param(ParamError::Invalid {
-                field: format!("class {:?}.gains", c.name),
-                value: format!("{:?}", s.gains),
-                rule: "the paper vehicle's design must exist with these gains",
-            })
-        })?;
-        base.with_constraints(&untold(&s))?
-    } else if file.observer_bandwidth > 0.0 {
-        design.with_constraints(&untold(&s))?
-    } else {
-        design
+    let (s0, design, redrawn) = generate_case(file, seed, case)?;
+    let s = class_scenario(file, c, class_index, seed, case, &s0);
+    let design = match class_design(file, c, &s0, &s, &design)? {
+        None => design,
+        Some(d) => d?,
     };
     let without = fly_case(&s, &design, plant)?;
     let with = match margin_design(&s, file.robust_margin, file.observer_bandwidth) {
@@ -466,6 +585,7 @@ pub fn run_case(
     Ok(CaseResult {
         class: class_index,
         case,
+        redrawn,
         without,
         with,
     })
@@ -598,6 +718,11 @@ pub struct Report {
     /// The margin b the walls and spheres are tightened by \[m\].
     pub robust_margin_m: f64,
     pub observer_bandwidth: f64,
+    /// Draws of the cases' geometries that a class's design refused (Theorem 2's
+    /// non-overlap with its tightening, eq. 56 at the start) and that were drawn again
+    /// from the case's stream ([`generate_case`]), over all cases: the campaign's own
+    /// redraws are not counted (`cases.jsonl`'s `attempts`).
+    pub redrawn_geometries: u64,
     pub classes: Vec<ClassReport>,
     pub wall_clock_s: f64,
 }
@@ -643,15 +768,9 @@ pub fn run_range(
     threads: usize,
     progress: &ProgressBar,
 ) -> Result<Vec<CaseResult>, HarnessError> {
-    let c = file.classes.get(class_index).ok_or_else(|| {
-        HarnessError::Param(ParamError::Invalid {
-            field: "class".into(),
-            value: class_index.to_string(),
-            rule: "must be the index of a [[class]] of the file",
-        })
-    })?;
+    let c = class_at(file, class_index)?;
     pool(threads, plant)?.install(|| {
-        (first_case..first_case + cases)
+        (first_case..first_case.saturating_add(cases))
             .into_par_iter()
             .map(|k| {
                 let r = run_case(file, c, class_index, seed, k, plant);
@@ -710,7 +829,7 @@ pub fn run_classes(
     threads: usize,
     progress: bool,
 ) -> Result<Report, HarnessError> {
-    let bar = bar(cases * classes.len() as u64, progress);
+    let bar = bar(cases.saturating_mul(classes.len() as u64), progress);
     let start = Instant::now();
     let mut results = Vec::new();
     for &i in classes {
@@ -768,14 +887,18 @@ pub fn merge_classes(
             rule: "must hold cases 0..cases of every class exactly once",
         })
     };
-    if results.len() as u64 != cases * n as u64 {
+    if results.len() as u64 != cases.saturating_mul(n as u64) {
         return Err(incomplete(format!(
             "{} results for {n} classes x {cases} cases",
             results.len()
         )));
     }
     let mut classes = Vec::with_capacity(n);
-    for (&i, rs) in selected.iter().zip(results.chunks(cases.max(1) as usize)) {
+    let mut redrawn = None;
+    for (&i, rs) in selected
+        .iter()
+        .zip(results.chunks(usize::try_from(cases.max(1)).unwrap_or(usize::MAX)))
+    {
         let c = file.classes.get(i).ok_or_else(|| {
             incomplete(format!("class {i} of a file with {}", file.classes.len()))
         })?;
@@ -787,6 +910,14 @@ pub fn merge_classes(
             return Err(incomplete(format!(
                 "class {} case {} where class {i} case {k} was expected",
                 r.class, r.case
+            )));
+        }
+        // a case's geometry is the same for every class: its redraws counted once
+        let r: u64 = rs.iter().map(|r| u64::from(r.redrawn)).sum();
+        if *redrawn.get_or_insert(r) != r {
+            return Err(incomplete(format!(
+                "class {i} redrew {r} geometries where the first class redrew {}",
+                redrawn.unwrap_or(0)
             )));
         }
         classes.push(ClassReport {
@@ -810,6 +941,7 @@ pub fn merge_classes(
         robust_margin_accel: file.robust_margin,
         robust_margin_m: b,
         observer_bandwidth: file.observer_bandwidth,
+        redrawn_geometries: redrawn.unwrap_or(0),
         classes,
         wall_clock_s,
     })
@@ -842,6 +974,12 @@ pub fn table(r: &Report) -> String {
                 f(st.time_to_goal_p90_s),
             );
         }
+    }
+    if r.redrawn_geometries > 0 {
+        s += &format!(
+            "\nGeometries drawn again because a class's design refused them (Theorem 2's non-overlap or eq. 56 with its tightening; every class flies the redrawn one): {}.\n",
+            r.redrawn_geometries
+        );
     }
     let tolerant: Vec<_> = r
         .classes
