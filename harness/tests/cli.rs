@@ -619,3 +619,158 @@ fn rerun_writes_flight_rrd_beside_the_csv() {
         .unwrap_or(false));
     assert!(stdout(&o).contains("rerun: "), "{}", stdout(&o));
 }
+
+/// `fly` (and `design`) of an input breaking a limit of README "Limits": exit 2, one
+/// line on stderr naming `field`, no panic, and nothing written (the output directory
+/// is not created).
+fn assert_refused_before_writing(path: &Path, field: &str) {
+    for cmd in ["design", "fly"] {
+        let out = out_dir(&format!(
+            "limits-{cmd}-{}",
+            path.file_stem().unwrap().to_string_lossy()
+        ));
+        let o = if cmd == "fly" {
+            fly(path, &out, &[])
+        } else {
+            uav_erg(&["design", path.to_str().unwrap()])
+        };
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: exit code 2: {e}");
+        assert_eq!(e.trim_end().lines().count(), 1, "{cmd}: one line: {e}");
+        assert!(
+            e.contains(&format!("`{field}`")),
+            "{cmd}: names {field}: {e}"
+        );
+        assert!(!e.contains("panicked"), "{cmd}: no panic: {e}");
+        assert!(!out.exists(), "{cmd}: nothing written to {}", out.display());
+    }
+}
+
+#[test]
+fn a_duration_beyond_the_controller_step_limit_exits_2_naming_duration_s() {
+    // 1e15 s panicked (capacity overflow), 1e9 s aborted allocating tens of GB
+    for d in ["1e15", "1e9", "1001.0"] {
+        let p = bad_scenario(&format!("duration_{d}.toml"), |t| {
+            t.replace("duration_s = 60.0", &format!("duration_s = {d}"))
+        });
+        assert_refused_before_writing(&p, "duration_s");
+        let e = stderr(&uav_erg(&["design", p.to_str().unwrap()]));
+        assert!(
+            e.contains("at most 1000000 controller steps"),
+            "the rule: {e}"
+        );
+    }
+    // nor NaN, infinite, zero or negative durations
+    for (name, d) in [
+        ("nan", "nan"),
+        ("inf", "inf"),
+        ("zero", "0.0"),
+        ("neg", "-5.0"),
+    ] {
+        let p = bad_scenario(&format!("duration_{name}.toml"), |t| {
+            t.replace("duration_s = 60.0", &format!("duration_s = {d}"))
+        });
+        assert_refused_before_writing(&p, "duration_s");
+    }
+}
+
+#[test]
+fn a_controller_step_too_fine_for_the_duration_exits_2_naming_erg_step() {
+    // 1e-6 s steps over 60 s: 6e7 samples, aborted allocating ~24 GB
+    let p = bad_scenario("erg_step_1e-6.toml", |t| {
+        t.replace("erg_step = 0.001", "erg_step = 1e-6") + "\n[sim]\nplant_step_s = 1e-6\n"
+    });
+    assert_refused_before_writing(&p, "erg.erg_step");
+}
+
+#[test]
+fn a_plant_step_too_fine_for_the_duration_exits_2_naming_plant_step_s() {
+    // 6e10 plant steps of 1e-9 s over 60 s (10^6 per controller step): hours of run time
+    let p = bad_scenario("plant_step_1e-9.toml", |t| {
+        t.to_string() + "\n[sim]\nplant_step_s = 1e-9\n"
+    });
+    assert_refused_before_writing(&p, "sim.plant_step_s");
+    let e = stderr(&uav_erg(&["design", p.to_str().unwrap()]));
+    assert!(e.contains("at most 100000000 plant steps"), "the rule: {e}");
+}
+
+#[test]
+fn a_scenario_name_with_parent_components_stays_under_out() {
+    // fly without --out in a fresh working directory top/a/b: the old
+    // `out/../../x-ideal` landed in top/a, beside the working directory
+    let top = out_dir("name-traversal");
+    let cwd = top.join("a").join("b");
+    std::fs::create_dir_all(&cwd).unwrap();
+    let p = bad_scenario("name_traversal.toml", |t| {
+        t.replace("name = \"paper\"", "name = \"../../x\"")
+            .replace("duration_s = 60.0", "duration_s = 2.0")
+    });
+    let o = Command::new(env!("CARGO_BIN_EXE_uav-erg"))
+        .args(["fly", p.to_str().unwrap(), "--no-figures"])
+        .current_dir(&cwd)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let entries = |d: &Path| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(entries(&top), ["a"], "nothing new beside a/");
+    assert_eq!(entries(&top.join("a")), ["b"], "nothing new beside b/");
+    assert_eq!(entries(&cwd), ["out"], "only out/ in the working directory");
+    let dirs = entries(&cwd.join("out"));
+    assert_eq!(dirs, ["_._.._x-ideal"], "one directory, the name made safe");
+    let dir = cwd.join("out").join(&dirs[0]);
+    assert!(dir.join("trajectory.csv").is_file());
+    // the summary keeps the name as written
+    let s = read_json(&dir.join("summary.json"));
+    assert_eq!(s["scenario"], "../../x");
+    for (name, safe) in [
+        ("paper", "paper"),
+        ("..", "_."),
+        (".", "_"),
+        ("", "scenario"),
+        ("/etc/passwd", "_etc_passwd"),
+        ("a\\..\\b", "a_.._b"),
+        ("C:x", "C_x"),
+    ] {
+        assert_eq!(uav_erg_harness::cli::safe_file_name(name), safe, "{name:?}");
+    }
+    let long = "é".repeat(300);
+    assert_eq!(uav_erg_harness::cli::safe_file_name(&long).len(), 100);
+}
+
+/// A scenario built in code (as the campaigns and `falsify` build theirs) is not checked
+/// by the TOML reader: the flight checks the limits itself, before allocating its record.
+#[test]
+fn a_scenario_built_in_code_beyond_the_limits_is_refused_by_the_flight() {
+    use uav_erg_harness::flight::{fly_scenario, FlyOptions};
+    use uav_erg_harness::plant::PlantKind;
+    for plant in [PlantKind::Ideal, PlantKind::Quadrotor] {
+        let opts = FlyOptions {
+            plant,
+            erg: true,
+            record: true,
+            progress: false,
+        };
+        for (d, step, field) in [
+            (1e15, 1e-3, "duration_s"),
+            (1e9, 1e-3, "duration_s"),
+            (60.0, 1e-6, "erg.erg_step"),
+        ] {
+            let mut s = uav_erg::scenario::Scenario::paper();
+            s.duration_s = d;
+            s.erg.erg_step = step;
+            s.sim.plant_step_s = step;
+            let e = fly_scenario(&s, &opts).err().expect("refused");
+            let uav_erg_harness::HarnessError::Param(p) = &e else {
+                panic!("a parameter error: {e}");
+            };
+            assert_eq!(p.field(), field, "{e}");
+        }
+    }
+}

@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use uav_erg_harness::plant::PlantKind;
 use uav_erg_harness::robustness::{
-    class_indices, merge, run, run_classes, run_range, CaseResult, RobustnessFile,
+    class_indices, class_refusal, generate_case, merge, merge_classes, run, run_case, run_classes,
+    run_range, CaseResult, RobustnessFile,
 };
 
 fn root() -> PathBuf {
@@ -200,4 +201,49 @@ fn bad_disturbance_input_exits_2_naming_field_value_and_rule() {
         ),
         &["wind.turbulence.length[1]", "-1", "> 0"],
     );
+}
+
+/// `campaign --robustness scenarios/robustness.toml --class "all together, fault-tolerant"
+/// --cases 40 --seed 3` aborted at case 17: the campaign's geometry there (its third
+/// draw) has sphere 1 and wall 2 apart for the paper's gains, not for the class's gains
+/// and their larger tightening (Theorem 2). The case is drawn again from its own stream,
+/// the same for every run, and every other case stays the campaign's.
+#[test]
+fn a_geometry_a_class_refuses_is_drawn_again_deterministically() {
+    let f = RobustnessFile::from_file(&root().join("scenarios/robustness.toml")).unwrap();
+    let class = class_indices(&f, &["all together, fault-tolerant".to_string()]).unwrap()[0];
+    let (seed, case) = (3, 17);
+    let (drawn, design, _) = uav_erg_harness::campaign::generate(seed, case).unwrap();
+    let refusal = class_refusal(&f, class, seed, case, &drawn, &design)
+        .unwrap()
+        .expect("the class refuses the campaign's draw");
+    assert!(
+        refusal.field().starts_with("Theorem 2:"),
+        "the refusal names Theorem 2: {refusal}"
+    );
+    let (s, d, redrawn) = generate_case(&f, seed, case).unwrap();
+    assert!(redrawn >= 1, "redrawn {redrawn}");
+    assert_ne!(s, drawn, "another geometry");
+    for i in 0..f.classes.len() {
+        let r = class_refusal(&f, i, seed, case, &s, &d).unwrap();
+        assert!(r.is_none(), "class {i} accepts the redrawn geometry: {r:?}");
+    }
+    // deterministic: the same draw again
+    let (again, _, redrawn_again) = generate_case(&f, seed, case).unwrap();
+    assert_eq!(again, s);
+    assert_eq!(redrawn_again, redrawn);
+    // a case no class refuses is the campaign's own, with nothing redrawn
+    let (plain, _, _) = uav_erg_harness::campaign::generate(seed, 16).unwrap();
+    let (s16, _, r16) = generate_case(&f, seed, 16).unwrap();
+    assert_eq!((s16, r16), (plain, 0));
+    // and the case flies instead of aborting the campaign, its redraws reported
+    let c = &f.classes[class];
+    let r = run_case(&f, c, class, seed, case, PlantKind::Quadrotor).unwrap();
+    assert_eq!(r.redrawn, redrawn);
+    let back: CaseResult = serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
+    assert_eq!(back, r);
+    // the report counts the redraws once per case (here one case, as case 0)
+    let one = CaseResult { case: 0, ..r };
+    let rep = merge_classes(&f, &[class], 1, seed, PlantKind::Quadrotor, vec![one], 0.0).unwrap();
+    assert_eq!(rep.redrawn_geometries, u64::from(redrawn));
 }
