@@ -277,9 +277,10 @@ pub fn flight_size(
     pos("duration_s", duration_s)?;
     pos("erg.erg_step", erg_step)?;
     pos("sim.plant_step_s", plant_step_s)?;
-    // counts as f64 first: a huge or infinite ratio is compared, never cast
+    // counts as f64 first: a huge or infinite ratio is compared, never cast (the inputs
+    // are finite and > 0, so the ratios are numbers, +inf at worst, never NaN)
     let steps = (duration_s / erg_step).round();
-    if !(steps <= MAX_CONTROLLER_STEPS as f64) {
+    if steps > MAX_CONTROLLER_STEPS as f64 {
         let at_default = (duration_s / DEFAULT_STEP_S).round();
         return Err(if at_default <= MAX_CONTROLLER_STEPS as f64 {
             ParamError::invalid(
@@ -300,7 +301,7 @@ pub fn flight_size(
         });
     }
     let plant_steps = (duration_s / plant_step_s).round();
-    if !(plant_steps <= MAX_PLANT_STEPS as f64) {
+    if plant_steps > MAX_PLANT_STEPS as f64 {
         let at_default = (duration_s / DEFAULT_STEP_S).round();
         return Err(if at_default <= MAX_PLANT_STEPS as f64 {
             ParamError::invalid(
