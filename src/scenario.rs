@@ -217,7 +217,8 @@ impl Default for SimSpec {
 /// the quadrotor plant (the 408-byte `sim::Sample`, its 136-byte rotor sample, the
 /// figures' series). The limit keeps a flight under about 0.75 GB whatever the
 /// duration and step: 1000 s at the default 1 ms controller step, five times the
-/// longest shipped scenario (200 s). README "Limits".
+/// longest shipped scenario (200 s); `fly` of `scenarios/paper.toml` for 1000 s peaks
+/// at 0.54 GB (ideal plant) and 0.67 GB (quadrotor), measured. README "Limits".
 pub const MAX_CONTROLLER_STEPS: u64 = 1_000_000;
 
 /// At most this many plant steps per flight: `duration_s / sim.plant_step_s`. The
