@@ -175,12 +175,15 @@ fn under_model_error_every_jump_sample_applies_a_reference_verified_from_the_mea
     // a sphere grazing the straight path to the goal: drag bends the path towards it
     p.spheres[0].center = Vector3::new(9.0, 40.0, 0.0);
     let d = Design::new(&p).unwrap(); // no rotors declared: the model error
-    let spec = Scenario::paper().rotors.unwrap();
+                                      // three times the paper's rotor and frame drag
+    let mut spec = Scenario::paper().rotors.unwrap();
+    spec.k_d *= 3.0;
+    spec.c_d = spec.c_d.map(|c| 3.0 * c);
     let x0 = State::at_rest(Vector3::zeros(), 0.0);
     let mut body = RotorBody::new(&p.vehicle, &spec, x0, DT).unwrap();
     let mut gov = Governor::new(&d, &x0, None).unwrap();
     let r = Reference::new([0.0, 80.0, 0.0], core::f64::consts::PI);
-    let (mut checked, mut held_failed, mut unverified) = (0, 0, Vec::new());
+    let (mut checked, mut held_failed, mut retreats, mut unverified) = (0, 0, 0, Vec::new());
     for k in 0..(20.0 / DT) as u32 {
         let x = body.state();
         let before = (gov.w, gov.theta);
@@ -191,9 +194,15 @@ fn under_model_error_every_jump_sample_applies_a_reference_verified_from_the_mea
             held_failed += usize::from(!held_ok);
             let applied_ok = verify(&d, &x, &out.w, out.theta).0;
             let brake = placed(&d, &x, &x.p);
-            let retreat_ok = verify(&d, &x, &brake, before.1).0;
+            let mid = brake + 0.5 * (before.0 - brake);
+            let retreat_ok = verify(&d, &x, &mid, before.1).0 || verify(&d, &x, &brake, before.1).0;
+            retreats += usize::from(!held_ok && retreat_ok);
             if !applied_ok && (held_ok || retreat_ok) && unverified.len() < 5 {
-                unverified.push(format!("t = {:.3}: {:?} applied unverified", k as f64 * DT, out.w));
+                unverified.push(format!(
+                    "t = {:.3}: {:?} applied unverified",
+                    k as f64 * DT,
+                    out.w
+                ));
             }
         }
         if k == 0 {
@@ -212,7 +221,11 @@ fn under_model_error_every_jump_sample_applies_a_reference_verified_from_the_mea
     }
     assert!(unverified.is_empty(), "{unverified:#?}");
     // the model error is real: held references fail their re-verification
-    assert!(held_failed > 0 && checked > 1900, "{held_failed} of {checked}");
+    println!("model error: {held_failed} held references failed re-verification, {retreats} could retreat, of {checked} jump samples");
+    assert!(
+        held_failed > 0 && checked > 1900,
+        "{held_failed} failed of {checked}"
+    );
 }
 
 /// Sampled on the vehicle: 60 random geometries of the test above, flown on the rotor

@@ -24,12 +24,12 @@
 /**
  * The design blob format this library reads (`uav_erg::design::data::FORMAT_VERSION`).
  */
-#define UAV_ERG_FORMAT_VERSION 3
+#define UAV_ERG_FORMAT_VERSION 4
 
 /**
  * The length of a design blob in bytes (`uav_erg::design::data::BLOB_LEN`).
  */
-#define UAV_ERG_BLOB_LEN 1488
+#define UAV_ERG_BLOB_LEN 1648
 
 #define NoiseReserve_WORDS 6
 
@@ -185,6 +185,13 @@ typedef struct UavErgDesignData {
   double horizon_s;
   double kappa_terminal;
   /**
+   * The declared rotors (`Params::rotors`, [`crate::rotors::RotorsSpec`]): present (0
+   * or 1), arm_m, k_f, k_m, w_min, w_max, tau_m, k_d, c_d (3), the spin senses (4; all
+   * 0 for the default), the priority (0 yaw_last, 1 clip); all zero when absent
+   * (`ROTOR_WORDS` = 16 words, a literal for the C header).
+   */
+  double rotors[16];
+  /**
    * Walls (c_x, c_y, c_z, d), |c| = 1, admissible where c^T p + d >= 0 (eq. 4c).
    */
   double walls[UAV_ERG_MAX_WALLS][4];
@@ -229,9 +236,9 @@ typedef struct UavErgDesignData {
   double robust_bound;
   /**
    * The certificate ([`super::certificate::Certificate::to_array`];
-   * `CERTIFICATE_WORDS` = 34 words, a literal for the C header).
+   * `CERTIFICATE_WORDS` = 38 words, a literal for the C header).
    */
-  double certificate[34];
+  double certificate[38];
 } UavErgDesignData;
 
 /**

@@ -86,3 +86,31 @@ fn two_hundred_campaign_cases_with_the_verified_jump_have_no_violation() {
     assert!(lines.iter().all(|l| l.first_contact_s.is_none()));
     assert!(agg.reached >= 190, "{agg:#?}");
 }
+
+/// The same on the vehicle (issue 32): 100 campaign cases on the quadrotor plant, the
+/// design declaring its rotors (the certificate measured on the rotor model, the
+/// predictions with its drag, T_max capped): zero violations of every kind. (Before,
+/// 15 of 200 such cases entered a sphere by up to 0.234 m.)
+#[test]
+fn a_hundred_campaign_cases_with_the_verified_jump_on_the_quadrotor_have_no_violation() {
+    let opts = CampaignOptions {
+        cases: 100,
+        plant: PlantKind::Quadrotor,
+        seed: 1,
+        threads: 0,
+        out: std::env::temp_dir().join("uav-erg-fast-campaign-quadrotor-test"),
+        progress: false,
+    };
+    let mut erg = Scenario::paper_trajectory().erg;
+    erg.step_rule = StepRule::VerifiedJump;
+    let (lines, agg) = campaign::run_range_tuned(&opts, 0, Some(&erg)).expect("campaign runs");
+    assert_eq!(lines.len(), 100);
+    let v = agg.violations;
+    assert_eq!(
+        (v.thrust, v.torque, v.wall, v.obstacle, v.attitude),
+        (0, 0, 0, 0, 0),
+        "{agg:#?}"
+    );
+    assert!(lines.iter().all(|l| l.first_contact_s.is_none()));
+    assert!(agg.reached >= 95, "{agg:#?}");
+}

@@ -291,11 +291,18 @@ fn the_cores_rotor_model_is_the_quadrotor_plant_without_rapier() {
     let dts = [8e-3, 4e-3, 2e-3, 1e-3];
     let mut ep = Vec::new();
     for &dt in &dts {
-        let mut quad =
-            QuadrotorPlant::free(&v, Rotors::from_spec(&spec).unwrap(), x0, dt, DEFAULT_SUBSTEPS)
-                .unwrap();
+        let mut quad = QuadrotorPlant::free(
+            &v,
+            Rotors::from_spec(&spec).unwrap(),
+            x0,
+            dt,
+            DEFAULT_SUBSTEPS,
+        )
+        .unwrap();
         // the same start: the rotors at the first command's steady state
-        let a = Mixer::new(quad.rotors()).unwrap().allocate(trim.thrust, &trim.torque);
+        let a = Mixer::new(quad.rotors())
+            .unwrap()
+            .allocate(trim.thrust, &trim.torque);
         quad.set_rotor_speeds(a.f.map(|f| quad.rotors().speed_of(f)));
         let x = run_open_loop(&mut quad, &v);
         let (p, q) = state_error(&x, &fine);
@@ -309,5 +316,8 @@ fn the_cores_rotor_model_is_the_quadrotor_plant_without_rapier() {
     println!("observed order in the physics step: position {op:.3}");
     assert!(ep.windows(2).all(|w| w[1] < w[0]), "{ep:?}");
     assert!((0.7..=1.5).contains(&op), "position order {op}");
-    assert!(ep[3] < 5e-3, "1 ms: within 5 mm of the core's rotor model: {ep:?}");
+    assert!(
+        ep[3] < 5e-3,
+        "1 ms: within 5 mm of the core's rotor model: {ep:?}"
+    );
 }

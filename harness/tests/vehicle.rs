@@ -94,9 +94,15 @@ fn fly_strict(name: &str, text: &str) -> Result<(Value, Value), String> {
     ]);
     let stderr = String::from_utf8_lossy(&o.stderr).to_string();
     match o.status.code() {
-        Some(0) => Ok((json(&out.join("summary.json")), json(&out.join("design.json")))),
+        Some(0) => Ok((
+            json(&out.join("summary.json")),
+            json(&out.join("design.json")),
+        )),
         Some(2) => {
-            let lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("uav-erg:")).collect();
+            let lines: Vec<&str> = stderr
+                .lines()
+                .filter(|l| l.starts_with("uav-erg:"))
+                .collect();
             assert_eq!(lines.len(), 1, "{name}: one error line: {stderr}");
             Err(lines[0].to_string())
         }
@@ -127,10 +133,19 @@ fn a_design_with_rotors_has_the_vehicles_rows_and_one_without_has_none() {
         assert_eq!(r["status"], "sampled", "{r:#}");
     }
     let drag = &row(&d, "drag").unwrap()["numbers"];
-    assert!(drag["largest_drag_accel_mps2"].as_f64().unwrap() > 0.1, "{drag:#}");
+    assert!(
+        drag["largest_drag_accel_mps2"].as_f64().unwrap() > 0.1,
+        "{drag:#}"
+    );
     assert!(drag["k_d"].as_f64().unwrap() > 0.0);
     // the same scenario designed for the rigid body: no row about rotors
-    let o = uav_erg(&["design", "scenarios/paper_motors30.toml", "--json", "--plant", "ideal"]);
+    let o = uav_erg(&[
+        "design",
+        "scenarios/paper_motors30.toml",
+        "--json",
+        "--plant",
+        "ideal",
+    ]);
     let d: Value = serde_json::from_slice(&o.stdout).unwrap();
     for name in ["rotor_capacity", "rotor_thrust_floor", "motor_lag", "drag"] {
         assert!(row(&d, name).is_none(), "{name} on the ideal body");
@@ -188,7 +203,10 @@ fn rotors_that_cannot_reach_t_max_are_capped_and_too_weak_ones_refused() {
     let cap = row(&design, "rotor_capacity").unwrap();
     let t_cap = cap["numbers"]["T_cap_N"].as_f64().unwrap();
     assert!((t_cap - (24.0 - 0.4 / 0.225)).abs() < 1e-6, "{cap:#}");
-    assert!(summary["max_thrust_N"].as_f64().unwrap() <= t_cap, "{summary:#}");
+    assert!(
+        summary["max_thrust_N"].as_f64().unwrap() <= t_cap,
+        "{summary:#}"
+    );
     let too_weak = format!(
         "{base}\n{}",
         paper_rotors().replace("w_max = 800.0", &format!("w_max = {}", w_max(20.0)))
@@ -202,12 +220,10 @@ fn rotors_that_cannot_reach_t_max_are_capped_and_too_weak_ones_refused() {
 /// thrust stays within T_max, on the paper's path and on a 30 m descent onto a floor.
 #[test]
 fn a_heavy_vehicle_keeps_its_thrust_limit() {
-    let p = scenario("paper")
-        .replace("m = 2.0", "m = 3.6")
-        .replace(
-            "J = [[0.0082, 0.0, 0.0], [0.0, 0.0082, 0.0], [0.0, 0.0, 0.0164]]",
-            "J = [[0.01476, 0.0, 0.0], [0.0, 0.01476, 0.0], [0.0, 0.0, 0.02952]]",
-        );
+    let p = scenario("paper").replace("m = 2.0", "m = 3.6").replace(
+        "J = [[0.0082, 0.0, 0.0], [0.0, 0.0082, 0.0], [0.0, 0.0, 0.0164]]",
+        "J = [[0.01476, 0.0, 0.0], [0.0, 0.01476, 0.0], [0.0, 0.0, 0.02952]]",
+    );
     let heavy = verified_jump(&without_rotors(&p)) + "\n" + &paper_rotors();
     let descent = verified_jump(&without_rotors(&p))
         .replace("r = [0.0, 80.0, 0.0]", "r = [0.0, 0.0, 30.0]")
@@ -217,7 +233,10 @@ fn a_heavy_vehicle_keeps_its_thrust_limit() {
     for (name, text) in [("heavy", heavy), ("heavy-descent", descent)] {
         let (summary, _) = fly_strict(name, &text).expect("flown");
         assert_clean(name, &summary);
-        assert!(summary["max_thrust_N"].as_f64().unwrap() <= 39.24, "{name}: {summary:#}");
+        assert!(
+            summary["max_thrust_N"].as_f64().unwrap() <= 39.24,
+            "{name}: {summary:#}"
+        );
         assert!(summary["reached"].as_bool().unwrap(), "{name}: {summary:#}");
     }
 }
@@ -226,11 +245,15 @@ fn a_heavy_vehicle_keeps_its_thrust_limit() {
 /// the verified jump, the paper's drag and three times it: zero violations.
 #[test]
 fn a_sphere_grazing_the_path_is_kept_with_the_papers_drag_and_three_times_it() {
-    let base = verified_jump(&scenario("paper")).replace("center = [0.0, 23.0, 0.0]", "center = [9.0, 40.0, 0.0]");
+    let base = verified_jump(&scenario("paper"))
+        .replace("center = [0.0, 23.0, 0.0]", "center = [9.0, 40.0, 0.0]");
     let base = without_rotors(&base);
     let drag3 = paper_rotors()
         .replace("k_d = 3.95e-4", "k_d = 1.185e-3")
-        .replace("c_d = [0.0126, 0.0126, 0.0252]", "c_d = [0.0378, 0.0378, 0.0756]");
+        .replace(
+            "c_d = [0.0126, 0.0126, 0.0252]",
+            "c_d = [0.0378, 0.0378, 0.0756]",
+        );
     for (name, rotors) in [("graze", paper_rotors()), ("graze-3-drag", drag3)] {
         let (summary, _) = fly_strict(name, &format!("{base}\n{rotors}")).expect("flown");
         assert_clean(name, &summary);

@@ -453,8 +453,7 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
     );
     // thrust
     let noise = c.noise.in_force();
-    let t_eff =
-        lim.t_max - c.thrust_tightening - c.robust_thrust - noise.thrust - c.rotor_thrust;
+    let t_eff = lim.t_max - c.thrust_tightening - c.robust_thrust - noise.thrust - c.rotor_thrust;
     let thrust_basis = match p.erg.dsm {
         Dsm::Lyapunov => "eq. 44-45: V_T <= Gamma_T gives T <= T_max exactly (T = m |kp e + kd v + g e3|); the level sets of P_T are invariant for (43) (LMI, E2), the cascade's growth of sqrt(V_T) beyond them (gravity and skew of R~, E11) sampled and subtracted from T_max",
         Dsm::Trajectory => "the predicted thrust's maximum plus this design's sampled tightening (the true sampled-data loop between grid points) below T_max; the terminal set is the Lyapunov margins' (their thrust row)",
@@ -636,7 +635,12 @@ pub fn guarantees(design: &Design) -> Vec<Guarantee> {
 /// The rows of the declared rotors (issue 32): what they can produce (`rotor_capacity`,
 /// proved; `rotor_thrust_floor`, sampled), and the effects the certificate's flights fly
 /// on the rotor model (`motor_lag`, `drag`, sampled).
-fn rotor_rows(design: &Design, r: &crate::rotors::RotorsSpec, t_eff: f64, rows: &mut Vec<Guarantee>) {
+fn rotor_rows(
+    design: &Design,
+    r: &crate::rotors::RotorsSpec,
+    t_eff: f64,
+    rows: &mut Vec<Guarantee>,
+) {
     let p = &design.params;
     let c = &design.certificate;
     let (h, fig) = (&c.held, &c.rotors);

@@ -42,7 +42,7 @@
 //! ```
 
 use super::certificate::{Certificate, CERTIFICATE_WORDS};
-const _: () = assert!(CERTIFICATE_WORDS == 38);
+const _: () = assert!(CERTIFICATE_WORDS == 38 && ROTOR_WORDS == 16);
 use super::lmi::LyapunovMatrix;
 use super::robust::RobustMargin;
 use super::Design;
@@ -141,8 +141,9 @@ pub struct DesignData {
     pub kappa_terminal: f64,
     /// The declared rotors (`Params::rotors`, [`crate::rotors::RotorsSpec`]): present (0
     /// or 1), arm_m, k_f, k_m, w_min, w_max, tau_m, k_d, c_d (3), the spin senses (4; all
-    /// 0 for the default), the priority (0 yaw_last, 1 clip); all zero when absent.
-    pub rotors: [f64; ROTOR_WORDS],
+    /// 0 for the default), the priority (0 yaw_last, 1 clip); all zero when absent
+    /// (`ROTOR_WORDS` = 16 words, a literal for the C header).
+    pub rotors: [f64; 16],
     /// Walls (c_x, c_y, c_z, d), |c| = 1, admissible where c^T p + d >= 0 (eq. 4c).
     pub walls: [[f64; 4]; MAX_WALLS],
     /// Spheres (x, y, z, R), admissible where |p - p0| >= R (eq. 4d).

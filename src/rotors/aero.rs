@@ -11,8 +11,8 @@
 //! (1 = healthy). Both are the hooks for wind and faults.
 
 use super::Rotors;
-use nalgebra::Vector3;
 use crate::model::E3;
+use nalgebra::Vector3;
 
 /// What the plant applies for one physics step.
 #[derive(Debug, Clone, Copy, PartialEq)]

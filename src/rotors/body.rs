@@ -201,7 +201,11 @@ mod tests {
         for _ in 0..1000 {
             b.advance(&hover, 1e-3);
         }
-        assert!(b.state.p.norm() < 1e-9 && b.state.v.norm() < 1e-9, "{:?}", b.state);
+        assert!(
+            b.state.p.norm() < 1e-9 && b.state.v.norm() < 1e-9,
+            "{:?}",
+            b.state
+        );
         let climb = Command {
             thrust: 2.0 * 9.81 + 2.0,
             ..hover
@@ -228,7 +232,11 @@ mod tests {
         let s = Scenario::paper().rotors.unwrap();
         let w_h = (2.0 * 9.81 / (4.0 * s.k_f)).sqrt();
         let expect = 4.0 * s.k_d * w_h * 5.0 / 2.0 + s.c_d[0] * 25.0 / 2.0;
-        assert!((b.last.drag_accel - expect).abs() < 1e-3 * expect, "{} vs {expect}", b.last.drag_accel);
+        assert!(
+            (b.last.drag_accel - expect).abs() < 1e-3 * expect,
+            "{} vs {expect}",
+            b.last.drag_accel
+        );
         assert!(b.state.v.x < 5.0 - 0.9e-3 * expect);
     }
 }

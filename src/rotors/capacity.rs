@@ -53,7 +53,11 @@ pub fn capacity(spec: &RotorsSpec, tau_max: f64) -> Result<Capacity, ParamError>
     let yaw_slack = spec.priority == MixerPriority::YawLast;
     for i in 0..4 {
         let a0 = alloc.a_inv[(i, 0)];
-        let (a1, a2, a3) = (alloc.a_inv[(i, 1)], alloc.a_inv[(i, 2)], alloc.a_inv[(i, 3)]);
+        let (a1, a2, a3) = (
+            alloc.a_inv[(i, 1)],
+            alloc.a_inv[(i, 2)],
+            alloc.a_inv[(i, 3)],
+        );
         if !(a0 > 0.0) {
             return Err(ParamError::invalid(
                 "rotors",
@@ -153,7 +157,11 @@ mod tests {
         let s = crate::scenario::Scenario::paper().rotors.unwrap();
         let c = capacity(&s, 0.2).unwrap();
         // 4 f_max - sqrt(2) tau_max / (arm / sqrt 2) = 39.24 - 2 * 0.2 / 0.225
-        assert!((c.t_cap - (39.24 - 0.4 / 0.225)).abs() < 1e-9, "{}", c.t_cap);
+        assert!(
+            (c.t_cap - (39.24 - 0.4 / 0.225)).abs() < 1e-9,
+            "{}",
+            c.t_cap
+        );
         assert!(c.yaw_slack && c.t_cap_full < c.t_cap);
     }
 }

@@ -33,11 +33,11 @@ pub mod capacity;
 pub mod motor;
 
 use crate::allocation::Allocator;
-use nalgebra::Vector3;
 pub use crate::allocation::MixerPriority;
 use crate::error::ParamError;
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// One row of the rotor table.

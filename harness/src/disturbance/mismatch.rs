@@ -34,9 +34,7 @@ pub fn keep_nominal_mixer(
 ) -> Result<(), crate::HarnessError> {
     let f = scenario.mismatch;
     if f.arm_length != 1.0 || f.k_f != 1.0 {
-        let nominal = crate::quad::params::Rotors::from_spec(
-            &scenario.rotors_flown(),
-        )?;
+        let nominal = crate::quad::params::Rotors::from_spec(&scenario.rotors_flown())?;
         plant.set_controller_rotors(nominal)?;
     }
     Ok(())

@@ -26,4 +26,3 @@ pub fn table_markdown(arm_m: f64) -> String {
     }
     s
 }
-
