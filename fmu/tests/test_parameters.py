@@ -527,6 +527,27 @@ def check_strict():
     first({"strict": 1})
 
 
+def check_rotors_declared():
+    # issue 32: told of 30 ms motors (with the paper's fast inner loop) and the verified
+    # jump, the design declares the rotors (rotors_declared = 1, the default): its
+    # certificate's flights on the rotor model exceed tau_max, so the torque row is not
+    # covered and strict = 1 refuses in exitInitializationMode (it used to initialize
+    # without a word and command |tau| up to 0.2235 N m driving RotorPy's Multirotor)
+    params = {"tau_m": 0.03, "dsm": 2}
+    log = cl.Log()
+    samples({**params, "strict": 0}, n=1, log=log, categories=["logDesign"])
+    text = "\n".join(m[3] for m in log.messages)
+    assert "guarantee: [not_covered] torque (trajectory)" in text, text
+    assert "guarantee: [proved] rotor_capacity (none)" in text, text
+    with pytest.raises(Exception, match="strict = 1"):
+        samples({**params, "strict": 1}, n=1)
+    # the rigid body (rotors_declared = 0): no row about rotors
+    log = cl.Log()
+    samples({**params, "rotors_declared": 0}, n=1, log=log, categories=["logDesign"])
+    text = "\n".join(m[3] for m in log.messages)
+    assert "rotor_capacity" not in text, text
+
+
 # ------------------------------------------------ rotor level (issue 20, test_rotors.py)
 
 #: the reference at the paper's start: sample 0 commands T = m g, tau = 0 (hover)
@@ -676,11 +697,28 @@ def check_c_d_z():
     assert healthy_bias({**NO_DRAG, "c_d_z": DEFAULTS["c_d_z"]}, **down) > 1e-3
 
 
+def check_c_d_x():
+    # the declared frame drag (rotors_declared = 1): the certificate's flights on the
+    # rotor model and the trajectory margins' prediction use it, so the governed path moves
+    base = cl.col(fly(8.0, controller_params={"dsm": 1}), "w_y")
+    other = cl.col(fly(8.0, controller_params={"dsm": 1, "c_d_x": 0.0}), "w_y")
+    assert np.max(np.abs(base - other)) > 0.0
+
+
+def check_c_d_y():
+    base = cl.col(fly(8.0, controller_params={"dsm": 1}), "w_y")
+    other = cl.col(fly(8.0, controller_params={"dsm": 1, "c_d_y": 0.0}), "w_y")
+    assert np.max(np.abs(base - other)) > 1e-6
+
+
 for _name in ("k_f", "arm_m", "k_m", "w_min", "w_max", "mixer_priority", "health_estimation",
               "health_confirm_s", "health_memory_s", "tau_m", "k_d", "c_d_z"):
     CHECKS[_name] = globals()[f"check_{_name}"]
 
 CHECKS["strict"] = check_strict
+CHECKS["rotors_declared"] = check_rotors_declared
+CHECKS["c_d_x"] = check_c_d_x
+CHECKS["c_d_y"] = check_c_d_y
 CHECKS["dsm"] = check_dsm
 CHECKS["horizon_s"] = check_horizon_s
 CHECKS["kappa_terminal"] = check_kappa_terminal

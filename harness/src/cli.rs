@@ -429,6 +429,11 @@ pub struct CompareArgs {
     /// (1: the plain |a - a_nom|^2; larger keeps the altitude, see the README).
     #[arg(long, default_value_t = 1.0)]
     pub cbf_vertical_weight: f64,
+    /// The plant every governor flies: `ideal` (the comparison of the README) or
+    /// `quadrotor` (the ERG designs declare the rotors; the MPC and the CBF filter keep
+    /// their own models).
+    #[arg(long, value_enum, default_value = "ideal")]
+    pub plant: PlantKind,
 }
 
 fn compare(a: &CompareArgs) -> Result<(), HarnessError> {
@@ -446,7 +451,7 @@ fn compare(a: &CompareArgs) -> Result<(), HarnessError> {
         .collect::<Result<Vec<_>, _>>()?;
     let mut rows = Vec::new();
     for s in &scenarios {
-        rows.extend(compare::compare(s, &governors, &cfg)?);
+        rows.extend(compare::compare_on(s, &governors, &cfg, a.plant)?);
     }
     std::fs::create_dir_all(&a.out).map_err(HarnessError::io(&a.out))?;
     let table = compare::table(&rows);

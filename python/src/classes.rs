@@ -163,11 +163,17 @@ impl Design {
     /// Run the offline design (errors as `uav-erg design` reports them). The initial
     /// condition (eq. 56) is part of the report, not an error here (as in the CLI).
     /// `strict=True` refuses (ValueError) a design whose guarantee table (the report's
-    /// `guarantees`) has a row not covered, as `uav-erg design --strict` does.
+    /// `guarantees`) has a row not covered, as `uav-erg design --strict` does. `plant`:
+    /// the plant the design is for, as `uav-erg design --plant` (the plant flown is the
+    /// plant certified): "quadrotor" declares the rotors (certificate on the rotor
+    /// model, T_max capped at what they produce), "ideal" (the default, as `flight`'s)
+    /// and "rapier" the rigid body. `uav_erg.rotorpy.ERGController` designs for
+    /// "quadrotor": RotorPy's `Multirotor` is a vehicle with rotors.
     #[new]
-    #[pyo3(signature = (scenario, strict = false))]
-    fn new(scenario: &Scenario, strict: bool) -> PyResult<Design> {
-        let report = DesignReport::new(scenario.inner.clone()).map_err(error::param)?;
+    #[pyo3(signature = (scenario, strict = false, plant = "ideal"))]
+    fn new(scenario: &Scenario, strict: bool, plant: &str) -> PyResult<Design> {
+        let kind = crate::flight::plant_kind(plant)?;
+        let report = DesignReport::for_plant(scenario.inner.clone(), kind).map_err(error::param)?;
         if strict {
             let line = uav_erg_harness::coverage::not_covered_line(&report.guarantees());
             if !line.is_empty() {

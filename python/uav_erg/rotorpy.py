@@ -106,7 +106,9 @@ class ERGController:
         if reference not in ("scenario", "trajectory"):
             raise ValueError(f"reference must be 'scenario' or 'trajectory', not {reference!r}")
         self.scenario = scenario
-        self.design = Design(scenario)
+        # RotorPy's Multirotor has rotors: the design declares the scenario's (or the
+        # paper's) rotors, so its certificate covers their lag, drag and capacity
+        self.design = Design(scenario, plant="quadrotor")
         self.reference = reference
         self.step_s = scenario.to_dict()["erg"]["erg_step"]
         self.governor: Governor | None = None

@@ -58,7 +58,7 @@ pub fn capacity(spec: &RotorsSpec, tau_max: f64) -> Result<Capacity, ParamError>
             alloc.a_inv[(i, 2)],
             alloc.a_inv[(i, 3)],
         );
-        if !(a0 > 0.0) {
+        if a0.is_nan() || a0 <= 0.0 {
             return Err(ParamError::invalid(
                 "rotors",
                 a0,

@@ -454,7 +454,21 @@ pub fn compare(
     governors: &Governors,
     cfg: &CompareConfig,
 ) -> Result<Vec<Row>, HarnessError> {
-    governors.0.iter().map(|&g| row(s, g, cfg)).collect()
+    compare_on(s, governors, cfg, crate::plant::PlantKind::Ideal)
+}
+
+/// [`compare`] on the plant `plant` ([`row_on`]).
+pub fn compare_on(
+    s: &Scenario,
+    governors: &Governors,
+    cfg: &CompareConfig,
+    plant: crate::plant::PlantKind,
+) -> Result<Vec<Row>, HarnessError> {
+    governors
+        .0
+        .iter()
+        .map(|&g| row_on(s, g, cfg, plant))
+        .collect()
 }
 
 fn dist(x: f64) -> String {
