@@ -91,9 +91,10 @@ pub struct FalsifyArgs {
     /// Search seed (same seed, same falsify.json but for wall-clock fields).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// The plant to fly on.
-    #[arg(long, value_enum, default_value_t = PlantKind::Ideal)]
-    pub plant: PlantKind,
+    /// The plant to fly on (the plant flown is the plant certified). Default: the one the
+    /// scenario declares, `quadrotor` when it has `[rotors]`, else `ideal`.
+    #[arg(long, value_enum)]
+    pub plant: Option<PlantKind>,
     /// Output directory for falsify.json and falsify.png.
     #[arg(long)]
     pub out: PathBuf,
@@ -115,7 +116,7 @@ fn falsify(a: &FalsifyArgs) -> Result<bool, HarnessError> {
     let opts = f::FalsifyOptions {
         budget: usize::try_from(a.budget).unwrap_or(usize::MAX),
         seed: a.seed,
-        plant: a.plant,
+        plant: a.plant.unwrap_or_else(|| f::default_plant(&scenario)),
         space,
         progress: !a.no_progress,
         shards: a.shards,

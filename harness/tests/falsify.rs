@@ -204,3 +204,275 @@ fn sharded_searches_merge_to_the_same_report() {
     let e = falsify(&s, &FalsifyOptions { shards: 7, ..opts }, &|_| {}).unwrap_err();
     assert!(e.to_string().contains("--shards"), "{e}");
 }
+
+// ---- issue 32, "Why 7": the space covers where the holes are ----
+
+use uav_erg::design::outer::best_epsilon;
+use uav_erg::params::{Dsm, MarginKappas, StepRule};
+use uav_erg_harness::experiments::falsify::{
+    admissible_dalpha_deg, candidate, default_plant, default_space, knob, margins_of_knob,
+    ParamRange, DALPHA_CAP_MARGIN_DEG,
+};
+
+fn range(name: &str, lo: f64, hi: f64) -> ParamRange {
+    ParamRange {
+        name: name.into(),
+        lo,
+        hi,
+    }
+}
+
+/// The paper's scenario without `[rotors]`, with a second (last) reference.
+fn bare() -> Scenario {
+    let mut s = paper();
+    s.rotors = None;
+    let mut last = s.references[0];
+    last.t = 5.0;
+    last.r = [1.0, 2.0, 3.0];
+    last.phi_deg = 30.0;
+    s.references.push(last);
+    s
+}
+
+#[test]
+fn every_new_knob_sets_what_it_names_at_both_ends() {
+    fn rot(s: &Scenario) -> uav_erg::rotors::RotorsSpec {
+        s.rotors.expect("[rotors] materialized")
+    }
+    type Get = fn(&Scenario) -> f64;
+    let knobs: Vec<(&str, f64, f64, Get)> = vec![
+        ("rotors_tau_m", 0.0, 0.05, |s| rot(s).tau_m),
+        ("rotors_k_d", 0.0, 1e-3, |s| rot(s).k_d),
+        ("rotors_c_d_x", 0.0, 0.03, |s| rot(s).c_d[0]),
+        ("rotors_c_d_y", 0.0, 0.03, |s| rot(s).c_d[1]),
+        ("rotors_c_d_z", 0.0, 0.06, |s| rot(s).c_d[2]),
+        ("rotors_w_max", 640.0, 960.0, |s| rot(s).w_max),
+        ("rotors_k_m", 1.75e-7, 3.25e-7, |s| rot(s).k_m),
+        ("rotors_arm_m", 0.15, 0.3, |s| rot(s).arm_m),
+        ("m", 1.4, 2.6, |s| s.vehicle.m),
+        ("J_xx", 0.005, 0.011, |s| s.vehicle.j[0][0]),
+        ("J_yy", 0.006, 0.012, |s| s.vehicle.j[1][1]),
+        ("J_zz", 0.01, 0.02, |s| s.vehicle.j[2][2]),
+        ("r_x", -9.0, 11.0, |s| s.references[1].r[0]),
+        ("r_y", -8.0, 12.0, |s| s.references[1].r[1]),
+        ("r_z", -7.0, 13.0, |s| s.references[1].r[2]),
+        ("phi_deg", -150.0, 210.0, |s| s.references[1].phi_deg),
+        ("ref1_x", -10.0, 10.0, |s| s.references[0].r[0]),
+        ("ref1_y", 70.0, 90.0, |s| s.references[0].r[1]),
+        ("ref1_z", -10.0, 10.0, |s| s.references[0].r[2]),
+        ("ref1_phi_deg", 0.0, 360.0, |s| s.references[0].phi_deg),
+        ("ref2_x", -9.0, 11.0, |s| s.references[1].r[0]),
+        ("wall1_cx", 0.5, 0.9, |s| s.walls[0].c[0]),
+        ("wall1_cy", 0.5, 0.9, |s| s.walls[0].c[1]),
+        ("wall1_cz", -0.2, 0.2, |s| s.walls[0].c[2]),
+        ("zeta", 4.0, 7.5, |s| s.erg.zeta),
+        ("delta", 0.5, 2.0, |s| s.erg.delta),
+        ("eta_w", 0.5, 2.0, |s| s.erg.eta_w),
+        ("v0_x", -1.0, 1.0, |s| s.initial.v[0]),
+        ("v0_y", -0.5, 1.5, |s| s.initial.v[1]),
+        ("v0_z", -1.5, 0.5, |s| s.initial.v[2]),
+        ("yaw0_deg", -180.0, 180.0, |s| s.initial.yaw_deg),
+    ];
+    let base = bare();
+    for (name, lo, hi, get) in knobs {
+        let space = [range(name, lo, hi)];
+        check_space(&base, &space).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(knob(&base, name).is_some(), "{name}");
+        for (u, want) in [(0.0, lo), (1.0, hi)] {
+            let (s, values) = candidate(&base, &space, &[u]);
+            assert_eq!(get(&s), want, "{name} at u = {u}");
+            assert_eq!(values[name], want, "{name} at u = {u}");
+            if name.starts_with("rotors_") {
+                // materialized: the paper's rotors with the knob set
+                let mut declared = base.clone();
+                declared.rotors = Scenario::paper().rotors;
+                assert_eq!(s.rotors, candidate(&declared, &space, &[u]).0.rotors, "{name}");
+            } else {
+                assert_eq!(s.rotors, None, "{name} materialized [rotors]");
+            }
+            let j = s.vehicle.j;
+            assert!((0..3).all(|a| (0..3).all(|b| j[a][b] == j[b][a])), "{name}: J");
+        }
+    }
+    // the factor on all three drag components, applied after the components
+    let cd = Scenario::paper().rotors.unwrap().c_d;
+    let space = [range("rotors_c_d", 0.0, 2.0)];
+    assert_eq!(knob(&base, "rotors_c_d"), Some(1.0));
+    let (s0, _) = candidate(&base, &space, &[0.0]);
+    assert_eq!(s0.rotors.unwrap().c_d, [0.0; 3]);
+    let (s1, _) = candidate(&base, &space, &[1.0]);
+    assert_eq!(s1.rotors.unwrap().c_d, cd.map(|c| 2.0 * c));
+    let space = [range("rotors_c_d", 0.0, 2.0), range("rotors_c_d_x", 0.0, 0.1)];
+    let (s2, _) = candidate(&base, &space, &[1.0, 1.0]);
+    assert_eq!(s2.rotors.unwrap().c_d, [0.2, 2.0 * cd[1], 2.0 * cd[2]]);
+    // knobs the scenario does not have
+    for name in [
+        "ref3_x",
+        "wall2_cx",
+        "wall1_c",
+        "rotors_spin",
+        "rotors_c_d_w",
+        "v0_w",
+        "J_xy",
+    ] {
+        assert!(check_space(&base, &[range(name, 0.0, 1.0)]).is_err(), "{name}");
+        assert_eq!(knob(&base, name), None, "{name}");
+    }
+    assert!(check_space(&base, &[range("rotors_nope", 0.0, 1.0)]).is_err());
+}
+
+#[test]
+fn the_margins_code_knob_maps_to_the_three_margin_kinds() {
+    use Dsm::{Lyapunov, Trajectory};
+    use StepRule::{Field, VerifiedJump};
+    for (v, want) in [
+        (-0.5, (Lyapunov, Field)),
+        (0.0, (Lyapunov, Field)),
+        (0.999, (Lyapunov, Field)),
+        (1.0, (Trajectory, Field)),
+        (1.7, (Trajectory, Field)),
+        (2.0, (Trajectory, VerifiedJump)),
+        (3.0, (Trajectory, VerifiedJump)),
+        (7.0, (Trajectory, VerifiedJump)),
+    ] {
+        assert_eq!(margins_of_knob(v), want, "{v}");
+    }
+    let base = paper();
+    assert_eq!(knob(&base, "margins_code"), Some(0.0));
+    assert_eq!(knob(&Scenario::paper_trajectory(), "margins_code"), Some(1.0));
+    let space = [range("margins_code", 0.0, 3.0), range("kappa_w", 0.25, 1.0)];
+    let at = |u: [f64; 2]| candidate(&base, &space, &u).0;
+    for (u, dsm, rule) in [
+        (0.0, Lyapunov, Field),
+        (0.5, Trajectory, Field),
+        (1.0, Trajectory, VerifiedJump),
+    ] {
+        let s = at([u, 1.0]);
+        assert_eq!((s.erg.dsm, s.erg.step_rule), (dsm, rule), "u = {u}");
+        // the kappas keep their multiple of the kind's default (2x kappa_w, 1x the rest)
+        let k = dsm.default_kappas();
+        assert_eq!(s.erg.kappa_w, 2.0 * k.kappa_w, "u = {u}");
+        assert_eq!(s.erg.kappa_tau, k.kappa_tau, "u = {u}");
+        assert_eq!(s.erg.horizon_s, k.horizon_s, "u = {u}");
+        // each kind designs (the verified jump needs the trajectory margins)
+        Design::new(&s.params()).unwrap_or_else(|e| panic!("u = {u}: {e}"));
+    }
+    assert_eq!(MarginKappas::TRAJECTORY.kappa_w, at([0.5, 0.5]).erg.kappa_w);
+    // the trajectory margins with the observer: a refused trial, not a panic
+    let mut obs = paper();
+    obs.erg.observer_bandwidth = 5.0;
+    let (s, _) = candidate(&obs, &space[..1], &[0.5]);
+    assert!(Design::new(&s.params()).is_err());
+}
+
+#[test]
+fn the_default_space_of_paper_toml_searches_rotors_vehicle_goal_and_margins() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let s = Scenario::from_file(&root.join("scenarios/paper.toml")).unwrap();
+    let space = default_space(&s, default_plant(&s));
+    check_space(&s, &space).unwrap();
+    let get = |n: &str| {
+        space
+            .iter()
+            .find(|p| p.name == n)
+            .unwrap_or_else(|| panic!("{n} not in the default space"))
+    };
+    for n in [
+        // the existing ones
+        "kp", "kd", "hp", "hd", "T_max", "tau_max", "dalpha_deg", "erg_step", "kappa_w",
+        "kappa_theta", "kappa_tau", "kappa_T", "kappa_wall", "kappa_obs", "p0_x", "p0_y",
+        "p0_z", "wall1_d", "sphere1_x", "sphere1_y", "sphere1_z", "sphere1_R",
+        // the new ones
+        "margins_code", "horizon_s", "kappa_terminal", "rotors_tau_m", "rotors_k_d",
+        "rotors_c_d", "rotors_w_max", "rotors_k_m", "rotors_arm_m", "m", "J_xx", "J_yy",
+        "J_zz", "r_x", "r_y", "r_z", "phi_deg", "wall1_cx", "wall1_cy", "wall1_cz", "zeta",
+        "delta", "eta_w", "v0_x", "v0_y", "v0_z", "yaw0_deg",
+    ] {
+        get(n);
+    }
+    // Delta-alpha up to the design's admissible maximum (51.67 deg for the paper's gains)
+    let max = best_epsilon(s.gains.kp, s.gains.kd).1.to_degrees();
+    assert!((max - 51.67).abs() < 0.01, "{max}");
+    assert_eq!(admissible_dalpha_deg(&s), max);
+    let da = get("dalpha_deg");
+    assert_eq!((da.lo, da.hi), (5.0, max - DALPHA_CAP_MARGIN_DEG));
+    // the ranges chosen
+    let r = s.rotors.unwrap();
+    let tau = get("rotors_tau_m");
+    assert_eq!((tau.lo, tau.hi), (0.0, 0.05));
+    let w = get("rotors_w_max");
+    assert_eq!((w.lo, w.hi), (0.8 * r.w_max, 1.2 * r.w_max));
+    let (goal, phi) = (get("r_y"), get("phi_deg"));
+    assert_eq!((goal.lo, goal.hi, phi.lo, phi.hi), (70.0, 90.0, 0.0, 360.0));
+    // delta < zeta over the whole box
+    assert!(get("delta").hi < get("zeta").lo);
+    // the scenario itself lies in the box
+    for p in &space {
+        let b = knob(&s, &p.name).unwrap();
+        assert!(p.lo <= b && b <= p.hi, "{}: {b} not in [{}, {}]", p.name, p.lo, p.hi);
+    }
+    // no rotors on the ideal plant of a scenario without [rotors]; the quadrotor's
+    // (the paper's, materialized) otherwise
+    let mut bare = s.clone();
+    bare.rotors = None;
+    assert!(!default_space(&bare, PlantKind::Ideal)
+        .iter()
+        .any(|p| p.name.starts_with("rotors_")));
+    let quad = default_space(&bare, PlantKind::Quadrotor);
+    assert!(quad.iter().any(|p| p.name == "rotors_tau_m"));
+    check_space(&bare, &quad).unwrap();
+    // with the robust margin the trajectory margins are not searched (both refuse it)
+    let mut robust = s.clone();
+    robust.erg.disturbance_accel_max = 0.5;
+    assert!(!default_space(&robust, PlantKind::Ideal)
+        .iter()
+        .any(|p| p.name == "margins_code" || p.name == "horizon_s"));
+}
+
+#[test]
+fn the_default_plant_is_the_one_the_scenario_declares() {
+    let with = paper();
+    assert!(with.rotors.is_some());
+    assert_eq!(default_plant(&with), PlantKind::Quadrotor);
+    let mut without = paper();
+    without.rotors = None;
+    assert_eq!(default_plant(&without), PlantKind::Ideal);
+
+    // the binary: --plant omitted flies the declared plant, given it wins
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let text = std::fs::read_to_string(root.join("scenarios/paper.toml"))
+        .unwrap()
+        .replace("duration_s = 60.0", "duration_s = 0.5");
+    let bare = &text[..text.find("\n[rotors]").unwrap()];
+    let dir = out_dir("default-plant");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, toml, plant, want) in [
+        ("rotors", text.as_str(), None, "quadrotor"),
+        ("bare", bare, None, "ideal"),
+        ("given", text.as_str(), Some("ideal"), "ideal"),
+    ] {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, toml).unwrap();
+        let out_d = dir.join(name);
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_uav-erg"));
+        cmd.arg("falsify")
+            .arg(&path)
+            .args(["--budget", "2", "--no-progress", "--out"])
+            .arg(&out_d);
+        if let Some(p) = plant {
+            cmd.args(["--plant", p]);
+        }
+        let out = cmd.output().unwrap();
+        assert!(
+            matches!(out.status.code(), Some(0 | 1)),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out_d.join("falsify.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(json["plant"], want, "{name}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -7,30 +7,60 @@
 //! CMA-ES (the [`cmaes`] crate, seeded; one generation's candidates designed and flown
 //! in parallel with rayon) for the flight whose deepest constraint violation is
 //! largest. Every candidate is the scenario with the knobs set, then
-//! - designed (`Design::new(&scenario.params())`): an `Err` is a *refused* trial (the
-//!   validator or the certificate said no; recorded with the message, never flown);
+//! - as flown on the plant ([`crate::plant::as_flown`]: on the quadrotor plant a
+//!   scenario without `[rotors]` declares the paper's) and designed for it
+//!   (`Design::new(&crate::plant::params_for(..))`: the quadrotor's design certifies its
+//!   rotors); an `Err` is a *refused* trial (the validator or the certificate said no;
+//!   recorded with the message, never flown);
 //! - checked at its initial state (`Governor::new`, eq. 56): a failure is refused too;
 //! - flown with the CLI's flight code ([`crate::flight::fly_designed`], ERG on, no
-//!   figures, default plant ideal).
+//!   figures).
+//!
+//! The plant: `FalsifyOptions::plant`; the CLI's `--plant`, by default the one the
+//! scenario declares ([`default_plant`]: quadrotor when it has `[rotors]`, else ideal).
 //!
 //! The knobs (names of `[[param]] name = "...", lo = .., hi = ..` in a `--space` file;
-//! values are absolute, in the scenario's own units):
+//! values are absolute, in the scenario's own units, but for the two derived knobs
+//! `rotors_c_d` and `margins_code`). [`default_space`] searches every row of the table
+//! that applies to the scenario:
 //!
 //! | name | default range (around the scenario's value b) |
 //! |---|---|
 //! | `kp`, `kd`, `hp`, `hd` | b x0.5 .. b x2 |
 //! | `T_max` | m g x1.05 .. m g x2.5 |
 //! | `tau_max` | b x0.3 .. b x2 |
-//! | `dalpha_deg` | 5 .. 45 |
+//! | `dalpha_deg` | 5 .. the design's admissible maximum for the scenario's kp, kd ([`admissible_dalpha_deg`], eq. 19: 51.67 deg for the paper's) minus [`DALPHA_CAP_MARGIN_DEG`] |
 //! | `erg_step` | 0.0005 .. 0.005 s (the plant step is re-chosen to divide it) |
-//! | `horizon_s` | 1 .. 6 s (trajectory margins only) |
-//! | `kappa_w`, `kappa_theta`, `kappa_tau`, `kappa_T`, `kappa_wall`, `kappa_obs`, `kappa_terminal` | b x0.3 .. b x3 (`kappa_wall` with walls, `kappa_obs` with spheres, `kappa_terminal` with the trajectory margins) |
+//! | `margins_code` | 0 .. 3, rounded down to the integer code of `uav_erg::params::MARGIN_CODES` (as the FMU's `dsm`): [0, 1) Lyapunov, [1, 2) trajectory, [2, 3] trajectory with the verified jump (sets `erg.dsm` and `erg.step_rule`; [`margins_of_knob`]). Searched only when the scenario has neither the robust margin nor the observer (the trajectory margins refuse both). A candidate whose kind differs from the scenario's has its kappas, horizon and terminal kappa carried over as the same multiple of its kind's defaults (`MarginKappas`: units differ by kind); with `observer_bandwidth > 0` or d_max > 0 the trajectory codes are refused trials |
+//! | `horizon_s` | 1 .. 6 s (trajectory margins, or `margins_code` searched) |
+//! | `kappa_w`, `kappa_theta`, `kappa_tau`, `kappa_T`, `kappa_wall`, `kappa_obs`, `kappa_terminal` | b x0.3 .. b x3 (`kappa_wall` with walls, `kappa_obs` with spheres, `kappa_terminal` with the trajectory margins or `margins_code` searched) |
 //! | `disturbance_accel_max` | 0 .. 2 m/s^2 when the scenario has the robust margin, else not searched (0) |
 //! | `mismatch_mass` | 0.9 .. 1.1 (the plant's mass factor, `[mismatch] mass`, which every plant supports), searched only with the robust margin: without it every row is not_covered for a mismatch, so no trial could be a counterexample |
 //! | `p0_x`, `p0_y`, `p0_z` | b ± sqrt(3) m (the start moves by at most 3 m) |
 //! | `wall<k>_d` (k = 1, 2, ...) | b ± 3 \|c\| (the wall moves by ± 3 m) |
 //! | `sphere<k>_x`, `sphere<k>_y`, `sphere<k>_z` | b ± 3 m |
 //! | `sphere<k>_R` | b x0.7 .. b x1.3 |
+//! | `rotors_tau_m` | 0 .. max(4 b, 0.05 s) (the paper's idealized 1 ms motors up to real 50 ms ones) |
+//! | `rotors_k_d` | 0 .. 3 b (not searched when b = 0) |
+//! | `rotors_c_d` | 0 .. 3: a factor on all three `c_d` components (the scenario's drag is 1; not searched when it is 0); `rotors_c_d_x`, `rotors_c_d_y`, `rotors_c_d_z` set one component (absolute; not in the default space), the factor applies after them |
+//! | `rotors_w_max` | b x0.8 .. b x1.2 (the rotors' capacity below and above T_max) |
+//! | `rotors_k_m`, `rotors_arm_m` | b x0.7 .. b x1.3 (yaw and roll/pitch authority, the capacity's torque ball) |
+//! | `m` | b x0.7 .. b x1.3 (the vehicle's mass, controller and plant alike) |
+//! | `J_xx`, `J_yy`, `J_zz` | b x0.7 .. b x1.3 (the diagonal of the inertia; the off-diagonal terms are kept, so J stays symmetric) |
+//! | `r_x`, `r_y`, `r_z`, `phi_deg` | the last reference (the goal): b ± 10 m, b ± 180 deg |
+//! | `ref<k>_x`, `ref<k>_y`, `ref<k>_z`, `ref<k>_phi_deg` | reference k (1, 2, ...; not in the default space) |
+//! | `wall<k>_cx`, `wall<k>_cy`, `wall<k>_cz` | b ± 0.2 \|c\| per component (the normal tilts; the design normalizes it, d is kept) |
+//! | `zeta` | b x0.8 .. b x1.5 |
+//! | `delta` | b x0.5 .. min(b x2, 0.95 x the least `zeta` searched): delta < zeta over the whole box (validation refuses otherwise) |
+//! | `eta_w` | b x0.5 .. b x2 |
+//! | `v0_x`, `v0_y`, `v0_z` | b ± 1 m/s (the initial velocity) |
+//! | `yaw0_deg` | b ± 180 deg (the initial yaw) |
+//!
+//! The `rotors_*` knobs are searched by default on the quadrotor plant or when the
+//! scenario has `[rotors]` (whose motor lag the table's `rotors_inner_loop` row judges on
+//! every plant), around [`Scenario::rotors_flown`]; set on a scenario without `[rotors]`
+//! they materialize it first (the paper's rotors). The plain knobs are set in the
+//! space's order, then `rotors_c_d`, then `margins_code` ([`candidate`]).
 //!
 //! A name the scenario does not have (e.g. `wall2_d` with one wall), `lo > hi`, or a
 //! non-finite bound is a [`HarnessError::Param`] naming the field, the value and the rule.
@@ -76,7 +106,8 @@ use std::time::Instant;
 use uav_erg::design::certificate::{Guarantee, Status};
 use uav_erg::design::Design;
 use uav_erg::erg::Governor;
-use uav_erg::params::Dsm;
+use uav_erg::design::outer;
+use uav_erg::params::{margins_code, margins_from_code, Dsm, StepRule};
 use uav_erg::rng::SplitMix64;
 use uav_erg::scenario::Scenario;
 use uav_erg::sim::Summary;
@@ -224,7 +255,9 @@ pub fn read_space(path: &Path) -> Result<Vec<ParamRange>, HarnessError> {
     parse_space(&text)
 }
 
-/// The scenario's value of knob `name`, mutably; None if the scenario has no such knob.
+/// The scenario's value of knob `name`, mutably; None if the scenario has no such knob
+/// (or it is not one number: [`Derived`]). A `rotors_*` knob materializes `[rotors]`
+/// (`Scenario::rotors_flown`, the paper's) on a scenario without it.
 fn slot<'a>(s: &'a mut Scenario, name: &str) -> Option<&'a mut f64> {
     let axis = |a: &str| match a {
         "x" => Some(0),
@@ -255,15 +288,36 @@ fn slot<'a>(s: &'a mut Scenario, name: &str) -> Option<&'a mut f64> {
         "kappa_obs" => &mut s.erg.kappa_obs,
         "kappa_terminal" => &mut s.erg.kappa_terminal,
         "disturbance_accel_max" => &mut s.erg.disturbance_accel_max,
+        "zeta" => &mut s.erg.zeta,
+        "delta" => &mut s.erg.delta,
+        "eta_w" => &mut s.erg.eta_w,
         "mismatch_mass" => &mut s.mismatch.mass,
+        "m" => &mut s.vehicle.m,
+        "J_xx" => &mut s.vehicle.j[0][0],
+        "J_yy" => &mut s.vehicle.j[1][1],
+        "J_zz" => &mut s.vehicle.j[2][2],
+        "phi_deg" => &mut s.references.last_mut()?.phi_deg,
+        "yaw0_deg" => &mut s.initial.yaw_deg,
         _ => {
             if let Some(a) = name.strip_prefix("p0_") {
                 &mut s.initial.p[axis(a)?]
+            } else if let Some(a) = name.strip_prefix("v0_") {
+                &mut s.initial.v[axis(a)?]
+            } else if let Some(a) = name.strip_prefix("r_") {
+                &mut s.references.last_mut()?.r[axis(a)?]
+            } else if let Some(rest) = name.strip_prefix("ref") {
+                let (k, field) = indexed(rest)?;
+                let r = s.references.get_mut(k)?;
+                match field.as_str() {
+                    "phi_deg" => &mut r.phi_deg,
+                    f => &mut r.r[axis(f)?],
+                }
             } else if let Some(rest) = name.strip_prefix("wall") {
                 let (k, field) = indexed(rest)?;
+                let w = s.walls.get_mut(k)?;
                 match field.as_str() {
-                    "d" => &mut s.walls.get_mut(k)?.d,
-                    _ => return None,
+                    "d" => &mut w.d,
+                    f => &mut w.c[axis(f.strip_prefix('c')?)?],
                 }
             } else if let Some(rest) = name.strip_prefix("sphere") {
                 let (k, field) = indexed(rest)?;
@@ -272,6 +326,27 @@ fn slot<'a>(s: &'a mut Scenario, name: &str) -> Option<&'a mut f64> {
                     "R" => &mut sp.r,
                     f => &mut sp.center[axis(f)?],
                 }
+            } else if let Some(field) = name.strip_prefix("rotors_") {
+                // the field first: an unknown name materializes nothing
+                let known = matches!(
+                    field,
+                    "tau_m" | "k_d" | "w_max" | "k_m" | "arm_m" | "c_d_x" | "c_d_y" | "c_d_z"
+                );
+                if !known {
+                    return None;
+                }
+                if s.rotors.is_none() {
+                    s.rotors = Some(s.rotors_flown());
+                }
+                let r = s.rotors.as_mut()?;
+                match field {
+                    "tau_m" => &mut r.tau_m,
+                    "k_d" => &mut r.k_d,
+                    "w_max" => &mut r.w_max,
+                    "k_m" => &mut r.k_m,
+                    "arm_m" => &mut r.arm_m,
+                    f => &mut r.c_d[axis(f.strip_prefix("c_d_")?)?],
+                }
             } else {
                 return None;
             }
@@ -279,14 +354,119 @@ fn slot<'a>(s: &'a mut Scenario, name: &str) -> Option<&'a mut f64> {
     })
 }
 
-/// The scenario's value of knob `name`.
-pub fn knob(s: &Scenario, name: &str) -> Option<f64> {
-    let mut c = s.clone();
-    slot(&mut c, name).map(|v| *v)
+/// The knobs that are not one number of the scenario, applied by [`candidate`] after
+/// the plain ones, in this order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Derived {
+    /// `rotors_c_d`: a factor on all three `[rotors] c_d` components (the scenario's
+    /// own drag is 1; materializes `[rotors]` as the `rotors_*` slots do).
+    CdScale,
+    /// `margins_code`: the governor's margins, [`uav_erg::params::MARGIN_CODES`] (module docs).
+    MarginsCode,
 }
 
-/// The default space around `s` (see the module docs).
-pub fn default_space(s: &Scenario) -> Vec<ParamRange> {
+fn derived(name: &str) -> Option<Derived> {
+    match name {
+        "rotors_c_d" => Some(Derived::CdScale),
+        "margins_code" => Some(Derived::MarginsCode),
+        _ => None,
+    }
+}
+
+/// The margin kind and step rule of a `margins_code` knob value: rounded down to the
+/// integer code of [`uav_erg::params::MARGIN_CODES`] (0 Lyapunov, 1 trajectory, 2 trajectory with the
+/// verified jump), below 0 counting as 0 and 3 and above as 2.
+pub fn margins_of_knob(v: f64) -> (Dsm, StepRule) {
+    let code = if v >= 2.0 {
+        2
+    } else if v >= 1.0 {
+        1
+    } else {
+        0
+    };
+    margins_from_code(code).unwrap_or((Dsm::Lyapunov, StepRule::Field))
+}
+
+/// Set a derived knob (`s` already has the plain knobs set).
+fn apply_derived(s: &mut Scenario, d: Derived, v: f64) {
+    match d {
+        Derived::CdScale => {
+            if s.rotors.is_none() {
+                s.rotors = Some(s.rotors_flown());
+            }
+            if let Some(r) = s.rotors.as_mut() {
+                for c in &mut r.c_d {
+                    *c *= v;
+                }
+            }
+        }
+        Derived::MarginsCode => {
+            let (dsm, rule) = margins_of_knob(v);
+            let e = &mut s.erg;
+            if dsm != e.dsm {
+                // the kappas' units are the margin kind's (MarginKappas): each is carried
+                // over as the same multiple of its kind's default
+                let (from, to) = (e.dsm.default_kappas(), dsm.default_kappas());
+                for (x, a, b) in [
+                    (&mut e.kappa_w, from.kappa_w, to.kappa_w),
+                    (&mut e.kappa_theta, from.kappa_theta, to.kappa_theta),
+                    (&mut e.kappa_tau, from.kappa_tau, to.kappa_tau),
+                    (&mut e.kappa_t, from.kappa_t, to.kappa_t),
+                    (&mut e.kappa_wall, from.kappa_wall, to.kappa_wall),
+                    (&mut e.kappa_obs, from.kappa_obs, to.kappa_obs),
+                    (&mut e.horizon_s, from.horizon_s, to.horizon_s),
+                    (&mut e.kappa_terminal, from.kappa_terminal, to.kappa_terminal),
+                ] {
+                    *x *= b / a;
+                }
+            }
+            e.dsm = dsm;
+            e.step_rule = rule;
+        }
+    }
+}
+
+/// The scenario's value of knob `name` (`rotors_c_d`: 1, `margins_code`: the integer
+/// code of its margins); None if the scenario has no such knob.
+pub fn knob(s: &Scenario, name: &str) -> Option<f64> {
+    match derived(name) {
+        Some(Derived::CdScale) => Some(1.0),
+        Some(Derived::MarginsCode) => Some(f64::from(margins_code(s.erg.dsm, s.erg.step_rule))),
+        None => {
+            let mut c = s.clone();
+            slot(&mut c, name).map(|v| *v)
+        }
+    }
+}
+
+/// The margin kept below the design's admissible Delta-alpha by `dalpha_deg`'s default
+/// range \[deg\].
+pub const DALPHA_CAP_MARGIN_DEG: f64 = 0.1;
+
+/// The design's admissible Delta-alpha for the scenario's gains \[deg\] (eq. 19: the
+/// maximum over epsilon, `design::outer::best_epsilon`, or at the scenario's own
+/// `[design] epsilon`).
+pub fn admissible_dalpha_deg(s: &Scenario) -> f64 {
+    let (kp, kd) = (s.gains.kp, s.gains.kd);
+    match s.design.epsilon {
+        Some(eps) => outer::dalpha_max(kp, kd, eps),
+        None => outer::best_epsilon(kp, kd).1,
+    }
+    .to_degrees()
+}
+
+/// The plant a search of `s` flies when none is given: the one the scenario declares,
+/// quadrotor when it has `[rotors]`, else ideal (as `uav-erg design`).
+pub fn default_plant(s: &Scenario) -> PlantKind {
+    if s.rotors.is_some() {
+        PlantKind::Quadrotor
+    } else {
+        PlantKind::Ideal
+    }
+}
+
+/// The default space around `s` flown on `plant` (see the module docs).
+pub fn default_space(s: &Scenario, plant: PlantKind) -> Vec<ParamRange> {
     let mut out = Vec::new();
     let mut add = |name: &str, lo: f64, hi: f64| {
         out.push(ParamRange {
@@ -302,9 +482,19 @@ pub fn default_space(s: &Scenario) -> Vec<ParamRange> {
     let mg = s.vehicle.m * s.vehicle.g;
     add("T_max", 1.05 * mg, 2.5 * mg);
     add("tau_max", 0.3 * s.limits.tau_max, 2.0 * s.limits.tau_max);
-    add("dalpha_deg", 5.0, 45.0);
+    add(
+        "dalpha_deg",
+        5.0,
+        (admissible_dalpha_deg(s) - DALPHA_CAP_MARGIN_DEG).max(5.0),
+    );
     add("erg_step", 0.0005, 0.005);
-    let trajectory = e.dsm == Dsm::Trajectory;
+    // both margin kinds only where both can be designed: the trajectory margins refuse
+    // the robust margin and the observer (`Params::validate`)
+    let both_kinds = e.disturbance_accel_max == 0.0 && e.observer_bandwidth == 0.0;
+    if both_kinds {
+        add("margins_code", 0.0, 3.0);
+    }
+    let trajectory = e.dsm == Dsm::Trajectory || both_kinds;
     if trajectory {
         add("horizon_s", 1.0, 6.0);
     }
@@ -346,6 +536,54 @@ pub fn default_space(s: &Scenario) -> Vec<ParamRange> {
         }
         add(&format!("sphere{}_R", i + 1), 0.7 * sp.r, 1.3 * sp.r);
     }
+    // issue 32: the vehicle, the rotors, the goal, the geometry's orientation, the
+    // field's distances and the initial velocity and yaw
+    if plant == PlantKind::Quadrotor || s.rotors.is_some() {
+        let ro = s.rotors_flown();
+        add("rotors_tau_m", 0.0, (4.0 * ro.tau_m).max(0.05));
+        if ro.k_d > 0.0 {
+            add("rotors_k_d", 0.0, 3.0 * ro.k_d);
+        }
+        if ro.c_d.iter().any(|c| *c > 0.0) {
+            add("rotors_c_d", 0.0, 3.0);
+        }
+        add("rotors_w_max", 0.8 * ro.w_max, 1.2 * ro.w_max);
+        add("rotors_k_m", 0.7 * ro.k_m, 1.3 * ro.k_m);
+        add("rotors_arm_m", 0.7 * ro.arm_m, 1.3 * ro.arm_m);
+    }
+    let v = &s.vehicle;
+    add("m", 0.7 * v.m, 1.3 * v.m);
+    for (k, n) in ["J_xx", "J_yy", "J_zz"].iter().enumerate() {
+        add(n, 0.7 * v.j[k][k], 1.3 * v.j[k][k]);
+    }
+    if let Some(goal) = s.references.last() {
+        for (k, a) in ["x", "y", "z"].iter().enumerate() {
+            add(&format!("r_{a}"), goal.r[k] - 10.0, goal.r[k] + 10.0);
+        }
+        add("phi_deg", goal.phi_deg - 180.0, goal.phi_deg + 180.0);
+    }
+    for (i, w) in s.walls.iter().enumerate() {
+        let c = (w.c[0].powi(2) + w.c[1].powi(2) + w.c[2].powi(2)).sqrt();
+        for (k, a) in ["x", "y", "z"].iter().enumerate() {
+            add(
+                &format!("wall{}_c{a}", i + 1),
+                w.c[k] - 0.2 * c,
+                w.c[k] + 0.2 * c,
+            );
+        }
+    }
+    add("zeta", 0.8 * e.zeta, 1.5 * e.zeta);
+    // delta < zeta over the whole box: below 0.95 of the least zeta searched
+    add("delta", 0.5 * e.delta, (2.0 * e.delta).min(0.95 * 0.8 * e.zeta));
+    add("eta_w", 0.5 * e.eta_w, 2.0 * e.eta_w);
+    for (k, a) in ["x", "y", "z"].iter().enumerate() {
+        add(&format!("v0_{a}"), s.initial.v[k] - 1.0, s.initial.v[k] + 1.0);
+    }
+    add(
+        "yaw0_deg",
+        s.initial.yaw_deg - 180.0,
+        s.initial.yaw_deg + 180.0,
+    );
     out
 }
 
@@ -364,7 +602,7 @@ pub fn check_space(s: &Scenario, space: &[ParamRange]) -> Result<(), HarnessErro
             return Err(invalid(
                 format!("param[{i}].name"),
                 &p.name,
-                "must name a knob of the scenario (see `uav_erg_harness::experiments::falsify`: kp, kd, hp, hd, T_max, tau_max, dalpha_deg, erg_step, horizon_s, kappa_*, disturbance_accel_max, mismatch_mass, p0_x|y|z, wall<k>_d, sphere<k>_x|y|z|R)",
+                "must name a knob of the scenario (see `uav_erg_harness::experiments::falsify`: kp, kd, hp, hd, T_max, tau_max, dalpha_deg, erg_step, horizon_s, kappa_*, disturbance_accel_max, mismatch_mass, margins_code, zeta, delta, eta_w, m, J_xx|yy|zz, rotors_tau_m|k_d|c_d|c_d_x|c_d_y|c_d_z|w_max|k_m|arm_m, p0_x|y|z, v0_x|y|z, yaw0_deg, r_x|y|z, phi_deg, ref<k>_x|y|z|phi_deg, wall<k>_d|cx|cy|cz, sphere<k>_x|y|z|R)",
             ));
         }
         if !(p.lo.is_finite() && p.hi.is_finite()) {
@@ -392,7 +630,8 @@ pub fn check_space(s: &Scenario, space: &[ParamRange]) -> Result<(), HarnessErro
     Ok(())
 }
 
-/// The candidate at `u` in [0, 1]^n: the scenario with each knob set, its plant step
+/// The candidate at `u` in [0, 1]^n: the scenario with each knob set (the plain ones
+/// in the space's order, then `rotors_c_d`, then `margins_code`), its plant step
 /// re-chosen so that it divides erg_step (no coarser than the scenario's), and the
 /// knob values.
 pub fn candidate(
@@ -402,12 +641,19 @@ pub fn candidate(
 ) -> (Scenario, BTreeMap<String, f64>) {
     let mut s = base.clone();
     let mut values = BTreeMap::new();
+    let mut later = Vec::new();
     for (p, &x) in space.iter().zip(u) {
         let v = p.lo + x.clamp(0.0, 1.0) * (p.hi - p.lo);
-        if let Some(slot) = slot(&mut s, &p.name) {
+        if let Some(d) = derived(&p.name) {
+            later.push((d, v));
+        } else if let Some(slot) = slot(&mut s, &p.name) {
             *slot = v;
         }
         values.insert(p.name.clone(), v);
+    }
+    later.sort_by_key(|(d, _)| *d);
+    for (d, v) in later {
+        apply_derived(&mut s, d, v);
     }
     let n = (s.erg.erg_step / base.sim.plant_step_s).round().max(1.0);
     s.sim.plant_step_s = s.erg.erg_step / n;
@@ -749,7 +995,7 @@ fn search(
     let space = opts
         .space
         .clone()
-        .unwrap_or_else(|| default_space(scenario));
+        .unwrap_or_else(|| default_space(scenario, opts.plant));
     check_space(scenario, &space)?;
     let bar = progress_bar(opts.progress, opts.budget as u64);
     let start = Instant::now();
