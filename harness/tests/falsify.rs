@@ -340,7 +340,7 @@ fn the_margins_code_knob_maps_to_the_three_margin_kinds() {
     let base = paper();
     assert_eq!(knob(&base, "margins_code"), Some(0.0));
     assert_eq!(knob(&Scenario::paper_trajectory(), "margins_code"), Some(1.0));
-    let space = [range("margins_code", 0.0, 3.0), range("kappa_w", 0.25, 1.0)];
+    let space = [range("margins_code", 0.0, 3.0), range("kappa_w", 0.25, 0.75)];
     let at = |u: [f64; 2]| candidate(&base, &space, &u).0;
     for (u, dsm, rule) in [
         (0.0, Lyapunov, Field),
@@ -349,9 +349,9 @@ fn the_margins_code_knob_maps_to_the_three_margin_kinds() {
     ] {
         let s = at([u, 1.0]);
         assert_eq!((s.erg.dsm, s.erg.step_rule), (dsm, rule), "u = {u}");
-        // the kappas keep their multiple of the kind's default (2x kappa_w, 1x the rest)
+        // the kappas keep their multiple of the kind's default (1.5x kappa_w, 1x the rest)
         let k = dsm.default_kappas();
-        assert_eq!(s.erg.kappa_w, 2.0 * k.kappa_w, "u = {u}");
+        assert_eq!(s.erg.kappa_w, 1.5 * k.kappa_w, "u = {u}");
         assert_eq!(s.erg.kappa_tau, k.kappa_tau, "u = {u}");
         assert_eq!(s.erg.horizon_s, k.horizon_s, "u = {u}");
         // each kind designs (the verified jump needs the trajectory margins)

@@ -53,7 +53,7 @@
 //! | `zeta` | b x0.8 .. b x1.5 |
 //! | `delta` | b x0.5 .. min(b x2, 0.95 x the least `zeta` searched): delta < zeta over the whole box (validation refuses otherwise) |
 //! | `eta_w` | b x0.5 .. b x2 |
-//! | `v0_x`, `v0_y`, `v0_z` | b ± 1 m/s (the initial velocity) |
+//! | `v0_x`, `v0_y`, `v0_z` | the initial velocity: b ± 1 m/s vertically; horizontally b ± min(1 m/s, 2 tau_max g / (hp kd)), the speed whose tilt command (~ kd v / g rad) takes the torque hp \|q~_I\| (eq. 14) to tau_max (0.12 m/s for the paper's gains): beyond it the start violates eq. 56 and the trial is refused |
 //! | `yaw0_deg` | b ± 180 deg (the initial yaw) |
 //!
 //! The `rotors_*` knobs are searched by default on the quadrotor plant or when the
@@ -576,8 +576,13 @@ pub fn default_space(s: &Scenario, plant: PlantKind) -> Vec<ParamRange> {
     // delta < zeta over the whole box: below 0.95 of the least zeta searched
     add("delta", 0.5 * e.delta, (2.0 * e.delta).min(0.95 * 0.8 * e.zeta));
     add("eta_w", 0.5 * e.eta_w, 2.0 * e.eta_w);
+    // horizontally no faster than the speed whose tilt command (~ kd v / g rad) takes
+    // the torque hp |q~_I| ~ hp tilt / 2 (eq. 14) to tau_max: beyond it eq. 56 refuses
+    // the start (0.12 m/s for the paper's gains)
+    let v_tilt = (2.0 * s.limits.tau_max * s.vehicle.g / (g.hp * g.kd)).min(1.0);
     for (k, a) in ["x", "y", "z"].iter().enumerate() {
-        add(&format!("v0_{a}"), s.initial.v[k] - 1.0, s.initial.v[k] + 1.0);
+        let half = if k < 2 { v_tilt } else { 1.0 };
+        add(&format!("v0_{a}"), s.initial.v[k] - half, s.initial.v[k] + half);
     }
     add(
         "yaw0_deg",
