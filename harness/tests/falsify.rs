@@ -286,12 +286,19 @@ fn every_new_knob_sets_what_it_names_at_both_ends() {
                 // materialized: the paper's rotors with the knob set
                 let mut declared = base.clone();
                 declared.rotors = Scenario::paper().rotors;
-                assert_eq!(s.rotors, candidate(&declared, &space, &[u]).0.rotors, "{name}");
+                assert_eq!(
+                    s.rotors,
+                    candidate(&declared, &space, &[u]).0.rotors,
+                    "{name}"
+                );
             } else {
                 assert_eq!(s.rotors, None, "{name} materialized [rotors]");
             }
             let j = s.vehicle.j;
-            assert!((0..3).all(|a| (0..3).all(|b| j[a][b] == j[b][a])), "{name}: J");
+            assert!(
+                (0..3).all(|a| (0..3).all(|b| j[a][b] == j[b][a])),
+                "{name}: J"
+            );
         }
     }
     // the factor on all three drag components, applied after the components
@@ -302,7 +309,10 @@ fn every_new_knob_sets_what_it_names_at_both_ends() {
     assert_eq!(s0.rotors.unwrap().c_d, [0.0; 3]);
     let (s1, _) = candidate(&base, &space, &[1.0]);
     assert_eq!(s1.rotors.unwrap().c_d, cd.map(|c| 2.0 * c));
-    let space = [range("rotors_c_d", 0.0, 2.0), range("rotors_c_d_x", 0.0, 0.1)];
+    let space = [
+        range("rotors_c_d", 0.0, 2.0),
+        range("rotors_c_d_x", 0.0, 0.1),
+    ];
     let (s2, _) = candidate(&base, &space, &[1.0, 1.0]);
     assert_eq!(s2.rotors.unwrap().c_d, [0.2, 2.0 * cd[1], 2.0 * cd[2]]);
     // knobs the scenario does not have
@@ -315,7 +325,10 @@ fn every_new_knob_sets_what_it_names_at_both_ends() {
         "v0_w",
         "J_xy",
     ] {
-        assert!(check_space(&base, &[range(name, 0.0, 1.0)]).is_err(), "{name}");
+        assert!(
+            check_space(&base, &[range(name, 0.0, 1.0)]).is_err(),
+            "{name}"
+        );
         assert_eq!(knob(&base, name), None, "{name}");
     }
     assert!(check_space(&base, &[range("rotors_nope", 0.0, 1.0)]).is_err());
@@ -339,8 +352,14 @@ fn the_margins_code_knob_maps_to_the_three_margin_kinds() {
     }
     let base = paper();
     assert_eq!(knob(&base, "margins_code"), Some(0.0));
-    assert_eq!(knob(&Scenario::paper_trajectory(), "margins_code"), Some(1.0));
-    let space = [range("margins_code", 0.0, 3.0), range("kappa_w", 0.25, 0.75)];
+    assert_eq!(
+        knob(&Scenario::paper_trajectory(), "margins_code"),
+        Some(1.0)
+    );
+    let space = [
+        range("margins_code", 0.0, 3.0),
+        range("kappa_w", 0.25, 0.75),
+    ];
     let at = |u: [f64; 2]| candidate(&base, &space, &u).0;
     for (u, dsm, rule) in [
         (0.0, Lyapunov, Field),
@@ -379,14 +398,56 @@ fn the_default_space_of_paper_toml_searches_rotors_vehicle_goal_and_margins() {
     };
     for n in [
         // the existing ones
-        "kp", "kd", "hp", "hd", "T_max", "tau_max", "dalpha_deg", "erg_step", "kappa_w",
-        "kappa_theta", "kappa_tau", "kappa_T", "kappa_wall", "kappa_obs", "p0_x", "p0_y",
-        "p0_z", "wall1_d", "sphere1_x", "sphere1_y", "sphere1_z", "sphere1_R",
+        "kp",
+        "kd",
+        "hp",
+        "hd",
+        "T_max",
+        "tau_max",
+        "dalpha_deg",
+        "erg_step",
+        "kappa_w",
+        "kappa_theta",
+        "kappa_tau",
+        "kappa_T",
+        "kappa_wall",
+        "kappa_obs",
+        "p0_x",
+        "p0_y",
+        "p0_z",
+        "wall1_d",
+        "sphere1_x",
+        "sphere1_y",
+        "sphere1_z",
+        "sphere1_R",
         // the new ones
-        "margins_code", "horizon_s", "kappa_terminal", "rotors_tau_m", "rotors_k_d",
-        "rotors_c_d", "rotors_w_max", "rotors_k_m", "rotors_arm_m", "m", "J_xx", "J_yy",
-        "J_zz", "r_x", "r_y", "r_z", "phi_deg", "wall1_cx", "wall1_cy", "wall1_cz", "zeta",
-        "delta", "eta_w", "v0_x", "v0_y", "v0_z", "yaw0_deg",
+        "margins_code",
+        "horizon_s",
+        "kappa_terminal",
+        "rotors_tau_m",
+        "rotors_k_d",
+        "rotors_c_d",
+        "rotors_w_max",
+        "rotors_k_m",
+        "rotors_arm_m",
+        "m",
+        "J_xx",
+        "J_yy",
+        "J_zz",
+        "r_x",
+        "r_y",
+        "r_z",
+        "phi_deg",
+        "wall1_cx",
+        "wall1_cy",
+        "wall1_cz",
+        "zeta",
+        "delta",
+        "eta_w",
+        "v0_x",
+        "v0_y",
+        "v0_z",
+        "yaw0_deg",
     ] {
         get(n);
     }
@@ -399,7 +460,7 @@ fn the_default_space_of_paper_toml_searches_rotors_vehicle_goal_and_margins() {
     // the ranges chosen
     let r = s.rotors.unwrap();
     let tau = get("rotors_tau_m");
-    assert_eq!((tau.lo, tau.hi), (0.0, 0.05));
+    assert_eq!((tau.lo, tau.hi), (0.0, 4.0 * r.tau_m));
     let w = get("rotors_w_max");
     assert_eq!((w.lo, w.hi), (0.8 * r.w_max, 1.2 * r.w_max));
     let (goal, phi) = (get("r_y"), get("phi_deg"));
@@ -409,7 +470,13 @@ fn the_default_space_of_paper_toml_searches_rotors_vehicle_goal_and_margins() {
     // the scenario itself lies in the box
     for p in &space {
         let b = knob(&s, &p.name).unwrap();
-        assert!(p.lo <= b && b <= p.hi, "{}: {b} not in [{}, {}]", p.name, p.lo, p.hi);
+        assert!(
+            p.lo <= b && b <= p.hi,
+            "{}: {b} not in [{}, {}]",
+            p.name,
+            p.lo,
+            p.hi
+        );
     }
     // no rotors on the ideal plant of a scenario without [rotors]; the quadrotor's
     // (the paper's, materialized) otherwise
@@ -468,10 +535,9 @@ fn the_default_plant_is_the_one_the_scenario_declares() {
             "{name}: {}",
             String::from_utf8_lossy(&out.stderr)
         );
-        let json: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(out_d.join("falsify.json")).unwrap(),
-        )
-        .unwrap();
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out_d.join("falsify.json")).unwrap())
+                .unwrap();
         assert_eq!(json["plant"], want, "{name}");
     }
     let _ = std::fs::remove_dir_all(&dir);

@@ -40,7 +40,7 @@
 //! | `wall<k>_d` (k = 1, 2, ...) | b ± 3 \|c\| (the wall moves by ± 3 m) |
 //! | `sphere<k>_x`, `sphere<k>_y`, `sphere<k>_z` | b ± 3 m |
 //! | `sphere<k>_R` | b x0.7 .. b x1.3 |
-//! | `rotors_tau_m` | 0 .. max(4 b, 0.05 s) (the paper's idealized 1 ms motors up to real 50 ms ones) |
+//! | `rotors_tau_m` | 0 .. 4 b, or 0 .. 0.05 s when b = 0 (ideal motors). Not up to real 50 ms motors whatever b: the certificate covers the motor lag only through the inner loop's phase margin (row `rotors_inner_loop`: 1.8 ms for the paper's gains, whose motors are 1 ms), beyond which every row is not covered and no trial can be a counterexample |
 //! | `rotors_k_d` | 0 .. 3 b (not searched when b = 0) |
 //! | `rotors_c_d` | 0 .. 3: a factor on all three `c_d` components (the scenario's drag is 1; not searched when it is 0); `rotors_c_d_x`, `rotors_c_d_y`, `rotors_c_d_z` set one component (absolute; not in the default space), the factor applies after them |
 //! | `rotors_w_max` | b x0.8 .. b x1.2 (the rotors' capacity below and above T_max) |
@@ -104,9 +104,9 @@ use std::path::Path;
 use std::sync::Mutex;
 use std::time::Instant;
 use uav_erg::design::certificate::{Guarantee, Status};
+use uav_erg::design::outer;
 use uav_erg::design::Design;
 use uav_erg::erg::Governor;
-use uav_erg::design::outer;
 use uav_erg::params::{margins_code, margins_from_code, Dsm, StepRule};
 use uav_erg::rng::SplitMix64;
 use uav_erg::scenario::Scenario;
@@ -415,7 +415,11 @@ fn apply_derived(s: &mut Scenario, d: Derived, v: f64) {
                     (&mut e.kappa_wall, from.kappa_wall, to.kappa_wall),
                     (&mut e.kappa_obs, from.kappa_obs, to.kappa_obs),
                     (&mut e.horizon_s, from.horizon_s, to.horizon_s),
-                    (&mut e.kappa_terminal, from.kappa_terminal, to.kappa_terminal),
+                    (
+                        &mut e.kappa_terminal,
+                        from.kappa_terminal,
+                        to.kappa_terminal,
+                    ),
                 ] {
                     *x *= b / a;
                 }
@@ -540,7 +544,12 @@ pub fn default_space(s: &Scenario, plant: PlantKind) -> Vec<ParamRange> {
     // field's distances and the initial velocity and yaw
     if plant == PlantKind::Quadrotor || s.rotors.is_some() {
         let ro = s.rotors_flown();
-        add("rotors_tau_m", 0.0, (4.0 * ro.tau_m).max(0.05));
+        // x4, not up to real 20-50 ms motors: the certificate covers the lag only
+        // through the inner loop's phase margin (row rotors_inner_loop; 1.8 ms for the
+        // paper's gains), beyond which every row is not covered and no trial can be a
+        // counterexample
+        let tau_hi = if ro.tau_m > 0.0 { 4.0 * ro.tau_m } else { 0.05 };
+        add("rotors_tau_m", 0.0, tau_hi);
         if ro.k_d > 0.0 {
             add("rotors_k_d", 0.0, 3.0 * ro.k_d);
         }
@@ -574,7 +583,11 @@ pub fn default_space(s: &Scenario, plant: PlantKind) -> Vec<ParamRange> {
     }
     add("zeta", 0.8 * e.zeta, 1.5 * e.zeta);
     // delta < zeta over the whole box: below 0.95 of the least zeta searched
-    add("delta", 0.5 * e.delta, (2.0 * e.delta).min(0.95 * 0.8 * e.zeta));
+    add(
+        "delta",
+        0.5 * e.delta,
+        (2.0 * e.delta).min(0.95 * 0.8 * e.zeta),
+    );
     add("eta_w", 0.5 * e.eta_w, 2.0 * e.eta_w);
     // horizontally no faster than the speed whose tilt command (~ kd v / g rad) takes
     // the torque hp |q~_I| ~ hp tilt / 2 (eq. 14) to tau_max: beyond it eq. 56 refuses
@@ -582,7 +595,11 @@ pub fn default_space(s: &Scenario, plant: PlantKind) -> Vec<ParamRange> {
     let v_tilt = (2.0 * s.limits.tau_max * s.vehicle.g / (g.hp * g.kd)).min(1.0);
     for (k, a) in ["x", "y", "z"].iter().enumerate() {
         let half = if k < 2 { v_tilt } else { 1.0 };
-        add(&format!("v0_{a}"), s.initial.v[k] - half, s.initial.v[k] + half);
+        add(
+            &format!("v0_{a}"),
+            s.initial.v[k] - half,
+            s.initial.v[k] + half,
+        );
     }
     add(
         "yaw0_deg",
