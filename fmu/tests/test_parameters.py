@@ -529,23 +529,29 @@ def check_strict():
 
 def check_rotors_declared():
     # issue 32: told of 30 ms motors (with the paper's fast inner loop) and the verified
-    # jump, the design declares the rotors (rotors_declared = 1, the default): its
-    # certificate's flights on the rotor model exceed tau_max, so the torque row is not
-    # covered and strict = 1 refuses in exitInitializationMode (it used to initialize
-    # without a word and command |tau| up to 0.2235 N m driving RotorPy's Multirotor)
-    params = {"tau_m": 0.03, "dsm": 2}
+    # jump, with rotors_declared = 1 the design declares the rotors: its certificate's
+    # flights on the rotor model exceed tau_max, so the torque row is not covered and
+    # strict = 1 refuses in exitInitializationMode (it used to initialize without a word
+    # and command |tau| up to 0.2235 N m driving RotorPy's Multirotor)
+    # (with strict = 0 too: the torque tightening the rotor model measured, 0.98 N m,
+    # leaves the start itself unverified, eq. 56)
+    params = {"tau_m": 0.03, "dsm": 2, "rotors_declared": 1}
     log = cl.Log()
-    samples({**params, "strict": 0}, n=1, log=log, categories=["logDesign"])
+    with pytest.raises(Exception, match="initial condition violates eq. 56"):
+        samples({**params, "strict": 0}, n=1, log=log, categories=["logDesign"])
     text = "\n".join(m[3] for m in log.messages)
     assert "guarantee: [not_covered] torque (trajectory)" in text, text
     assert "guarantee: [proved] rotor_capacity (none)" in text, text
-    with pytest.raises(Exception, match="strict = 1"):
+    with pytest.raises(Exception, match="strict = 1|initial condition"):
         samples({**params, "strict": 1}, n=1)
-    # the rigid body (rotors_declared = 0): no row about rotors
+    # the rigid body (rotors_declared = 0, the default): no row about rotors, and the
+    # motor lag the importer set is warned of
     log = cl.Log()
     samples({**params, "rotors_declared": 0}, n=1, log=log, categories=["logDesign"])
     text = "\n".join(m[3] for m in log.messages)
     assert "rotor_capacity" not in text, text
+    assert "rotors_declared = 0: the design certifies a rigid body" in text, text
+    assert "(tau_m)" in text, text
 
 
 # ------------------------------------------------ rotor level (issue 20, test_rotors.py)
@@ -700,14 +706,16 @@ def check_c_d_z():
 def check_c_d_x():
     # the declared frame drag (rotors_declared = 1): the certificate's flights on the
     # rotor model and the trajectory margins' prediction use it, so the governed path moves
-    base = cl.col(fly(8.0, controller_params={"dsm": 1}), "w_y")
-    other = cl.col(fly(8.0, controller_params={"dsm": 1, "c_d_x": 0.0}), "w_y")
+    on = {"dsm": 1, "rotors_declared": 1}
+    base = cl.col(fly(8.0, controller_params=on), "w_y")
+    other = cl.col(fly(8.0, controller_params={**on, "c_d_x": 0.0}), "w_y")
     assert np.max(np.abs(base - other)) > 0.0
 
 
 def check_c_d_y():
-    base = cl.col(fly(8.0, controller_params={"dsm": 1}), "w_y")
-    other = cl.col(fly(8.0, controller_params={"dsm": 1, "c_d_y": 0.0}), "w_y")
+    on = {"dsm": 1, "rotors_declared": 1}
+    base = cl.col(fly(8.0, controller_params=on), "w_y")
+    other = cl.col(fly(8.0, controller_params={**on, "c_d_y": 0.0}), "w_y")
     assert np.max(np.abs(base - other)) > 1e-6
 
 

@@ -230,7 +230,7 @@ variables! {
         ROTOR_FAULT_3 = V::int_output("rotor_fault_3", "1 once rotor 3's fault is detected"),
         ROTOR_FAULT_4 = V::int_output("rotor_fault_4", "1 once rotor 4's fault is detected"),
         // issue 32, appended
-        ROTORS_DECLARED = V::int_param("rotors_declared", 1, "1: the plant these commands drive has the rotors of the rotor parameters (a vehicle, RotorPy's Multirotor, a motor-level model): the design certifies them (the certificate's flights on the rotor model with its lag, drag, allocation and saturation; the trajectory margins predict its drag; T_max capped at what the rotors produce with tau_max; rows rotor_capacity, rotor_thrust_floor, motor_lag, drag in logDesign); 0: the plant applies (T, tau) as commanded (a rigid-body model): the design certifies the rigid body, and the rotor parameters only feed the rotor outputs and the health estimator").range(0.0, 1.0),
+        ROTORS_DECLARED = V::int_param("rotors_declared", 0, "1: the plant these commands drive has the rotors of the rotor parameters (a vehicle, RotorPy's Multirotor, a motor-level model): the design certifies them (the certificate's flights on the rotor model with its lag, drag, allocation and saturation; the trajectory margins predict its drag; T_max capped at what the rotors produce with tau_max; rows rotor_capacity, rotor_thrust_floor, motor_lag, drag in logDesign); 0: the plant applies (T, tau) as commanded (a rigid-body model): the design certifies the rigid body, and the rotor parameters only feed the rotor outputs and the health estimator (the default: the paired uav_plant FMU is a rigid body, and a design that predicts drag the plant does not have is not covered either; a motor time constant or a drag other than the defaults with 0 is warned of)").range(0.0, 1.0),
     }
 }
 
@@ -668,6 +668,30 @@ fn log_design(d: &Design, log: &Logger) {
     }
 }
 
+/// With `rotors_declared` = 0 the design certifies the rigid body: rotor parameters the
+/// importer changed from their defaults (a motor lag, a drag) describe a vehicle the
+/// certificate does not cover, so say so (issue 32: never silently).
+fn warn_undeclared_rotors(values: &Values, log: &Logger) {
+    let start = |r: R| R::TABLE[r as usize].start.unwrap_or(f64::NAN);
+    let changed: Vec<&str> = [
+        (R::TAU_M, "tau_m"),
+        (R::K_D, "k_d"),
+        (R::C_D_X, "c_d_x"),
+        (R::C_D_Y, "c_d_y"),
+        (R::C_D_Z, "c_d_z"),
+    ]
+    .into_iter()
+    .filter(|&(r, _)| values[r].to_bits() != start(r).to_bits())
+    .map(|(_, n)| n)
+    .collect();
+    if !changed.is_empty() {
+        log.warning(&format!(
+            "rotors_declared = 0: the design certifies a rigid body that applies (T, tau) as commanded; the rotor parameters set here ({}) describe a vehicle with rotors, which this certificate does not cover: set rotors_declared = 1 to certify them (the motor lag, drag and capacity rows)",
+            changed.join(", ")
+        ));
+    }
+}
+
 /// The observer bandwidth parameter.
 fn values_bandwidth(values: &Values) -> f64 {
     params_from(values).erg.observer_bandwidth
@@ -799,6 +823,9 @@ impl Controller {
         margins_from_code(values[I::DSM]).map_err(|e| format!("offline design: {e}"))?;
         let d = Design::new(&params_from(values)).map_err(|e| format!("offline design: {e}"))?;
         log_design(&d, log);
+        if values[I::ROTORS_DECLARED] == 0 {
+            warn_undeclared_rotors(values, log);
+        }
         if values[I::STRICT] == 1 {
             let rows: Vec<String> = uav_erg::design::certificate::not_covered(&d.guarantees)
                 .map(|g| format!("{} ({})", g.constraint, g.margin))

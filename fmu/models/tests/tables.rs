@@ -11,12 +11,8 @@ use uav_erg_fmu_models::reference::paper_point_scenario;
 fn controller_defaults_are_the_paper_scenario_with_a_point_vehicle() {
     for std in [Standard::Fmi2, Standard::Fmi3] {
         let v = Values::start(Controller::REALS, Controller::INTEGERS, std);
-        // rotors_declared = 1 by default: the vehicle flies the paper's rotors
-        assert_eq!(
-            params_from(&v),
-            paper_point_scenario().params_with_rotors(),
-            "{std:?}"
-        );
+        // rotors_declared = 0 by default: the rigid body
+        assert_eq!(params_from(&v), paper_point_scenario().params(), "{std:?}");
     }
 }
 
