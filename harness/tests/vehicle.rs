@@ -185,10 +185,11 @@ fn a_low_phase_margin_is_refused_with_or_without_a_rotors_section() {
     }
 }
 
-/// Rotors giving 24 N at w_max against T_max = 39.24 N (the goal behind a wall, the
-/// verified jump; the reviewer's case crossed the wall by 2.34 m): T_max is capped at
-/// T_cap, the flight keeps every constraint and its thrust stays at or below T_cap.
-/// Rotors giving 20 N (T_cap below m g with tau_max) are refused by name.
+/// Rotors that cannot reach T_max with the torque ball (yaw included) on top: rotors of
+/// 36 N at w_max (T_cap = 36 - 12.39 = 23.61 N, the goal behind a wall, the verified
+/// jump; the reviewer's 24 N rotors crossed the wall by 2.34 m) are capped at T_cap and
+/// flown within it with zero violations; rotors of 24 N (T_cap below m g) are refused by
+/// name with the largest tau_max that would fit.
 #[test]
 fn rotors_that_cannot_reach_t_max_are_capped_and_too_weak_ones_refused() {
     let k_f: f64 = 1.5328125e-5;
@@ -196,40 +197,49 @@ fn rotors_that_cannot_reach_t_max_are_capped_and_too_weak_ones_refused() {
     let base = verified_jump(&without_rotors(&scenario("goal_behind_wall")));
     let weak = format!(
         "{base}\n{}",
-        paper_rotors().replace("w_max = 800.0", &format!("w_max = {}", w_max(24.0)))
+        paper_rotors().replace("w_max = 800.0", &format!("w_max = {}", w_max(36.0)))
     );
     let (summary, design) = fly_strict("weak", &weak).expect("flown");
-    assert_clean("24 N rotors", &summary);
+    assert_clean("36 N rotors", &summary);
     let cap = row(&design, "rotor_capacity").unwrap();
     let t_cap = cap["numbers"]["T_cap_N"].as_f64().unwrap();
-    assert!((t_cap - (24.0 - 0.4 / 0.225)).abs() < 1e-6, "{cap:#}");
+    // 4 (f_max - tau_max |a|), |a|^2 = 2 / (4 h)^2 + (k_f / (4 k_m))^2
+    let h = 0.225 / 2f64.sqrt();
+    let a = (2.0 / (4.0 * h).powi(2) + (k_f / (4.0 * 2.5e-7)).powi(2)).sqrt();
+    assert!((t_cap - (36.0 - 4.0 * 0.2 * a)).abs() < 1e-6, "{cap:#}");
     assert!(
         summary["max_thrust_N"].as_f64().unwrap() <= t_cap,
         "{summary:#}"
     );
     let too_weak = format!(
         "{base}\n{}",
-        paper_rotors().replace("w_max = 800.0", &format!("w_max = {}", w_max(20.0)))
+        paper_rotors().replace("w_max = 800.0", &format!("w_max = {}", w_max(24.0)))
     );
     let e = fly_strict("too-weak", &too_weak).expect_err("refused");
     assert!(e.contains("`rotors`") && e.contains("tau_max <="), "{e}");
 }
 
-/// A heavy vehicle (m = 3.6 kg: T_max = 1.11 m g) with the paper's rotors and drag and
-/// the verified jump (the reviewer's case commanded 39.264 N > T_max): the commanded
-/// thrust stays within T_max, on the paper's path and on a 30 m descent onto a floor.
+/// A heavy vehicle (m = 3.6 kg: T_max = 1.11 m g) with the verified jump (the reviewer's
+/// case, on the paper's rotors, commanded 39.264 N > T_max): on the paper's rotors it is
+/// refused (they give the torque ball only up to 26.85 N < m g); on rotors that reach
+/// it (w_max 1100 rad/s) the commanded thrust stays within T_max, on the paper's path
+/// and on a 30 m descent onto a floor.
 #[test]
 fn a_heavy_vehicle_keeps_its_thrust_limit() {
     let p = scenario("paper").replace("m = 2.0", "m = 3.6").replace(
         "J = [[0.0082, 0.0, 0.0], [0.0, 0.0082, 0.0], [0.0, 0.0, 0.0164]]",
         "J = [[0.01476, 0.0, 0.0], [0.0, 0.01476, 0.0], [0.0, 0.0, 0.02952]]",
     );
-    let heavy = verified_jump(&without_rotors(&p)) + "\n" + &paper_rotors();
+    let on_paper_rotors = verified_jump(&without_rotors(&p)) + "\n" + &paper_rotors();
+    let e = fly_strict("heavy-paper-rotors", &on_paper_rotors).expect_err("refused");
+    assert!(e.contains("`rotors`"), "{e}");
+    let strong = paper_rotors().replace("w_max = 800.0", "w_max = 1100.0");
+    let heavy = verified_jump(&without_rotors(&p)) + "\n" + &strong;
     let descent = verified_jump(&without_rotors(&p))
         .replace("r = [0.0, 80.0, 0.0]", "r = [0.0, 0.0, 30.0]")
         .replace("[[spheres]]\ncenter = [0.0, 23.0, 0.0]\nR = 8.0\n", "")
         + "\n[[walls]]\nc = [0.0, 0.0, -1.0]\nd = 32.0\n\n"
-        + &paper_rotors();
+        + &strong;
     for (name, text) in [("heavy", heavy), ("heavy-descent", descent)] {
         let (summary, _) = fly_strict(name, &text).expect("flown");
         assert_clean(name, &summary);

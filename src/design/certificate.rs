@@ -652,20 +652,15 @@ fn rotor_rows(
         return; // refused by Design::new before this table is made
     };
     let t_force = t_eff + c.rotor_thrust; // T_max less the other tightenings
-    let yaw = if cap.yaw_slack && cap.t_cap_full < t_eff {
-        format!("; yaw is the mixer's slack (priority yaw_last): above {:.4} N not every yaw torque of the ball is producible, the yaw given away is flown by the certificate's flights on the rotor model (largest torque shortfall {:.4} N m; the torque and attitude rows are measured with it)", cap.t_cap_full, fig.torque_shortfall)
-    } else {
-        String::new()
-    };
     rows.push(
         Guarantee::new(
             "rotor_capacity",
             "none",
             if t_eff <= cap.t_cap * (1.0 + 1e-12) { Status::Proved } else { Status::NotCovered },
-            &format!("rotors::capacity: rotor i's force is a_i0 T + a_i . tau (A^-1 of the allocation), so every {} |tau| <= tau_max is producible, f_i in [k_f w_min^2, k_f w_max^2], for T up to T_cap = min_i (f_max - tau_max |a_i|) / a_i0 (Cauchy-Schwarz, attained); the margins fly T_max_effective <= T_cap (T_max reduced by {:.4} N){yaw}", if cap.yaw_slack { "(T, tau_x, tau_y) with" } else { "(T, tau) with" }, c.rotor_thrust),
+            &format!("rotors::capacity: rotor i's force is a_i0 T + a_i . tau (A^-1 of the allocation), so every (T, tau) with |tau| <= tau_max, yaw included (the attitude row binds the whole error angle, so no yaw is given away), is producible, f_i in [k_f w_min^2, k_f w_max^2], for T up to T_cap = min_i (f_max - tau_max |a_i|) / a_i0 (Cauchy-Schwarz, attained); the margins fly T_max_effective <= T_cap (T_max reduced by {:.4} N; roll and pitch alone would allow {:.4} N)", c.rotor_thrust, cap.t_cap_roll_pitch),
         )
         .with("T_cap_N", cap.t_cap)
-        .with("T_cap_whole_torque_ball_N", cap.t_cap_full)
+        .with("T_cap_roll_pitch_N", cap.t_cap_roll_pitch)
         .with("T_max_N", p.limits.t_max)
         .with("T_max_in_force_N", t_force.min(cap.t_cap))
         .with("rotor_thrust_max_N", cap.thrust_max)

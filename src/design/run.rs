@@ -134,10 +134,9 @@ impl Design {
                 return Err(ParamError::invalid(
                     "rotors",
                     format!(
-                        "4 k_f w_max^2 = {:.4} N: with |tau| <= tau_max = {} N m{} they give at most T = {:.4} N <= m g = {:.4} N (tau_max <= {:.4} N m, or stronger rotors, would leave thrust above hover)",
+                        "4 k_f w_max^2 = {:.4} N: with every |tau| <= tau_max = {} N m (yaw included) they give at most T = {:.4} N <= m g = {:.4} N (tau_max <= {:.4} N m, or stronger rotors or more yaw authority k_m / k_f, would leave thrust above hover)",
                         c.thrust_max,
                         lim.tau_max,
-                        if c.yaw_slack { " (roll and pitch; yaw is the mixer's slack)" } else { "" },
                         c.t_cap,
                         veh.m * veh.g,
                         tau_fit.max(0.0)

@@ -9,12 +9,13 @@
 //!
 //!   T_floor = max_i (f_min + tau_max |a_i|) / a_i0  <=  T  <=  min_i (f_max - tau_max |a_i|) / a_i0 = T_cap.
 //!
-//! With the priority `yaw_last` (PX4's sequential desaturation) the yaw torque is the
-//! allocation's slack: (T, tau_x, tau_y) is produced exactly whenever it is producible,
-//! so the bound that matters for thrust, roll and pitch uses |a_i| over the roll and
-//! pitch columns only; the yaw the rotors cannot give is given away (and flown by the
-//! certificate's flights on the rotor model, [`super::body`]). With `clip` nothing is
-//! given away in order, so the whole ball must fit.
+//! The whole ball, yaw included: with the priority `yaw_last` (PX4's sequential
+//! desaturation) (T, tau_x, tau_y) would be produced whenever it alone is producible and
+//! the yaw given away, but the attitude constraint binds the whole error angle alpha~,
+//! yaw included (eq. 19, 34), and a yaw the rotors give away grows it: the falsifier
+//! found exactly that (rotors of 25 N at w_max, an 8 % attitude violation on the
+//! quadrotor, 25 Dec) while the cap used the roll and pitch columns only. So the cap
+//! uses |a_i| over all three torque columns; the roll/pitch bound is reported beside it.
 //!
 //! The design flies T_max_effective = min(T_max, T_cap) (`Design::new`: a tightening
 //! like the others, in the certificate as `rotor_thrust`); T_cap <= m g is refused. The
@@ -22,7 +23,6 @@
 //! the certificate's flights command (a sampled bound).
 
 use super::RotorsSpec;
-use crate::allocation::MixerPriority;
 use crate::error::ParamError;
 #[cfg(not(feature = "std"))]
 use crate::nostd::*;
@@ -30,16 +30,15 @@ use crate::nostd::*;
 /// The rotors' thrust range at which the torque ball is producible.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Capacity {
-    /// T_cap \[N\]: the largest thrust at which every torque of the ball (its roll and
-    /// pitch part with `yaw_last`) is producible.
+    /// T_cap \[N\]: the largest thrust at which every torque of the ball |tau| <= tau_max
+    /// is producible.
     pub t_cap: f64,
     /// T_floor \[N\]: the least such thrust.
     pub t_floor: f64,
-    /// The same two over the whole ball (yaw included), for the report.
-    pub t_cap_full: f64,
-    pub t_floor_full: f64,
-    /// Whether yaw is the slack (`yaw_last`): then t_cap, t_floor are the roll/pitch ones.
-    pub yaw_slack: bool,
+    /// The same two for the roll and pitch torques only (yaw zero), for the report: what
+    /// a mixer that gives yaw away first could keep exact.
+    pub t_cap_roll_pitch: f64,
+    pub t_floor_roll_pitch: f64,
     /// 4 k_f w_max^2 and 4 k_f w_min^2 \[N\].
     pub thrust_max: f64,
     pub thrust_min: f64,
@@ -49,8 +48,7 @@ pub struct Capacity {
 pub fn capacity(spec: &RotorsSpec, tau_max: f64) -> Result<Capacity, ParamError> {
     let alloc = spec.allocator()?;
     let (mut cap, mut floor) = (f64::INFINITY, f64::NEG_INFINITY);
-    let (mut cap_full, mut floor_full) = (f64::INFINITY, f64::NEG_INFINITY);
-    let yaw_slack = spec.priority == MixerPriority::YawLast;
+    let (mut cap_rp, mut floor_rp) = (f64::INFINITY, f64::NEG_INFINITY);
     for i in 0..4 {
         let a0 = alloc.a_inv[(i, 0)];
         let (a1, a2, a3) = (
@@ -67,18 +65,16 @@ pub fn capacity(spec: &RotorsSpec, tau_max: f64) -> Result<Capacity, ParamError>
         }
         let rp = (a1 * a1 + a2 * a2).sqrt();
         let full = (a1 * a1 + a2 * a2 + a3 * a3).sqrt();
-        let n = if yaw_slack { rp } else { full };
-        cap = cap.min((alloc.f_max - tau_max * n) / a0);
-        floor = floor.max((alloc.f_min + tau_max * n) / a0);
-        cap_full = cap_full.min((alloc.f_max - tau_max * full) / a0);
-        floor_full = floor_full.max((alloc.f_min + tau_max * full) / a0);
+        cap = cap.min((alloc.f_max - tau_max * full) / a0);
+        floor = floor.max((alloc.f_min + tau_max * full) / a0);
+        cap_rp = cap_rp.min((alloc.f_max - tau_max * rp) / a0);
+        floor_rp = floor_rp.max((alloc.f_min + tau_max * rp) / a0);
     }
     Ok(Capacity {
         t_cap: cap,
         t_floor: floor,
-        t_cap_full: cap_full,
-        t_floor_full: floor_full,
-        yaw_slack,
+        t_cap_roll_pitch: cap_rp,
+        t_floor_roll_pitch: floor_rp,
         thrust_max: 4.0 * alloc.f_max,
         thrust_min: 4.0 * alloc.f_min,
     })
@@ -87,12 +83,13 @@ pub fn capacity(spec: &RotorsSpec, tau_max: f64) -> Result<Capacity, ParamError>
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::allocation::MixerPriority;
     use crate::rng::SplitMix64;
     use nalgebra::Vector3;
 
     /// The bound is the allocation's own: at thrusts inside [t_floor, t_cap] every
-    /// sampled torque of the ball (roll/pitch part with yaw_last) is allocated exactly;
-    /// just above t_cap the worst direction is not.
+    /// sampled torque of the ball is allocated exactly (either priority); just above
+    /// t_cap the worst direction is not.
     #[test]
     fn every_torque_of_the_ball_is_producible_inside_the_range_and_not_beyond() {
         let mut rng = SplitMix64::new(7);
@@ -122,10 +119,7 @@ mod tests {
             }
             for _ in 0..50 {
                 let t = rng.range(c.t_floor, c.t_cap);
-                let mut tau = Vector3::from(rng.unit3()) * (tau_max * rng.uniform().sqrt());
-                if c.yaw_slack {
-                    tau.z = 0.0;
-                }
+                let tau = Vector3::from(rng.unit3()) * (tau_max * rng.uniform().sqrt());
                 let out = a.allocate(t, &tau, &[1.0; 4]);
                 let want = nalgebra::Vector4::new(t, tau.x, tau.y, tau.z);
                 assert!(
@@ -138,10 +132,7 @@ mod tests {
             let t = c.t_cap * 1.01 + 1e-9;
             let worst = (0..4)
                 .map(|i| {
-                    let mut v = Vector3::new(a.a_inv[(i, 1)], a.a_inv[(i, 2)], a.a_inv[(i, 3)]);
-                    if c.yaw_slack {
-                        v.z = 0.0;
-                    }
+                    let v = Vector3::new(a.a_inv[(i, 1)], a.a_inv[(i, 2)], a.a_inv[(i, 3)]);
                     v.normalize() * tau_max
                 })
                 .any(|tau| {
@@ -153,15 +144,19 @@ mod tests {
     }
 
     #[test]
-    fn the_paper_rotors_leave_1_78_n_below_4_f_max_for_roll_and_pitch() {
+    fn the_paper_rotors_cap_t_max_at_the_closed_form() {
         let s = crate::scenario::Scenario::paper().rotors.unwrap();
         let c = capacity(&s, 0.2).unwrap();
-        // 4 f_max - sqrt(2) tau_max / (arm / sqrt 2) = 39.24 - 2 * 0.2 / 0.225
+        // roll and pitch: 4 f_max - sqrt(2) tau_max / (arm / sqrt 2) = 39.24 - 2 * 0.2 / 0.225
+        assert!((c.t_cap_roll_pitch - (39.24 - 0.4 / 0.225)).abs() < 1e-9);
+        // the whole ball: 4 (f_max - tau_max |a|), |a|^2 = 2 / (4 h)^2 + (k_f / (4 k_m))^2
+        let h = 0.225 / 2f64.sqrt();
+        let a = (2.0 / (4.0 * h).powi(2) + (s.k_f / (4.0 * s.k_m)).powi(2)).sqrt();
         assert!(
-            (c.t_cap - (39.24 - 0.4 / 0.225)).abs() < 1e-9,
+            (c.t_cap - 4.0 * (39.24 / 4.0 - 0.2 * a)).abs() < 1e-9,
             "{}",
             c.t_cap
         );
-        assert!(c.yaw_slack && c.t_cap_full < c.t_cap);
+        assert!(c.t_cap < c.t_cap_roll_pitch);
     }
 }

@@ -297,7 +297,7 @@ impl QuadAnalysis {
         } else {
             let _ = writeln!(
                 o,
-                "  {} T_cap = {:.4} N (row rotor_capacity): the margins fly T_max = {:.4} N; {} corner(s) of the scenario's box are not producible (yaw is the mixer's slack with priority yaw_last):",
+                "  {} T_cap = {:.4} N (row rotor_capacity): the margins fly T_max = {:.4} N; {} corner(s) of the scenario's box are not producible:",
                 if a.t_max <= a.t_cap_n { "[holds]" } else { "[capped]" },
                 a.t_cap_n,
                 a.t_max.min(a.t_cap_n),
