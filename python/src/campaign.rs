@@ -5,7 +5,7 @@
 
 use crate::classes::{dict_of, json_loads};
 use crate::error;
-use crate::flight::plant_kind;
+use crate::plant::plant_kind;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyList};
 use std::path::PathBuf;

@@ -172,7 +172,7 @@ impl Design {
     #[new]
     #[pyo3(signature = (scenario, strict = false, plant = "ideal"))]
     fn new(scenario: &Scenario, strict: bool, plant: &str) -> PyResult<Design> {
-        let kind = crate::flight::plant_kind(plant)?;
+        let kind = crate::plant::plant_kind(plant)?;
         let report = DesignReport::for_plant(scenario.inner.clone(), kind).map_err(error::param)?;
         if strict {
             let line = uav_erg_harness::coverage::not_covered_line(&report.guarantees());

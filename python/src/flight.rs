@@ -4,33 +4,12 @@
 
 use crate::classes::{dict_of, Scenario};
 use crate::error;
-use clap::ValueEnum;
+use crate::plant::plant_kind;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 use uav_erg_harness::flight::{fly_scenario, FlyOptions};
-use uav_erg_harness::plant::PlantKind;
 use uav_erg_harness::record;
 use uav_erg_harness::report::DesignReport;
-
-/// The plant of a name (`uav-erg fly --plant`'s values).
-pub fn plant_kind(name: &str) -> PyResult<PlantKind> {
-    PlantKind::from_str(name, false).map_err(|_| {
-        error::invalid(
-            "plant",
-            format!("{name:?} (known: {})", plant_names().join(", ")),
-            "must be one of the plants of `uav-erg fly --plant`",
-        )
-    })
-}
-
-/// The plants `uav-erg fly --plant` offers.
-#[pyfunction]
-pub fn plant_names() -> Vec<&'static str> {
-    PlantKind::value_variants()
-        .iter()
-        .map(|k| k.name())
-        .collect()
-}
 
 /// The trajectory's column names, in order (SPEC section 8, then the extras).
 #[pyfunction]

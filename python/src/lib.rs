@@ -14,6 +14,7 @@ mod error;
 mod falsify;
 mod flight;
 mod governors;
+mod plant;
 mod robustness;
 
 use pyo3::prelude::*;
@@ -26,7 +27,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<classes::StepOutput>()?;
     m.add_class::<campaign::Campaign>()?;
     m.add_function(wrap_pyfunction!(flight::fly, m)?)?;
-    m.add_function(wrap_pyfunction!(flight::plant_names, m)?)?;
+    m.add_function(wrap_pyfunction!(plant::plant_names, m)?)?;
     m.add_function(wrap_pyfunction!(flight::trajectory_columns, m)?)?;
     m.add_function(wrap_pyfunction!(governors::compare, m)?)?;
     m.add_function(wrap_pyfunction!(governors::governor_names, m)?)?;

@@ -7,7 +7,7 @@
 
 use crate::classes::dict_of;
 use crate::error;
-use crate::flight::plant_kind;
+use crate::plant::plant_kind;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 use std::path::PathBuf;

@@ -33,7 +33,9 @@ CASES = [
 @pytest.mark.parametrize("name,old,new,exc,cmd", CASES, ids=[c[0] for c in CASES])
 def test_scenario_errors_match_cli(tmp_path, name, old, new, exc, cmd):
     path = variant(tmp_path, name, old, new)
-    expected = cli_error(cmd, path, *(["--out", tmp_path / "out", "--no-figures"] if cmd == "fly" else []))
+    # the Python Design is the rigid body's (plant="ideal"), as `design --plant ideal`
+    extra = ["--out", tmp_path / "out", "--no-figures"] if cmd == "fly" else ["--plant", "ideal"]
+    expected = cli_error(cmd, path, *extra)
     with pytest.raises(exc) as e:
         uav_erg.Design(uav_erg.Scenario.from_file(path))
     assert str(e.value) == expected

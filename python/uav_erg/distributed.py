@@ -192,7 +192,7 @@ def run_falsify(
     shards: int,
     seed: int,
     out: Path,
-    plant: str = "ideal",
+    plant: str | None = None,
     space: Path | None = None,
     max_retries: int = 3,
     progress: bool = True,
@@ -211,7 +211,11 @@ def run_falsify(
     text = read(scenario)
     space_text = read(space) if space is not None else None
     # checked before Ray starts: the scenario, the space and the shard count
-    uav_erg.Scenario.from_toml(text)
+    parsed = uav_erg.Scenario.from_toml(text)
+    if plant is None:
+        # as `uav-erg falsify`: the plant the scenario declares (the plant flown is the
+        # plant certified)
+        plant = "quadrotor" if parsed.to_dict().get("rotors") is not None else "ideal"
     if shards < 1 or budget < 2 * shards:
         raise uav_erg.ParamError(
             f"`--shards` = {shards}: at least 1, and every search needs at least 2 trials (budget >= 2 shards)"
@@ -239,7 +243,9 @@ def _falsify_cli(argv: list[str]) -> int:
     p.add_argument("--budget", type=int, required=True, help="trials in all")
     p.add_argument("--shards", type=int, default=None, help="independent searches [default: the Ray CPUs, <= budget / 2]")
     p.add_argument("--space", type=Path, default=None, help="space file ([[param]] name, lo, hi)")
-    p.add_argument("--plant", default="ideal", help=f"plant to fly on: {', '.join(uav_erg.plant_names())}")
+    p.add_argument("--plant", default=None,
+                   help=f"plant to fly on: {', '.join(uav_erg.plant_names())} [default: the one the scenario declares, "
+                        "quadrotor when it has [rotors], else ideal]")
     p.add_argument("--seed", type=int, default=1, help="search seed")
     p.add_argument("--out", type=Path, required=True, help="output directory for falsify.json and falsify.png")
     p.add_argument("--no-progress", action="store_true", help="no progress lines")
