@@ -552,6 +552,10 @@ def check_rotors_declared():
     assert "rotor_capacity" not in text, text
     assert "rotors_declared = 0: the design certifies a rigid body" in text, text
     assert "(tau_m)" in text, text
+    # ... and strict = 1 refuses that vehicle described but not certified (the
+    # reviewer's exact case: tau_m = 0.03, dsm = 2, strict = 1)
+    with pytest.raises(Exception, match="strict = 1 and rotors_declared = 0"):
+        samples({"tau_m": 0.03, "dsm": 2, "strict": 1}, n=1)
 
 
 # ------------------------------------------------ rotor level (issue 20, test_rotors.py)

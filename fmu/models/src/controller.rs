@@ -670,8 +670,8 @@ fn log_design(d: &Design, log: &Logger) {
 
 /// With `rotors_declared` = 0 the design certifies the rigid body: rotor parameters the
 /// importer changed from their defaults (a motor lag, a drag) describe a vehicle the
-/// certificate does not cover, so say so (issue 32: never silently).
-fn warn_undeclared_rotors(values: &Values, log: &Logger) {
+/// certificate does not cover, so say so (issue 32: never silently): the line, or None.
+fn undeclared_rotors(values: &Values) -> Option<String> {
     let start = |r: R| R::TABLE[r as usize].start.unwrap_or(f64::NAN);
     let changed: Vec<&str> = [
         (R::TAU_M, "tau_m"),
@@ -684,12 +684,12 @@ fn warn_undeclared_rotors(values: &Values, log: &Logger) {
     .filter(|&(r, _)| values[r].to_bits() != start(r).to_bits())
     .map(|(_, n)| n)
     .collect();
-    if !changed.is_empty() {
-        log.warning(&format!(
+    (!changed.is_empty()).then(|| {
+        format!(
             "rotors_declared = 0: the design certifies a rigid body that applies (T, tau) as commanded; the rotor parameters set here ({}) describe a vehicle with rotors, which this certificate does not cover: set rotors_declared = 1 to certify them (the motor lag, drag and capacity rows)",
             changed.join(", ")
-        ));
-    }
+        )
+    })
 }
 
 /// The observer bandwidth parameter.
@@ -824,7 +824,13 @@ impl Controller {
         let d = Design::new(&params_from(values)).map_err(|e| format!("offline design: {e}"))?;
         log_design(&d, log);
         if values[I::ROTORS_DECLARED] == 0 {
-            warn_undeclared_rotors(values, log);
+            if let Some(line) = undeclared_rotors(values) {
+                // strict = 1: a vehicle described but not certified is refused
+                if values[I::STRICT] == 1 {
+                    return Err(format!("offline design: strict = 1 and {line}"));
+                }
+                log.warning(&line);
+            }
         }
         if values[I::STRICT] == 1 {
             let rows: Vec<String> = uav_erg::design::certificate::not_covered(&d.guarantees)
