@@ -61,22 +61,22 @@ fn erg_fast_is_a_governor_name() {
     );
 }
 
-/// Sampled: 200 random cases of the campaign's generator with the verified jump (the
-/// tuning `campaign --dsm fast` flies): zero violations of every kind.
-#[test]
-fn two_hundred_campaign_cases_with_the_verified_jump_have_no_violation() {
+/// The campaign's first `cases` cases with the verified jump (the tuning `campaign --dsm
+/// fast` flies) on `plant`: zero violations of every kind, no contact, at least
+/// `min_reached` reached.
+fn verified_jump_campaign(plant: PlantKind, cases: u64, min_reached: u64) {
     let opts = CampaignOptions {
-        cases: 200,
-        plant: PlantKind::Ideal,
+        cases,
+        plant,
         seed: 1,
         threads: 0,
-        out: std::env::temp_dir().join("uav-erg-fast-campaign-test"),
+        out: std::env::temp_dir().join(format!("uav-erg-fast-campaign-test-{}", plant.name())),
         progress: false,
     };
     let mut erg = Scenario::paper_trajectory().erg;
     erg.step_rule = StepRule::VerifiedJump;
     let (lines, agg) = campaign::run_range_tuned(&opts, 0, Some(&erg)).expect("campaign runs");
-    assert_eq!(lines.len(), 200);
+    assert_eq!(lines.len() as u64, cases);
     let v = agg.violations;
     assert_eq!(
         (v.thrust, v.torque, v.wall, v.obstacle, v.attitude),
@@ -84,7 +84,14 @@ fn two_hundred_campaign_cases_with_the_verified_jump_have_no_violation() {
         "{agg:#?}"
     );
     assert!(lines.iter().all(|l| l.first_contact_s.is_none()));
-    assert!(agg.reached >= 190, "{agg:#?}");
+    assert!(agg.reached >= min_reached, "{agg:#?}");
+}
+
+/// Sampled: 200 random cases of the campaign's generator with the verified jump on the
+/// ideal plant: zero violations of every kind.
+#[test]
+fn two_hundred_campaign_cases_with_the_verified_jump_have_no_violation() {
+    verified_jump_campaign(PlantKind::Ideal, 200, 190);
 }
 
 /// The same on the vehicle (issue 32): 100 campaign cases on the quadrotor plant, the
@@ -93,24 +100,5 @@ fn two_hundred_campaign_cases_with_the_verified_jump_have_no_violation() {
 /// 15 of 200 such cases entered a sphere by up to 0.234 m.)
 #[test]
 fn a_hundred_campaign_cases_with_the_verified_jump_on_the_quadrotor_have_no_violation() {
-    let opts = CampaignOptions {
-        cases: 100,
-        plant: PlantKind::Quadrotor,
-        seed: 1,
-        threads: 0,
-        out: std::env::temp_dir().join("uav-erg-fast-campaign-quadrotor-test"),
-        progress: false,
-    };
-    let mut erg = Scenario::paper_trajectory().erg;
-    erg.step_rule = StepRule::VerifiedJump;
-    let (lines, agg) = campaign::run_range_tuned(&opts, 0, Some(&erg)).expect("campaign runs");
-    assert_eq!(lines.len(), 100);
-    let v = agg.violations;
-    assert_eq!(
-        (v.thrust, v.torque, v.wall, v.obstacle, v.attitude),
-        (0, 0, 0, 0, 0),
-        "{agg:#?}"
-    );
-    assert!(lines.iter().all(|l| l.first_contact_s.is_none()));
-    assert!(agg.reached >= 95, "{agg:#?}");
+    verified_jump_campaign(PlantKind::Quadrotor, 100, 95);
 }

@@ -69,3 +69,27 @@ pub fn body_forces(
         drag,
     }
 }
+
+/// One physics step of the rotors: the motors advanced exactly towards `w_cmd` over the
+/// step (`motor`, the speeds `w` updated) and the body forces of their mean speeds at
+/// the start-of-step rate `omega` and body airspeed `v_air`, efficiencies `eta` (what
+/// every plant driven by these rotors does each physics step).
+pub fn rotor_step(
+    rotors: &Rotors,
+    motor: &super::motor::MotorStep,
+    w: &mut [f64; 4],
+    w_cmd: &[f64; 4],
+    omega: &Vector3<f64>,
+    v_air: &Vector3<f64>,
+    eta: &[f64; 4],
+) -> BodyForces {
+    let mut w_mean = [0.0; 4];
+    let mut w_sq_mean = [0.0; 4];
+    for i in 0..4 {
+        let m = motor.advance(w[i], w_cmd[i]);
+        w[i] = m.w;
+        w_mean[i] = m.w_mean;
+        w_sq_mean[i] = m.w_sq_mean;
+    }
+    body_forces(rotors, omega, v_air, &w_mean, &w_sq_mean, eta)
+}

@@ -19,7 +19,7 @@
 //! The rotors start at the steady state of the first command ([`RotorBody::trim`]), as
 //! a flight that was trimmed for it.
 
-use super::aero::body_forces;
+use super::aero::rotor_step;
 use super::motor::MotorStep;
 use super::{Rotors, RotorsSpec};
 use crate::allocation::Allocator;
@@ -124,20 +124,13 @@ impl RotorBody {
     fn physics_step(&mut self, w_cmd: &[f64; 4], h: f64) -> f64 {
         let x = self.state;
         let v_air = x.q.inverse() * x.v;
-        let mut w_mean = [0.0; 4];
-        let mut w_sq_mean = [0.0; 4];
-        for i in 0..4 {
-            let m = self.motor.advance(self.w[i], w_cmd[i]);
-            self.w[i] = m.w;
-            w_mean[i] = m.w_mean;
-            w_sq_mean[i] = m.w_sq_mean;
-        }
-        let forces = body_forces(
+        let forces = rotor_step(
             &self.rotors,
+            &self.motor,
+            &mut self.w,
+            w_cmd,
             &x.omega,
             &v_air,
-            &w_mean,
-            &w_sq_mean,
             &[1.0; 4],
         );
         let (f, torque) = forces.wrench(&self.rotors);

@@ -14,7 +14,7 @@
 //! Hooks for disturbances: [`QuadrotorPlant::wind`] (world frame, zero here; the
 //! aerodynamics see v - wind) and [`QuadrotorPlant::efficiency`] (per rotor, 1 = healthy).
 
-use super::aero::{body_forces, BodyForces};
+use super::aero::{rotor_step, BodyForces};
 use super::mixer::{Allocation, Mixer};
 use super::motor::MotorStep;
 use super::params::Rotors;
@@ -198,20 +198,13 @@ impl QuadrotorPlant {
     fn physics_step(&mut self, w_cmd: &[f64; 4], h: f64) {
         let x = self.body.state();
         let v_air = x.q.inverse() * (x.v - self.wind);
-        let mut w_mean = [0.0; 4];
-        let mut w_sq_mean = [0.0; 4];
-        for i in 0..4 {
-            let m = self.motor.advance(self.w[i], w_cmd[i]);
-            self.w[i] = m.w;
-            w_mean[i] = m.w_mean;
-            w_sq_mean[i] = m.w_sq_mean;
-        }
-        let forces = body_forces(
+        let forces = rotor_step(
             &self.rotors,
+            &self.motor,
+            &mut self.w,
+            w_cmd,
             &x.omega,
             &v_air,
-            &w_mean,
-            &w_sq_mean,
             &self.efficiency,
         );
         let r = &self.rotors.r;
