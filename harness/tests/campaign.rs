@@ -147,8 +147,13 @@ fn governor_campaigns_fly_the_same_cases_and_report_their_cost() {
         let solve = c.solve_us_median.expect("a QP governor solves");
         assert!(solve >= c.step_us_median, "{kind:?}: {c:?}");
     }
+    // the quadrotor too (issue 32: the evidence on the vehicle), the rapier body not
     let mut quad = opts(1, 1, 11);
     quad.plant = PlantKind::Quadrotor;
-    let e = campaign::run_governor(&quad, GovernorKind::Mpc, &cfg).unwrap_err();
+    let (lines, agg) = campaign::run_governor(&quad, GovernorKind::Mpc, &cfg).expect("flies");
+    assert_eq!((lines.len(), agg.plant), (1, "quadrotor"));
+    let mut rapier = quad;
+    rapier.plant = PlantKind::Rapier;
+    let e = campaign::run_governor(&rapier, GovernorKind::Mpc, &cfg).unwrap_err();
     assert!(e.to_string().contains("ideal plant"), "{e}");
 }
