@@ -102,13 +102,15 @@ class ERGController:
     RotorPy stacks into its ``control`` arrays.
     """
 
-    def __init__(self, scenario: Scenario, reference: str = "scenario"):
+    def __init__(self, scenario: Scenario, reference: str = "scenario", plant: str = "ideal"):
         if reference not in ("scenario", "trajectory"):
             raise ValueError(f"reference must be 'scenario' or 'trajectory', not {reference!r}")
         self.scenario = scenario
-        # RotorPy's Multirotor has rotors: the design declares the scenario's (or the
-        # paper's) rotors, so its certificate covers their lag, drag and capacity
-        self.design = Design(scenario, plant="quadrotor")
+        # the design's plant (uav_erg.Design): "quadrotor" declares the scenario's (or the
+        # paper's) rotors, which rotorpy_params gives RotorPy's Multirotor, so that the
+        # certificate covers their lag, drag and capacity; "ideal" (the default, as
+        # uav_erg.fly's) certifies the rigid body
+        self.design = Design(scenario, plant=plant)
         self.reference = reference
         self.step_s = scenario.to_dict()["erg"]["erg_step"]
         self.governor: Governor | None = None

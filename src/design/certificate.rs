@@ -191,6 +191,28 @@ pub struct Tightening {
     pub terminal: f64,
 }
 
+/// What the rotor model showed over one flight (zero on the ideal body).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RotorFigures {
+    /// The largest drag acceleration [m/s^2].
+    pub drag_accel: f64,
+    /// The largest |tau demanded - tau achieved| of the allocation [N m].
+    pub torque_shortfall: f64,
+    /// The largest |T demanded - T achieved| \[N\].
+    pub thrust_shortfall: f64,
+}
+
+impl RotorFigures {
+    /// Each figure the larger of the two.
+    pub fn max(self, o: RotorFigures) -> RotorFigures {
+        RotorFigures {
+            drag_accel: self.drag_accel.max(o.drag_accel),
+            torque_shortfall: self.torque_shortfall.max(o.torque_shortfall),
+            thrust_shortfall: self.thrust_shortfall.max(o.thrust_shortfall),
+        }
+    }
+}
+
 /// A design's certificate: the numbers its margins use beyond the paper's formulas and
 /// the measurements the guarantee table quotes.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -227,7 +249,7 @@ pub struct Certificate {
     /// ball (`rotors::capacity`; 0 without rotors or when T_cap >= T_max).
     pub rotor_thrust: f64,
     /// What the rotor model showed over the held flights (zero without rotors).
-    pub rotors: super::certify::RotorFigures,
+    pub rotors: RotorFigures,
 }
 
 /// Words of [`Certificate::to_array`].
@@ -284,7 +306,7 @@ impl Certificate {
             gamma_dalpha_scale: a[TAIL + 1],
             noise: NoiseReserve::from_array(&a[TAIL + 2..ROTORS]),
             rotor_thrust: a[ROTORS],
-            rotors: super::certify::RotorFigures {
+            rotors: RotorFigures {
                 drag_accel: a[ROTORS + 1],
                 torque_shortfall: a[ROTORS + 2],
                 thrust_shortfall: a[ROTORS + 3],
@@ -822,7 +844,7 @@ mod tests {
                 applied: true,
             },
             rotor_thrust: 1.7,
-            rotors: super::super::certify::RotorFigures {
+            rotors: super::RotorFigures {
                 drag_accel: 3.3,
                 torque_shortfall: 0.08,
                 thrust_shortfall: 4.6,

@@ -6,8 +6,9 @@
 //! the certificate's data, constants and guarantee table sit below it.
 
 use super::certificate::{
-    zoh_radius, Certificate, Held, Tightening, HELD_SAMPLES, HELD_SAMPLES_DRAWN, HELD_SECONDS,
-    MAX_SAMPLES_PER_FLIGHT, PREDICTED_SAMPLES, PREDICTED_SECONDS, SAFETY_FACTOR, SEED,
+    zoh_radius, Certificate, Held, RotorFigures, Tightening, HELD_SAMPLES, HELD_SAMPLES_DRAWN,
+    HELD_SECONDS, MAX_SAMPLES_PER_FLIGHT, PREDICTED_SAMPLES, PREDICTED_SECONDS, SAFETY_FACTOR,
+    SEED,
 };
 use super::noise::NoiseReserve;
 use super::Design;
@@ -183,27 +184,6 @@ pub fn models(d: &Design) -> &'static [Model] {
         &[Model::Rotors]
     } else {
         &[Model::Ideal]
-    }
-}
-
-/// What the rotor model showed over one flight (zero on the ideal body).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct RotorFigures {
-    /// The largest drag acceleration [m/s^2].
-    pub drag_accel: f64,
-    /// The largest |tau demanded - tau achieved| of the allocation [N m].
-    pub torque_shortfall: f64,
-    /// The largest |T demanded - T achieved| \[N\].
-    pub thrust_shortfall: f64,
-}
-
-impl RotorFigures {
-    fn max(self, o: RotorFigures) -> RotorFigures {
-        RotorFigures {
-            drag_accel: self.drag_accel.max(o.drag_accel),
-            torque_shortfall: self.torque_shortfall.max(o.torque_shortfall),
-            thrust_shortfall: self.thrust_shortfall.max(o.thrust_shortfall),
-        }
     }
 }
 

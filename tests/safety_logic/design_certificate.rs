@@ -651,7 +651,7 @@ fn random_certificate(rng: &mut SplitMix64) -> Certificate {
             position: x(),
         },
         rotor_thrust: x(),
-        rotors: uav_erg::design::certify::RotorFigures {
+        rotors: uav_erg::design::certificate::RotorFigures {
             drag_accel: x(),
             torque_shortfall: x(),
             thrust_shortfall: x(),
