@@ -517,7 +517,7 @@ fn class_at(file: &RobustnessFile, class_index: usize) -> Result<&Class, Harness
 /// The geometry of case `case`, the same for every class of the file: the campaign's
 /// draws from the case's own stream (`campaign::generate`), the first one admissible
 /// for the campaign and for every class of `file` (its design without the margin,
-/// [`class_design`], accepts the walls and spheres, and eq. 56 holds at the start).
+/// `class_design`, accepts the walls and spheres, and eq. 56 holds at the start).
 /// A draw a class refuses is drawn again, as the campaign draws again a draw it
 /// refuses itself: deterministic, and where no class refuses (most cases) the
 /// campaign's own case bit for bit. Every class of the file takes part, whichever

@@ -19,7 +19,7 @@
 //!    theta held, keeping the largest verified lambda.
 //!
 //! If none is verified, the held reference is re-verified from x: kept if it is, else the
-//! governor retreats ([`retreat`]: midway to the brake reference, then the brake
+//! governor retreats (`retreat`: midway to the brake reference, then the brake
 //! reference); the carrot is reset to the applied reference (a carrot that ran ahead of
 //! what verifies would otherwise stall the governor). At rest (nothing new to try) the
 //! held reference is re-verified every jump sample all the same. So no reference is held

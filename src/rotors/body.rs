@@ -25,6 +25,8 @@ use super::{Rotors, RotorsSpec};
 use crate::allocation::Allocator;
 use crate::error::ParamError;
 use crate::model::{Command, Dynamics, Plant, State, E3};
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
 use crate::params::Vehicle;
 use nalgebra::Vector3;
 

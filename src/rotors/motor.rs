@@ -4,6 +4,9 @@
 //! The thrust over the step uses the exact means of w and w^2 over it (the impulse of
 //! k_f w^2 is then exact for the step); tau_m = 0 means w = w_cmd at once.
 
+#[cfg(not(feature = "std"))]
+use crate::nostd::*;
+
 /// The step-dependent constants of the exact solution for one (h, tau_m).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MotorStep {
