@@ -925,3 +925,82 @@ fn the_noise_reserve_applies_exactly_when_it_leaves_some_of_each_limit() {
     ));
     assert!(!fits(0.4, 0.0, 0.0, base), "the attitude tightening counts");
 }
+
+/// A design that declares rotors (issue 32) certifies on the rotor model alone: each
+/// held flight, re-flown here on `RotorBody` (trimmed to the first command, the constant
+/// disturbance added after each sample as p += h^2 d / 2, v += h d), gives the same
+/// growths, ratios, least thrust and terminal fraction, nominal and under d_max; the
+/// certificate's rotor figures are those flights' largest, and `rotor_thrust` is
+/// T_max - T_cap.
+#[test]
+fn a_design_with_rotors_flies_its_held_flights_on_the_rotor_model() {
+    use uav_erg::rotors::body::RotorBody;
+    use uav_erg::scenario::Scenario;
+    let mut p = Scenario::paper().params_with_rotors();
+    p.erg.disturbance_accel_max = 1.0;
+    let d = Design::new(&p).expect("the paper's vehicle with rotors and d_max 1 designs");
+    let f = free(&d);
+    let pp = &f.params;
+    let h = pp.erg.erg_step;
+    let samples = ((HELD_SECONDS / h).ceil() as usize).min(MAX_SAMPLES_PER_FLIGHT);
+    let spec = pp.rotors.unwrap();
+    let mut drag = 0.0f64;
+    for d_norm in [0.0, 1.0] {
+        for start in certify::held_starts(&d, d_norm).iter().take(6) {
+            let got = certify::held_flight(&d, start);
+            let mut x = start.x;
+            let mut body = RotorBody::new(&pp.vehicle, &spec, x, h).unwrap();
+            let w = Vector3::zeros();
+            let (mut sw0, mut growth_w, mut thrust_min, mut torque) =
+                (0.0, 0.0f64, f64::INFINITY, 0.0f64);
+            for i in 0..=samples {
+                let c = cascade_yaw(&pp.vehicle, &pp.gains, &x, &w, &start.q_theta);
+                let sw = sqrt_v(&f.p_w, &x);
+                if i == 0 {
+                    sw0 = sw;
+                }
+                growth_w = growth_w.max(sw - sw0);
+                thrust_min = thrust_min.min(c.thrust);
+                torque = torque.max(c.torque.norm() / pp.limits.tau_max);
+                let cmd = Command {
+                    thrust: c.thrust.max(0.0),
+                    torque: c.torque,
+                };
+                if i == 0 {
+                    body.trim(&cmd);
+                }
+                body.state = x;
+                body.advance(&cmd, h);
+                drag = drag.max(body.last.drag_accel);
+                x = body.state;
+                x.p += (0.5 * h * h) * start.disturbance;
+                x.v += h * start.disturbance;
+            }
+            assert_eq!(
+                got.growth_w.to_bits(),
+                growth_w.to_bits(),
+                "growth_w, d {d_norm}"
+            );
+            assert_eq!(
+                got.thrust_min.to_bits(),
+                thrust_min.to_bits(),
+                "thrust_min, d {d_norm}"
+            );
+            assert_eq!(
+                got.torque_ratio.to_bits(),
+                torque.to_bits(),
+                "torque, d {d_norm}"
+            );
+        }
+    }
+    let c = &d.certificate;
+    assert!(
+        c.rotors.drag_accel >= drag * (1.0 - 1e-12) && drag > 0.1,
+        "{:?} vs {drag}",
+        c.rotors
+    );
+    let cap = uav_erg::rotors::capacity::capacity(&spec, pp.limits.tau_max).unwrap();
+    assert_eq!(c.rotor_thrust, pp.limits.t_max - cap.t_cap);
+    assert_eq!(certify::models(&d), &[certify::Model::Rotors]);
+    assert_eq!(certify::models(&f), &[certify::Model::Rotors]);
+}
