@@ -93,6 +93,24 @@ fn fly(d: &Design, x0: State, r: &Reference, seconds: f64, check_every: usize, t
     }
 }
 
+/// The random geometry of the sampled tests: a wall 4-20 m away (admissible where
+/// n . p + d >= 0: the start, the origin, at distance d), a sphere of radius 1-6 m 3-25 m
+/// away.
+fn random_geometry(rng: &mut SplitMix64, p: &mut Params) {
+    let n = Vector3::from(rng.unit3());
+    let n = Vector3::new(n.x, n.y, 0.3 * n.z).normalize();
+    p.walls = vec![Wall {
+        c: n,
+        d: rng.range(4.0, 20.0),
+    }];
+    let dir = Vector3::from(rng.unit3());
+    let radius = rng.range(1.0, 6.0);
+    p.spheres = vec![Sphere {
+        center: dir * (radius + rng.range(3.0, 25.0)),
+        radius,
+    }];
+}
+
 fn assert_clean(t: &Tally) {
     assert!(t.unverified_applied.is_empty(), "{t:#?}");
     assert!(t.held_violations.is_empty(), "{t:#?}");
@@ -130,19 +148,7 @@ fn two_hundred_random_cases_apply_only_verified_jumps_with_safe_held_loops() {
     let mut refused = 0;
     while t.flights < 200 {
         let mut p = fast_params();
-        let n = Vector3::from(rng.unit3());
-        let n = Vector3::new(n.x, n.y, 0.3 * n.z).normalize();
-        // admissible where n . p + d >= 0: the start (origin) at distance d
-        p.walls = vec![Wall {
-            c: n,
-            d: rng.range(4.0, 20.0),
-        }];
-        let dir = Vector3::from(rng.unit3());
-        let radius = rng.range(1.0, 6.0);
-        p.spheres = vec![Sphere {
-            center: dir * (radius + rng.range(3.0, 25.0)),
-            radius,
-        }];
+        random_geometry(&mut rng, &mut p);
         let Ok(d) = Design::new(&p) else {
             refused += 1;
             assert!(refused < 2000, "the draws are mostly refused");
@@ -240,18 +246,7 @@ fn sixty_random_cases_on_the_rotor_model_with_a_design_that_declares_it_keep_eve
     while flown < 60 {
         let mut p = fast_params();
         p.rotors = Some(spec);
-        let n = Vector3::from(rng.unit3());
-        let n = Vector3::new(n.x, n.y, 0.3 * n.z).normalize();
-        p.walls = vec![Wall {
-            c: n,
-            d: rng.range(4.0, 20.0),
-        }];
-        let dir = Vector3::from(rng.unit3());
-        let radius = rng.range(1.0, 6.0);
-        p.spheres = vec![Sphere {
-            center: dir * (radius + rng.range(3.0, 25.0)),
-            radius,
-        }];
+        random_geometry(&mut rng, &mut p);
         let Ok(d) = Design::new(&p) else {
             refused += 1;
             assert!(refused < 600, "the draws are mostly refused");
